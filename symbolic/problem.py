@@ -1,0 +1,111 @@
+"""The trajectory task as a batch multi-objective problem (DESIGN section 1).
+
+``TrajectoryProblem(task).evaluate(X)`` maps a population ``X`` (P, n_var) to
+objectives ``F`` (P, 6) and normalised constraints ``G`` (P, 32), ``G <= 0`` feasible,
+through the compiled ``evaluate`` Function (``trajectory`` mapped over a chunk of
+columns). The numpy arrays are bound to the compiled code with
+``Function.buffer()`` (DESIGN section 8): a row-major ``(P, n_var)`` block is exactly
+the column-major ``n_var x P`` matrix the map expects, so nothing is copied.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .codegen import DEFAULT_FLAGS, compile_functions
+from .model import CONSTRAINTS, MAXIMIZE, OBJECTIVES, TrajectoryModel
+from .task import Task
+
+
+class TrajectoryProblem:
+    """Batch problem: ``n_var, n_obj, n_constr, xl, xu, maximize, evaluate(X)``.
+
+    Parameters
+    ----------
+    task : Task
+    chunk : int
+        Decision vectors per compiled call (the population is processed in chunks;
+        a short last chunk is padded).
+    compiled : bool
+        Generate and compile C (cached); False evaluates CasADi's in-memory Functions.
+    cache_dir, flags, cc
+        See :func:`symbolic.codegen.compile_functions`.
+    """
+
+    objective_names = OBJECTIVES
+    constraint_names = CONSTRAINTS
+    maximize = MAXIMIZE
+
+    def __init__(self, task: Task, chunk: int = 50, compiled: bool = True,
+                 cache_dir: Path | None = None, flags: tuple = DEFAULT_FLAGS,
+                 cc: str | None = None):
+        self.task = task
+        self.model = TrajectoryModel(task)
+        self.param = self.model.param
+        self.n_var = self.param.n_var
+        self.n_obj = len(OBJECTIVES)
+        self.n_constr = len(CONSTRAINTS)
+        self.xl, self.xu = self.param.bounds
+        self.chunk = int(chunk)
+        funcs = [self.model.evaluate_chunk(self.chunk), self.model.trajectory, self.model.samples]
+        if compiled:
+            self.library = compile_functions(funcs, f"motplan_{task.robot.name}",
+                                             cache_dir=cache_dir, flags=flags, cc=cc)
+        else:
+            from .codegen import CompiledLibrary
+            self.library = CompiledLibrary({f.name(): f for f in funcs}, None, False)
+        self._f_eval = self.library.functions["evaluate"]
+        self._buf, self._run = self._f_eval.buffer()
+        self._Xpad = np.zeros((self.chunk, self.n_var))
+        self._Fbuf = np.zeros((self.chunk, self.n_obj))
+        self._Gbuf = np.zeros((self.chunk, self.n_constr))
+
+    @property
+    def compiled(self) -> bool:
+        return self.library.compiled
+
+    def evaluate(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Objectives (P, 6) and constraints (P, 32) of decision vectors X (P, n_var)."""
+        X = np.ascontiguousarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.n_var:
+            raise ValueError(f"evaluate: X must have shape (P, {self.n_var}), got {X.shape}")
+        P, c = X.shape[0], self.chunk
+        F = np.empty((P, self.n_obj))
+        G = np.empty((P, self.n_constr))
+        buf, run = self._buf, self._run
+        full = P // c
+        for k in range(full):
+            sl = slice(k * c, (k + 1) * c)
+            buf.set_arg(0, memoryview(X[sl]))
+            buf.set_res(0, memoryview(F[sl]))
+            buf.set_res(1, memoryview(G[sl]))
+            run()
+        rest = P - full * c
+        if rest:
+            self._Xpad[:rest] = X[full * c:]
+            self._Xpad[rest:] = X[-1]
+            buf.set_arg(0, memoryview(self._Xpad))
+            buf.set_res(0, memoryview(self._Fbuf))
+            buf.set_res(1, memoryview(self._Gbuf))
+            run()
+            F[full * c:] = self._Fbuf[:rest]
+            G[full * c:] = self._Gbuf[:rest]
+        return F, G
+
+    def evaluate_one(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(f (6,), g (32,)) of one decision vector, through the ``trajectory`` Function."""
+        f, g = self.library.functions["trajectory"](np.asarray(x, float))
+        return np.asarray(f).ravel(), np.asarray(g).ravel()
+
+    def sample(self, x) -> dict:
+        """Per-sample arrays of ``x`` at the model's samples, samples along axis 0:
+        ``t`` (N,), ``q``/``qd``/``qdd``/``jerk``/``tau`` (N, 6), ``forces`` (N, 2),
+        ``grasp_torque`` (N,), ``manip`` (N,), ``tool`` (N, 3), ``power_sq`` (N,),
+        ``re``/``clearance`` (N, n_obstacles * n_points) (obstacle-major)."""
+        out = self.library.functions["samples"](x=np.asarray(x, float))
+        res = {}
+        for k, v in out.items():
+            a = np.asarray(v).T  # N x rows
+            res[k] = a[:, 0] if a.shape[1] == 1 and k in ("t", "grasp_torque", "manip", "power_sq") else a
+        return res

@@ -1,0 +1,120 @@
+"""Joint trajectories as cubic NURBS in normalised time (DESIGN section 3).
+
+Decision vector ``x = [T, V_3, V_4, ..., V_{n-4}]``: the duration T [s] followed by the
+free control points, point by point (each point's six joint values in order). The
+first three control points of every joint equal the start ``q_1`` and the last three
+the goal ``q_m``, which gives zero velocity and acceleration at both ends for any
+positive weights. With ``u = t / T``::
+
+    q(t) = P(u),  qd = P'(u) / T,  qdd = P''(u) / T^2,  jerk = P'''(u) / T^3.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import nurbs
+from .task import Task
+
+
+@dataclass(frozen=True)
+class Parameterisation:
+    """Maps decision vectors to control points, and control points to joint motion."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    knots: np.ndarray
+    weights: np.ndarray
+    degree: int
+    q_max: np.ndarray
+    t_bounds: tuple
+
+    @classmethod
+    def from_task(cls, task: Task) -> "Parameterisation":
+        spec = task.trajectory
+        knots = nurbs.clamped_uniform_knots(spec.segments, spec.degree)
+        return cls(task.start, task.goal, knots, spec.weights(), spec.degree,
+                   task.robot.q_max, tuple(spec.t_bounds))
+
+    @property
+    def n_ctrl(self) -> int:
+        return len(self.weights)
+
+    @property
+    def n_free(self) -> int:
+        """Number of free control points (per joint)."""
+        return self.n_ctrl - 6
+
+    @property
+    def n_var(self) -> int:
+        return 1 + 6 * self.n_free
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(xl, xu)``: T within ``t_bounds``, control points within the joint limits
+        (by the convex-hull property the whole motion then respects them)."""
+        xl = np.concatenate([[self.t_bounds[0]], np.tile(-self.q_max, self.n_free)])
+        xu = np.concatenate([[self.t_bounds[1]], np.tile(self.q_max, self.n_free)])
+        return xl, xu
+
+    def control_points(self, x) -> np.ndarray:
+        """Control points, shape (n_ctrl, 6), of decision vector ``x`` (n_var,)."""
+        x = np.asarray(x, float)
+        free = x[1:].reshape(self.n_free, 6)
+        return np.vstack([np.tile(self.start, (3, 1)), free, np.tile(self.goal, (3, 1))])
+
+    def decision_vector(self, duration: float, ctrl) -> np.ndarray:
+        """Inverse of :meth:`control_points` (checks the fixed end points)."""
+        ctrl = np.asarray(ctrl, float)
+        if ctrl.shape != (self.n_ctrl, 6):
+            raise ValueError(f"control points: expected shape ({self.n_ctrl}, 6), got {ctrl.shape}")
+        if not (np.allclose(ctrl[:3], self.start) and np.allclose(ctrl[-3:], self.goal)):
+            raise ValueError("control points: the first/last three must equal start/goal")
+        return np.concatenate([[duration], ctrl[3:-3].ravel()])
+
+    def straight_line(self, duration: float) -> np.ndarray:
+        """Decision vector of the motion whose free control points lie evenly on the
+        straight joint-space segment from start to goal."""
+        s = np.linspace(0, 1, self.n_ctrl - 4)[1:-1]
+        free = self.start + np.outer(s, self.goal - self.start)
+        return np.concatenate([[duration], free.ravel()])
+
+    def sample_u(self, n: int) -> np.ndarray:
+        return np.linspace(0.0, 1.0, n)
+
+    def basis(self, u) -> np.ndarray:
+        """Rational basis and its first three derivatives at ``u``: (4, len(u), n_ctrl)."""
+        return nurbs.rational_basis(np.asarray(u, float), self.knots, self.weights, self.degree, 3)
+
+    def motion(self, x, u) -> dict:
+        """Joint motion of ``x`` at normalised times ``u`` (numpy).
+
+        Returns ``t`` (n,) [s] and ``q``, ``qd``, ``qdd``, ``jerk`` (n, 6) in rad, rad/s,
+        rad/s^2, rad/s^3.
+        """
+        T = float(x[0])
+        V = self.control_points(x)
+        B = self.basis(u)
+        P = np.einsum("dnc,cj->dnj", B, V)
+        return {"t": T * np.asarray(u, float), "q": P[0], "qd": P[1] / T,
+                "qdd": P[2] / T ** 2, "jerk": P[3] / T ** 3}
+
+    def to_record(self, x) -> dict:
+        """The trajectory in the exchange format of DESIGN section 3."""
+        return {"duration": float(x[0]), "degree": int(self.degree),
+                "knots": [float(k) for k in self.knots],
+                "weights": [float(w) for w in self.weights],
+                "control_points": self.control_points(x).tolist()}
+
+
+def motion_from_record(rec: dict, t) -> dict:
+    """Rebuild a trajectory from its DESIGN section-3 record and sample it at times ``t`` [s]."""
+    T = float(rec["duration"])
+    knots = np.asarray(rec["knots"], float)
+    w = np.asarray(rec["weights"], float)
+    V = np.asarray(rec["control_points"], float)
+    u = np.clip(np.asarray(t, float) / T, 0.0, 1.0)
+    P = nurbs.nurbs_eval(u, knots, w, V, int(rec["degree"]), 3)
+    return {"t": np.asarray(t, float), "q": P[0], "qd": P[1] / T, "qdd": P[2] / T ** 2,
+            "jerk": P[3] / T ** 3}
