@@ -25,7 +25,7 @@ from pathlib import Path
 
 import casadi as ca
 
-DEFAULT_FLAGS = ("-O2", "-fPIC", "-shared")
+DEFAULT_FLAGS = ("-O3", "-fPIC", "-shared")
 _warned_no_cc = False
 
 
