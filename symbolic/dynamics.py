@@ -98,7 +98,7 @@ def joint_torques(robot: Robot, q, qd, qdd, method: str = "rnea", friction: bool
 
 
 def inverse_dynamics(robot: Robot, method: str = "rnea", friction: bool = True) -> ca.Function:
-    """Function ``tau_<method>`` ('q', 'qd', 'qdd' (6,)) -> ('tau' (6,) N m).
+    """Function ``tau_<method>[_nofriction]`` ('q', 'qd', 'qdd' (6,)) -> ('tau' (6,) N m).
 
     Parameters
     ----------
@@ -109,7 +109,8 @@ def inverse_dynamics(robot: Robot, method: str = "rnea", friction: bool = True) 
     """
     q, qd, qdd = (ca.SX.sym(k, 6) for k in ("q", "qd", "qdd"))
     tau = joint_torques(robot, q, qd, qdd, method, friction)
-    f = ca.Function(f"tau_{method}", [q, qd, qdd], [tau], ["q", "qd", "qdd"], ["tau"])
+    name = f"tau_{method}" + ("" if friction else "_nofriction")  # unique C symbol
+    f = ca.Function(name, [q, qd, qdd], [tau], ["q", "qd", "qdd"], ["tau"])
     assert not f.has_free()
     return f
 
@@ -124,4 +125,6 @@ def mass_matrix(robot: Robot) -> ca.Function:
         e[j] = 1.0
         cols.append(rnea_terms(robot, q, zero, ca.DM(e), gravity=False)["tau"])
     D = ca.horzcat(*cols) + ca.diag(ca.DM(robot.motor_inertia))
-    return ca.Function("mass_matrix", [q], [D], ["q"], ["D"])
+    f = ca.Function("mass_matrix", [q], [D], ["q"], ["D"])
+    assert not f.has_free()
+    return f

@@ -104,11 +104,15 @@ def manipulability(robot: Robot) -> ca.Function:
     """Function ``manipulability`` ('q') -> ('w' = |det J|)."""
     q = ca.SX.sym("q", 6)
     J = geometric_jacobian_from_frames(link_frames(robot, q))
-    return ca.Function("manipulability", [q], [manipulability_expr(J)], ["q"], ["w"])
+    f = ca.Function("manipulability", [q], [manipulability_expr(J)], ["q"], ["w"])
+    assert not f.has_free()
+    return f
 
 
 def tool_point(robot: Robot, offset=(0.0, 0.0, 0.0)) -> ca.Function:
     """Function ``tool_point`` ('q') -> ('p' (3,) base frame) for a flange-frame offset [m]."""
     q = ca.SX.sym("q", 6)
     p = point_in_flange(link_frames(robot, q), offset)
-    return ca.Function("tool_point", [q], [p], ["q"], ["p"])
+    f = ca.Function("tool_point", [q], [p], ["q"], ["p"])
+    assert not f.has_free()
+    return f
