@@ -99,6 +99,53 @@ def _load(path: Path, names: list) -> dict:
     return {n: ca.external(n, str(path)) for n in names}
 
 
+def compile_source(src: Path, name: str, cache_dir: Path | None = None,
+                   flags: tuple = DEFAULT_FLAGS, cc: str | None = None,
+                   loader=None) -> tuple[Path, bool, dict]:
+    """Compile C file ``src`` into the cache (keyed by its content, the CasADi version,
+    the compiler and the flags) unless a verified copy is there; returns
+    ``(library path, rebuilt, manifest)``. ``loader(path)`` is tried on a cached copy;
+    if it raises, the library is rebuilt."""
+    compiler = find_compiler(cc)
+    if compiler is None:
+        raise CompilerError(f"no C compiler '{cc or os.environ.get('CC') or 'gcc'}' found")
+    cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    h = hashlib.sha256(Path(src).read_bytes())
+    h.update(f"|casadi {ca.__version__}|{_compiler_id(compiler)}|{' '.join(flags)}".encode())
+    key = h.hexdigest()[:20]
+    lib = cache_dir / f"{name}_{key}.so"
+    manifest = lib.with_suffix(".json")
+    if lib.exists() and manifest.exists():
+        try:
+            meta = json.loads(manifest.read_text())
+            if meta.get("key") == key and meta.get("sha256") == _sha256(lib):
+                if loader is not None:
+                    loader(lib)
+                return lib, False, meta
+        except (OSError, ValueError, RuntimeError):
+            pass  # fall through: rebuild
+    with tempfile.TemporaryDirectory(dir=cache_dir, prefix=".build-") as tmp:
+        tmp_lib = Path(tmp) / lib.name
+        _compile(compiler, Path(src), tmp_lib, tuple(flags))
+        os.replace(tmp_lib, lib)
+        meta = {"key": key, "sha256": _sha256(lib), "casadi": ca.__version__,
+                "compiler": _compiler_id(compiler), "flags": list(flags), "source": Path(src).name}
+        tmp_manifest = Path(tmp) / manifest.name
+        tmp_manifest.write_text(json.dumps(meta, indent=1))
+        os.replace(tmp_manifest, manifest)
+    return lib, True, meta
+
+
+def _warn_no_compiler(cc):
+    global _warned_no_cc
+    if not _warned_no_cc:
+        warnings.warn(f"no C compiler ('{cc or os.environ.get('CC') or 'gcc'}') found: "
+                      "using CasADi's in-memory evaluation, which is much slower",
+                      RuntimeWarning, stacklevel=3)
+        _warned_no_cc = True
+
+
 def compile_functions(functions: list, name: str, cache_dir: Path | None = None,
                       flags: tuple = DEFAULT_FLAGS, cc: str | None = None) -> CompiledLibrary:
     """Compile ``functions`` into one shared library (cached) and load them.
@@ -116,39 +163,14 @@ def compile_functions(functions: list, name: str, cache_dir: Path | None = None,
     cc : str, optional
         Compiler (default ``$CC`` or ``gcc``).
     """
-    global _warned_no_cc
     names = [f.name() for f in functions]
-    compiler = find_compiler(cc)
-    if compiler is None:
-        if not _warned_no_cc:
-            warnings.warn(f"no C compiler ('{cc or os.environ.get('CC') or 'gcc'}') found: "
-                          "using CasADi's in-memory evaluation, which is much slower",
-                          RuntimeWarning, stacklevel=2)
-            _warned_no_cc = True
+    if find_compiler(cc) is None:
+        _warn_no_compiler(cc)
         return CompiledLibrary({f.name(): f for f in functions}, None, False)
     cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     cache_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=cache_dir, prefix=".gen-") as tmp:
         src = generate_source(functions, name, Path(tmp))
-        key_src = hashlib.sha256(src.read_bytes())
-        key_src.update(f"|casadi {ca.__version__}|{_compiler_id(compiler)}|{' '.join(flags)}".encode())
-        key = key_src.hexdigest()[:20]
-        lib = cache_dir / f"{name}_{key}.so"
-        manifest = lib.with_suffix(".json")
-        if lib.exists() and manifest.exists():
-            try:
-                meta = json.loads(manifest.read_text())
-                if meta.get("key") == key and meta.get("sha256") == _sha256(lib):
-                    return CompiledLibrary(_load(lib, names), lib, True, False, meta)
-            except (OSError, ValueError, RuntimeError):
-                pass  # fall through: rebuild
-        rebuilt = lib.exists()
-        tmp_lib = Path(tmp) / lib.name
-        _compile(compiler, src, tmp_lib, tuple(flags))
-        os.replace(tmp_lib, lib)
-        meta = {"key": key, "sha256": _sha256(lib), "casadi": ca.__version__,
-                "compiler": _compiler_id(compiler), "flags": list(flags), "functions": names}
-        tmp_manifest = Path(tmp) / manifest.name
-        tmp_manifest.write_text(json.dumps(meta, indent=1))
-        os.replace(tmp_manifest, manifest)
+        lib, rebuilt, meta = compile_source(src, name, cache_dir, flags, cc,
+                                            loader=lambda path: _load(path, names))
     return CompiledLibrary(_load(lib, names), lib, True, rebuilt, meta)

@@ -46,8 +46,9 @@ def _smooth_abs(eps):
 
 @dataclass
 class TrajectoryModel:
-    """Symbolic model of one task. ``smooth`` (None or eps) switches the refinement's
-    smoothed Coulomb friction ``tanh(qd/eps)`` and smooth |L_z| in the grasp."""
+    """Symbolic model of one task. ``smooth`` (None or eps) switches on the refinement's
+    smoothing: Coulomb friction ``tanh(qd/eps)``, ``sqrt(L_z^2 + 1e-6)`` for |L_z| in the
+    grasp and ``sqrt(det^2 + 1e-12)`` for |det J|."""
 
     task: Task
     smooth: float | None = None
@@ -83,7 +84,8 @@ class TrajectoryModel:
         rn = rnea_terms(dyn, q, qd, qdd)
         tau = rn["tau"] + ca.DM(dyn.motor_inertia) * qdd + friction_torque(dyn, qd, self.smooth)
         frames = link_frames(robot, q)
-        w = manipulability_expr(geometric_jacobian_from_frames(frames))
+        J = geometric_jacobian_from_frames(frames)
+        w = manipulability_expr(J) if self.smooth is None else ca.sqrt(ca.det(J) ** 2 + 1e-12)
         # grasp: load L = m (a_G - g) in the flange frame
         spec = grasp.object_specific_force(rn["omega"][5], rn["omegad"][5], rn["acc"][5],
                                            ca.DM(task.payload_com), ca.cross)
@@ -100,7 +102,7 @@ class TrajectoryModel:
                 e = obstacles.eccentricity(obs, p, t, ca.cos, ca.sin)
                 re.append(e)
                 cl.append(obstacles.clearance(obs, e, ca.sqrt))
-        out = {"tau": tau, "forces": ca.vertcat(f1, f2), "grasp_torque": n_grasp,
+        out = {"tau": tau, "forces": ca.vertcat(f1, f2), "load": load, "grasp_torque": n_grasp,
                "manip": w, "tool": pts[0], "power_sq": ca.sumsqr(tau * qd),
                "re": ca.vertcat(*re) if re else ca.SX(0, 1),
                "clearance": ca.vertcat(*cl) if cl else ca.SX(0, 1)}

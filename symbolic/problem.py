@@ -101,6 +101,7 @@ class TrajectoryProblem:
     def sample(self, x) -> dict:
         """Per-sample arrays of ``x`` at the model's samples, samples along axis 0:
         ``t`` (N,), ``q``/``qd``/``qdd``/``jerk``/``tau`` (N, 6), ``forces`` (N, 2),
+        ``load`` (N, 3) (the force the fingers supply, flange frame, N),
         ``grasp_torque`` (N,), ``manip`` (N,), ``tool`` (N, 3), ``power_sq`` (N,),
         ``re``/``clearance`` (N, n_obstacles * n_points) (obstacle-major)."""
         out = self.library.functions["samples"](x=np.asarray(x, float))

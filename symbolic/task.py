@@ -93,7 +93,7 @@ class TrajectorySpec:
     degree: int = 3
     weight_pattern: tuple = (1.0, 2.0, 2.0, 1.0)
     n_samples: int = 100
-    t_bounds: tuple = (3.0, 12.0)
+    t_bounds: tuple = (3.0, 20.0)
     integration: str = "trapezoid"
 
     def __post_init__(self):

@@ -1,0 +1,142 @@
+"""The refinement NLP, built from the same symbolic model as the evolutionary search.
+
+Decision variables: the decision vector ``x = [T, free control points]`` with the same
+bounds (plus one epigraph variable for the Chebyshev scalarisation). The boundary
+conditions hold by construction of the parameterisation (three equal control points
+at each end), so they need no constraint rows.
+
+Constraints at every sample (not only their maxima), all normalised:
+
+- ``|q|, |qd|, |qdd|, |jerk| <= limit`` per joint;
+- torques: the exact model's torque is ``tau_r + f_c sign(qd)`` with ``tau_r`` the
+  rigid-body, motor-inertia and viscous part. The NLP bounds ``tau_r + f_c <= tau_max``
+  and ``tau_r - f_c >= -tau_max``, which imply ``|tau| <= tau_max`` for either sign of
+  qd, so the smoothed NLP is conservative for the exact model (by at most f_c);
+- finger forces: each force is affine in ``|L_z|`` (grasp.py); with the smooth
+  ``s = sqrt(L_z^2 + e^2)`` we have ``s - e <= |L_z| <= s``, and each bound uses the
+  side that makes it conservative;
+- obstacles: eccentricity ``r_e >= lower`` at every sample and checked point, with
+  ``lower`` set per solve (``(1 + margin / min axis)^2`` for a clearance margin in m).
+
+Objective: a scalarisation (refine.scalarize) of z1, z2, z4, z5, z6 computed with the
+smoothed Coulomb friction ``tanh(qd / eps)``; z3 (the penalty) is replaced by the
+obstacle constraints. The scalarisation's ranges, weights and reference point are NLP
+parameters, so one solver (and one compiled library) serves every pick of a task.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from symbolic.grasp import grasp_matrix
+from symbolic.model import MAXIMIZE, TrajectoryModel
+from symbolic.task import Task
+
+from .scalarize import RHO
+
+
+@dataclass
+class RefineNLP:
+    """The NLP's pieces: ``nlp`` dict for nlpsol, and the layout of g and p."""
+
+    nlp: dict
+    n_x: int
+    n_var: int
+    lbg: np.ndarray
+    ubg: np.ndarray
+    re_slice: slice
+    n_points: int
+    method: str
+
+
+def _force_bounds(gripper, ly, lz, eps):
+    """Conservative lower/upper bounds of (F1, F2) with |lz| in [s - eps, s]."""
+    A, det = grasp_matrix(gripper)
+    s_hi = ca.sqrt(lz * lz + eps * eps)
+    s_lo = s_hi - eps
+    coef = [(A[1, 1] / det, -A[0, 1] / det), (-A[1, 0] / det, A[0, 0] / det)]
+    lo, hi = [], []
+    for a, b in coef:
+        hi.append(a * ly + b * (s_hi if b > 0 else s_lo))
+        lo.append(a * ly + b * (s_lo if b > 0 else s_hi))
+    return lo, hi
+
+
+def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
+              force_eps: float = 1e-3) -> RefineNLP:
+    """Build the refinement NLP for ``task`` with scalarisation ``method``."""
+    model = TrajectoryModel(task, smooth=friction_eps)
+    robot, dyn, grip = task.robot, task.dynamics_robot, task.gripper
+    N = model.n_samples
+    n_var = model.param.n_var
+    cheb = method == "chebyshev"
+    xx = ca.MX.sym("x", n_var + (1 if cheb else 0))
+    x = xx[:n_var]
+    p = ca.MX.sym("p", 24)  # zmin-offset (6), scale (6), weights (6), normalised reference (6)
+    offset, scale, w, ref = p[0:6], p[6:12], p[12:18], p[18:24]
+    T, (q, qd, qdd, jerk), t = model.joint_motion_mx(x)
+    ph = model.physics.map(N)(q=q, qd=qd, qdd=qdd, t=t)
+    lim = robot.limits
+    g, lbg, ubg = [], [], []
+
+    def add(expr, lo, hi):
+        g.append(ca.vec(expr))
+        n = expr.numel()
+        lbg.append(np.full(n, lo))
+        ubg.append(np.full(n, hi))
+
+    for key, v in zip(("q", "qd", "qdd", "jerk"), (q, qd, qdd, jerk)):
+        add(v / ca.repmat(ca.DM(lim[key]), 1, N), -1.0, 1.0)
+    fc = ca.repmat(ca.DM(dyn.fc), 1, N)
+    tau_r = ph["tau"] - fc * ca.tanh(qd / friction_eps)
+    tmax = ca.repmat(ca.DM(lim["tau"]), 1, N)
+    add((tau_r + fc) / tmax, -np.inf, 1.0)
+    add((tau_r - fc) / tmax, -1.0, np.inf)
+    load = ph["load"]
+    f_lo, f_hi = _force_bounds(grip, load[1, :], load[2, :], force_eps)
+    c, h = (grip.f_min + grip.f_max) / 2, (grip.f_max - grip.f_min) / 2
+    for k in range(2):
+        add((f_hi[k] - c) / h, -np.inf, 1.0)
+        add((f_lo[k] - c) / h, -1.0, np.inf)
+    n_before = sum(a.size for a in lbg)
+    n_re = ph["re"].numel()
+    if n_re:
+        add(ph["re"], 1.0, np.inf)  # lower bounds replaced per solve
+    re_slice = slice(n_before, n_before + n_re)
+
+    wq = ca.DM(model.quadrature)
+    z = [T, T * ca.mtimes(ph["power_sq"], wq), 0.0,
+         T * ca.mtimes(ca.sum1(jerk ** 2), wq), T * ca.mtimes(ca.sum1(qdd ** 2), wq),
+         ca.sum2(ph["manip"]) / N]
+    zn = [(z[i] - offset[i]) * scale[i] for i in range(6)]
+    zn[2] = 0.0  # the penalty z3 is replaced by the obstacle constraints
+    if method == "fuzzy":
+        obj = sum(zn) / 6.0
+    elif method == "weighted":
+        obj = sum(w[i] * zn[i] for i in range(6)) / ca.sum1(w)
+    elif cheb:
+        s = xx[n_var]
+        for i in range(6):
+            if i == 2:
+                continue
+            add(s - w[i] * (zn[i] - ref[i]), 0.0, np.inf)
+        obj = s + RHO * sum(w[i] * zn[i] for i in range(6))
+    else:
+        raise ValueError(f"refine objective {method!r}: use fuzzy, weighted or chebyshev")
+    nlp = {"x": xx, "p": p, "f": obj, "g": ca.vertcat(*g)}
+    return RefineNLP(nlp, xx.numel(), n_var, np.concatenate(lbg), np.concatenate(ubg),
+                     re_slice, len(model.points), method)
+
+
+def parameters(zmin, zmax, weights=None, reference=None) -> np.ndarray:
+    """The NLP parameter vector for the given front ranges, weights and reference."""
+    from .scalarize import normalisation
+    offset, scale = normalisation(zmin, zmax, MAXIMIZE)
+    w = np.ones(6) if weights is None else np.asarray(weights, float)
+    if reference is None:
+        r = np.zeros(6)
+    else:
+        r = (np.asarray(reference, float) - offset) * scale
+    return np.concatenate([offset, scale, w, r])

@@ -1,0 +1,66 @@
+"""Scalarisations of the six objectives on an evolutionary front's ranges.
+
+Each objective is normalised so that 0 is the front's best and 1 its worst::
+
+    zn_i = (z_i - zmin_i) / (zmax_i - zmin_i)      (minimised)
+    zn_i = (zmax_i - z_i) / (zmax_i - zmin_i)      (maximised, z6)
+
+so ``zn_i = 1 - mu_i`` with ``mu_i`` the paper's linear membership (eq. 29, Fig. 7).
+An objective with ``zmax == zmin`` contributes membership 1 (DESIGN 6), i.e. zn = 0.
+
+- ``fuzzy`` (default): ``1 - mu_avg = mean_i zn_i`` — the fuzzy rule made smooth
+  (unclipped, so the refinement may go past the front's best);
+- ``weighted``: ``sum_i w_i zn_i / sum_i w_i``;
+- ``chebyshev``: achievement scalarisation ``max_i w_i (zn_i - r_i) + rho sum_i w_i zn_i``
+  with reference point ``r`` (normalised; default the ideal point, r = 0).
+
+The functions work on numpy arrays and on CasADi expressions.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+METHODS = ("fuzzy", "weighted", "chebyshev")
+RHO = 1e-4
+
+
+def normalisation(zmin, zmax, maximize):
+    """``(offset, scale)`` with ``zn = (z - offset) * scale`` (scale 0 for a constant
+    objective, negative for a maximised one)."""
+    zmin, zmax = np.asarray(zmin, float), np.asarray(zmax, float)
+    rng = zmax - zmin
+    inv = np.where(rng > 0, 1.0 / np.where(rng > 0, rng, 1.0), 0.0)
+    mx = np.asarray(maximize, bool)
+    offset = np.where(mx, zmax, zmin)
+    scale = np.where(mx, -inv, inv)
+    return offset, scale
+
+
+def normalised(z, offset, scale):
+    return [(z[i] - offset[i]) * scale[i] for i in range(len(offset))]
+
+
+def scalarize(z, zmin, zmax, maximize, method="fuzzy", weights=None, reference=None,
+              fmax=max):
+    """Scalarised value of objectives ``z`` (6,) (numpy or CasADi)."""
+    if method not in METHODS:
+        raise ValueError(f"refine objective {method!r}: use one of {', '.join(METHODS)}")
+    offset, scale = normalisation(zmin, zmax, maximize)
+    zn = normalised(z, offset, scale)
+    n = len(zn)
+    w = np.ones(n) if weights is None else np.asarray(weights, float)
+    if method == "fuzzy":
+        return sum(zn) / n
+    if method == "weighted":
+        return sum(w[i] * zn[i] for i in range(n)) / float(np.sum(w))
+    r = np.zeros(n) if reference is None else normalised(np.asarray(reference, float), offset, scale)
+    terms = [w[i] * (zn[i] - r[i]) for i in range(n)]
+    worst = terms[0]
+    for tm in terms[1:]:
+        worst = fmax(worst, tm)
+    return worst + RHO * sum(w[i] * zn[i] for i in range(n))
+
+
+def mu_avg(z, zmin, zmax, maximize) -> float:
+    """The paper's average membership (unclipped) of ``z`` on the given ranges."""
+    return 1.0 - float(scalarize(np.asarray(z, float), zmin, zmax, maximize, "fuzzy"))
