@@ -7,7 +7,8 @@ at each end), so they need no constraint rows.
 
 Constraints at every sample (not only their maxima), all normalised:
 
-- ``|q|, |qd|, |qdd|, |jerk| <= limit`` per joint;
+- ``|qd|, |qdd|, |jerk| <= limit`` per joint (``|q| <= q_max`` follows from the bounds
+  on the control points by the convex-hull property);
 - torques: the exact model's torque is ``tau_r + f_c sign(qd)`` with ``tau_r`` the
   rigid-body, motor-inertia and viscous part. The NLP bounds ``tau_r + f_c <= tau_max``
   and ``tau_r - f_c >= -tau_max``, which imply ``|tau| <= tau_max`` for either sign of
@@ -18,8 +19,8 @@ Constraints at every sample (not only their maxima), all normalised:
 - obstacles: eccentricity ``r_e >= lower`` at every sample and checked point, with
   ``lower`` set per solve (``(1 + margin / min axis)^2`` for a clearance margin in m).
 
-Objective: a scalarisation (refine.scalarize) of z1, z2, z4, z5, z6 computed with the
-smoothed Coulomb friction ``tanh(qd / eps)``; z3 (the penalty) is replaced by the
+Objective: a scalarisation (refine.scalarize, memberships saturated by a smooth clip)
+of z1, z2, z4, z5, z6 computed with the smoothed Coulomb friction ``tanh(qd / eps)``; z3 (the penalty) is replaced by the
 obstacle constraints. The scalarisation's ranges, weights and reference point are NLP
 parameters, so one solver (and one compiled library) serves every pick of a task.
 """
@@ -34,7 +35,7 @@ from symbolic.grasp import grasp_matrix
 from symbolic.model import MAXIMIZE, TrajectoryModel
 from symbolic.task import Task
 
-from .scalarize import RHO
+from .scalarize import RHO, soft_clip
 
 
 @dataclass
@@ -87,7 +88,9 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
         lbg.append(np.full(n, lo))
         ubg.append(np.full(n, hi))
 
-    for key, v in zip(("q", "qd", "qdd", "jerk"), (q, qd, qdd, jerk)):
+    # |q| <= q_max needs no rows: the control points are bounded by the joint limits
+    # and a NURBS with positive weights stays in their convex hull.
+    for key, v in zip(("qd", "qdd", "jerk"), (qd, qdd, jerk)):
         add(v / ca.repmat(ca.DM(lim[key]), 1, N), -1.0, 1.0)
     fc = ca.repmat(ca.DM(dyn.fc), 1, N)
     tau_r = ph["tau"] - fc * ca.tanh(qd / friction_eps)
@@ -112,10 +115,12 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
          ca.sum2(ph["manip"]) / N]
     zn = [(z[i] - offset[i]) * scale[i] for i in range(6)]
     zn[2] = 0.0  # the penalty z3 is replaced by the obstacle constraints
+    log1p_exp = lambda a: ca.log1p(ca.exp(-ca.fabs(a))) + ca.fmax(a, 0)  # noqa: E731, stable
+    clipped = [soft_clip(v, log1p_exp) if i != 2 else 0.0 for i, v in enumerate(zn)]
     if method == "fuzzy":
-        obj = sum(zn) / 6.0
+        obj = sum(clipped) / 6.0
     elif method == "weighted":
-        obj = sum(w[i] * zn[i] for i in range(6)) / ca.sum1(w)
+        obj = sum(w[i] * clipped[i] for i in range(6)) / ca.sum1(w)
     elif cheb:
         s = xx[n_var]
         for i in range(6):

@@ -1,0 +1,57 @@
+"""Pure evolutionary against refined results: one table (used by ``motplan compare``).
+
+For each algorithm's fuzzy pick and its refinement: the six objectives, the largest
+normalised constraint value, mu_avg on that algorithm's evolutionary front ranges,
+whether one dominates the other, and the time each took.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from symbolic.model import MAXIMIZE, OBJECTIVES
+
+from .scalarize import mu_avg
+
+
+def dominance(fa, fb, maximize=MAXIMIZE) -> str:
+    """``"dominates"``, ``"dominated"``, ``"equal"`` or ``"non-dominated"`` for a vs b."""
+    sign = np.where(np.asarray(maximize, bool), -1.0, 1.0)
+    a, b = sign * np.asarray(fa, float), sign * np.asarray(fb, float)
+    if np.array_equal(a, b):
+        return "equal"
+    if np.all(a <= b):
+        return "dominates"
+    if np.all(b <= a):
+        return "dominated"
+    return "non-dominated"
+
+
+def compare_rows(algorithms: dict) -> list[dict]:
+    """Rows from a run's ``result["algorithms"]`` (see motplan.runner)."""
+    rows = []
+    for name, rec in algorithms.items():
+        zmin, zmax = rec["zmin"], rec["zmax"]
+        pick = rec["pick"]
+        rows.append({"algorithm": name, "solution": "pick", "f": pick["f"],
+                     "max_constraint": float(np.max(pick["g"])),
+                     "mu_avg": mu_avg(pick["f"], zmin, zmax, MAXIMIZE),
+                     "relation": "", "time": rec["time_total"]})
+        ref = rec.get("refined")
+        if ref:
+            rel = dominance(ref["f"], pick["f"]) if ref["accepted"] else "kept pick"
+            rows.append({"algorithm": name, "solution": "refined", "f": ref["f"],
+                         "max_constraint": float(np.max(ref["g"])),
+                         "mu_avg": mu_avg(ref["f"], zmin, zmax, MAXIMIZE),
+                         "relation": f"{rel} ({ref['status']})", "time": ref["time"]})
+    return rows
+
+
+def markdown_table(rows: list[dict]) -> str:
+    head = ["algorithm", "solution", *OBJECTIVES, "max g", "mu_avg", "vs pick", "time [s]"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [r["algorithm"], r["solution"], *(f"{v:.6g}" for v in r["f"]),
+                 f"{r['max_constraint']:.3g}", f"{r['mu_avg']:.4f}", r["relation"],
+                 f"{r['time']:.2f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
