@@ -1,0 +1,254 @@
+"""The ``motplan`` command line.
+
+    motplan run [SCENARIO]        plan: NSGA-II and MODE, fuzzy pick, IPOPT refinement
+    motplan codegen [SCENARIO]    write the generated C, header and library for linking
+    motplan compare RUN_DIR       pure evolutionary against refined, one table
+    motplan plot RUN_DIR          (re)draw the figures of a run folder
+    motplan export RUN_DIR        the chosen trajectory at a controller rate, as CSV
+    motplan verify RUN_DIR        re-check every pick densely with the numpy path
+
+Exit codes: 0 success; 1 a check failed (verify found a violation) or the
+environment failed (e.g. the C compiler); 2 bad input (one line on stderr naming the
+file, the key and the reason; nothing written).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from .errors import UserError
+
+EPILOG = """Scenario files are TOML (see examples/ and examples/README.md); without one,
+the paper's PUMA 560 task is used. Units are SI (m, kg, s, rad)."""
+
+
+class Progress:
+    """One progress line per algorithm on a terminal (stderr); silent otherwise."""
+
+    def __init__(self, enabled: bool, budgets: dict):
+        self.enabled = enabled
+        self.budgets = budgets
+        self.current = None
+
+    def __call__(self, name, info):
+        if not self.enabled:
+            return
+        total = self.budgets.get(name, 0) or 1
+        frac = min(1.0, info.n_gen / total)
+        bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
+        line = (f"\r{name:<6} [{bar}] gen {info.n_gen:>4}/{total:<4} evals {info.n_eval:>7} "
+                f"feasible {info.n_feasible:>4} non-dominated {info.n_nondominated:>4} "
+                f"{info.time_total:6.1f} s")
+        if self.current is not None and self.current != name:
+            sys.stderr.write("\n")
+        self.current = name
+        sys.stderr.write(line)
+        sys.stderr.flush()
+
+    def done(self):
+        if self.enabled and self.current is not None:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+            self.current = None
+
+
+def _default_out(name: str, seed: int) -> Path:
+    base = Path("runs") / f"{name}-seed{seed}"
+    out, k = base, 2
+    while out.exists():
+        out = base.with_name(f"{base.name}-{k}")
+        k += 1
+    return out
+
+
+def cmd_run(args) -> int:
+    from .runner import RunOptions, run_scenario, write_run
+    from .scenario import load_scenario
+    sc = load_scenario(args.scenario)
+    algs = tuple(sc.algorithms.get("run", ("nsga2", "mode")))
+    if args.algorithm:
+        algs = ("nsga2", "mode") if args.algorithm == "both" else (args.algorithm,)
+    seed = sc.seed if args.seed is None else args.seed
+    out = Path(args.out) if args.out else _default_out(sc.name, seed)
+    if out.exists() and not out.is_dir():
+        raise UserError(str(out), "--out", "exists and is not a folder")
+    budgets = {a: sc.algorithms.get(a, {}).get("n_gen") or 100 for a in algs}
+    prog = Progress(sys.stderr.isatty() and not args.quiet, budgets)
+    do_refine = sc.refine.get("enabled", True) if args.refine is None else args.refine
+    opts = RunOptions(algorithms=algs, refine=do_refine, seed=seed, progress=prog)
+    t0 = time.perf_counter()
+    result, samples = run_scenario(sc, opts)
+    prog.done()
+    writers = []
+    if not args.no_plots:
+        from .plots import make_figures
+        writers.append(lambda folder: make_figures(folder))
+    write_run(out, result, samples, writers)
+    from .summary import summary_markdown
+    print(summary_markdown(result))
+    print(f"run folder: {out}  ({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+def _load_result(run_dir) -> dict:
+    run_dir = Path(run_dir)
+    path = run_dir / "result.json"
+    if not run_dir.is_dir():
+        raise UserError(str(run_dir), None, "is not a run folder (no such directory)")
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise UserError(str(path), None, "missing: not a motplan run folder") from None
+    except (OSError, ValueError) as exc:
+        raise UserError(str(path), None, f"unreadable: {exc}") from None
+    from .runner import FORMAT_VERSION
+    ver = data.get("format_version") if isinstance(data, dict) else None
+    if ver != FORMAT_VERSION:
+        raise UserError(str(path), "format_version",
+                        f"{ver!r} is not supported (this motplan reads version {FORMAT_VERSION})")
+    if "algorithms" not in data:
+        raise UserError(str(path), "algorithms", "missing")
+    return data
+
+
+def cmd_compare(args) -> int:
+    from refine.compare import compare_rows, markdown_table
+    data = _load_result(args.run_dir)
+    print(markdown_table(compare_rows(data["algorithms"])))
+    return 0
+
+
+def cmd_plot(args) -> int:
+    _load_result(args.run_dir)
+    from .plots import make_figures
+    for p in make_figures(Path(args.run_dir)):
+        print(p)
+    return 0
+
+
+def cmd_export(args) -> int:
+    data = _load_result(args.run_dir)
+    from .export import export_csv
+    if args.algorithm and args.algorithm not in data["algorithms"]:
+        raise UserError(str(Path(args.run_dir) / "result.json"), "--algorithm",
+                        f"{args.algorithm!r} is not in this run "
+                        f"({', '.join(data['algorithms'])})")
+    try:
+        path = export_csv(Path(args.run_dir), args.out, args.algorithm, args.which, args.rate)
+    except ValueError as exc:
+        raise UserError(str(args.run_dir), None, str(exc)) from None
+    print(path)
+    return 0
+
+
+def cmd_verify(args) -> int:
+    _load_result(args.run_dir)
+    from .verify import format_report, verify_run
+    report = verify_run(Path(args.run_dir), factor=args.factor)
+    print(format_report(report))
+    return 1 if report.get("violations") else 0
+
+
+def cmd_codegen(args) -> int:
+    from .codegen_cmd import write_codegen
+    from .scenario import load_scenario
+    sc = load_scenario(args.scenario)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserError(str(out), "--out", "exists and is not a folder")
+    for p in write_codegen(sc, out):
+        print(p)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="motplan", description="Multi-objective trajectory planning for 6-joint robot "
+        "arms: time, energy, obstacle penalty, jerk, acceleration and manipulability, under "
+        "joint, torque and grasp-force limits.", epilog=EPILOG)
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    p = sub.add_parser("run", help="plan a motion (NSGA-II and MODE, fuzzy pick, refinement)",
+                       description="Run the evolutionary search (NSGA-II 100 x 100 and MODE "
+                       "500 x 100 by default, the paper's budgets), pick one trajectory per "
+                       "algorithm by the fuzzy average membership (eq. 29), refine each pick "
+                       "with IPOPT, and write a run folder: result.json, samples.npz, "
+                       "summary.md and figures/.", epilog=EPILOG)
+    p.add_argument("scenario", nargs="?", help="scenario TOML (default: the paper's PUMA 560 task)")
+    p.add_argument("--algorithm", choices=("nsga2", "mode", "both"),
+                   help="which algorithm(s) to run (default: the scenario's, normally both)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--refine", dest="refine", action="store_true", default=None,
+                   help="refine each pick with IPOPT (default)")
+    g.add_argument("--no-refine", dest="refine", action="store_false",
+                   help="report the evolutionary picks only")
+    p.add_argument("--seed", type=int, help="random seed (default: the scenario's, 1)")
+    p.add_argument("--out", help="run folder to write (default: runs/<name>-seed<N>)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("codegen", help="write generated C, header and compiled library",
+                       description="Write the scenario's compiled model as C sources, a header "
+                       "and a shared library into a folder you can link into a C or C++ "
+                       "program; the folder's README names every function's inputs and outputs.")
+    p.add_argument("scenario", nargs="?", help="scenario TOML (default: the paper task)")
+    p.add_argument("--out", required=True, help="folder to write")
+    p.set_defaults(func=cmd_codegen)
+    p = sub.add_parser("compare", help="evolutionary picks against their refinements",
+                       description="Tabulate, for each algorithm's pick and its refinement, the "
+                       "six objectives, the largest normalised constraint, mu_avg on the "
+                       "evolutionary front's ranges, dominance, and time.")
+    p.add_argument("run_dir")
+    p.set_defaults(func=cmd_compare)
+    p = sub.add_parser("plot", help="draw the figures of a run folder into RUN_DIR/figures")
+    p.add_argument("run_dir")
+    p.set_defaults(func=cmd_plot)
+    p = sub.add_parser("export", help="the chosen trajectory sampled at a controller rate (CSV)",
+                       description="Write t, q1..q6, qd1..qd6, qdd1..qdd6 (s, rad, rad/s, "
+                       "rad/s^2) rebuilt from the trajectory's NURBS record.")
+    p.add_argument("run_dir")
+    p.add_argument("--algorithm", help="nsga2 or mode (default: the higher mu_avg)")
+    p.add_argument("--which", choices=("refined", "pick"), default="refined",
+                   help="the refined trajectory (default; falls back to the pick) or the pick")
+    p.add_argument("--rate", type=float, default=1000.0, help="samples per second (default 1000)")
+    p.add_argument("--out", help="CSV path (default: RUN_DIR/trajectory_<alg>_<which>.csv)")
+    p.set_defaults(func=cmd_export)
+    p = sub.add_parser("verify", help="re-check every pick densely with the numpy path",
+                       description="Re-evaluate every reported trajectory at FACTOR times the "
+                       "optimisation's samples with an independent numpy implementation and "
+                       "report each constraint's worst value and where it occurs. Exit code 1 "
+                       "if any constraint is violated anywhere.")
+    p.add_argument("run_dir")
+    p.add_argument("--factor", type=int, default=10, help="density factor (default 10)")
+    p.set_defaults(func=cmd_verify)
+    return ap
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "rate", 1.0) is not None and getattr(args, "rate", 1.0) <= 0:
+        parser.error("--rate must be positive")
+    if getattr(args, "factor", 1) < 1:
+        parser.error("--factor must be >= 1")
+    try:
+        return args.func(args)
+    except UserError as exc:
+        print(f"motplan: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("motplan: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 — environment failures: one line, exit 1
+        from symbolic.codegen import CompilerError
+        if isinstance(exc, CompilerError):
+            print(f"motplan: error: {exc}", file=sys.stderr)
+            return 1
+        raise
+
+
+if __name__ == "__main__":
+    sys.exit(main())

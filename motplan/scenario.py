@@ -1,0 +1,675 @@
+"""Scenario files: a TOML description of one planning job, checked and turned into objects.
+
+:func:`load_scenario` reads a file (or, given ``None``, the built-in paper task shipped
+as ``motplan/data/puma560_paper.toml``); :func:`scenario_from_dict` does the same for
+an already parsed mapping. Both return a :class:`Scenario` or raise
+:class:`motplan.errors.UserError` naming the file, the dotted key and the reason —
+never anything else for a bad file.
+
+Rules (``examples/README.md`` and the example files show the schema):
+
+- Units are SI (m, kg, s, rad). Any angle key may instead be given in degrees with the
+  suffix ``_deg`` (``start_deg``, ``alpha_deg``, ``q_max_deg``, ``jerk_max_deg`` [deg/s^3],
+  ``psi_deg``, ``spin_deg`` [deg/s]); exactly one of the two forms.
+- Every key is optional except ``task.start`` and ``task.goal`` (no motion has a
+  sensible default; the built-in paper task states its own). Defaults are the paper's
+  (DESIGN sections 2 and 6, :mod:`symbolic.task`).
+- ``[robot]``: ``preset = "puma560"``, with any description key overriding the preset's
+  value; or no preset and a full description. With no ``[robot]`` table, or one that
+  gives none of ``a alpha d theta mass com inertia motor_inertia fc fd``, the preset
+  is ``puma560``.
+- ``[[obstacles]]``: a sphere (``radius``) or ellipsoid (``semi_axes``) around
+  ``center``, or the sphere/ellipsoid circumscribing a box ``box_min``/``box_max``
+  (DESIGN section 2), moving with ``velocity`` [m/s] and spinning about the base z
+  axis with ``spin`` [rad/s] (geometrically void for a sphere, but kept).
+- ``collision.margin`` [m], the clearance the refinement keeps, is passed on as
+  ``Scenario.refine["margin"]``.
+- ``codegen.flags`` always end up containing ``-fPIC`` and ``-shared`` (a shared
+  library is what gets built); the compiler defaults to ``$CC`` or ``gcc``.
+
+``Scenario.raw`` is the resolved scenario (SI units, every default filled in, boxes
+resolved to centre and size, the robot written out in full), JSON-serialisable, and
+``scenario_from_dict(s.raw, ...) == s``; its optional-and-unset values
+(``algorithms.nsga2.mutation_prob``, ``refine.reference``) are ``None``, which
+:func:`scenario_from_dict` accepts for those keys. Scenarios compare equal when their
+``raw`` are equal.
+"""
+from __future__ import annotations
+
+import importlib.resources
+import math
+import numbers
+import os
+import re
+from dataclasses import MISSING, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from symbolic import grasp
+from symbolic.codegen import DEFAULT_FLAGS
+from symbolic.robot import GRAVITY, Robot, puma560
+from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
+
+from .errors import UserError, did_you_mean
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+BUILTIN = "<built-in paper task>"
+PRESETS = {"puma560": puma560}
+ALGORITHMS = ("nsga2", "mode")
+REFINE_OBJECTIVES = ("fuzzy", "weighted", "chebyshev")
+_REQUIRED = object()
+_DESCRIPTION = ("a", "alpha", "d", "theta", "mass", "com", "inertia", "motor_inertia", "fc", "fd")
+_LIMITS = ("q_max", "qd_max", "qdd_max", "jerk_max", "tau_max")
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """One planning job.
+
+    Attributes
+    ----------
+    name : str
+    task : symbolic.task.Task
+    algorithms : dict
+        ``{"run": ("nsga2", "mode"), "nsga2": {...}, "mode": {...}}``; each algorithm's
+        dict holds exactly the keyword arguments of ``evolution.NSGA2`` / ``evolution.MODE``
+        (``mutation_prob`` None means 1 / n_var).
+    seed : int
+        Seed of the run's ``numpy.random.Generator``.
+    refine : dict
+        ``enabled, objective, weights (6,), reference (6,) or None, max_iter,
+        friction_eps, feas_tol, margin`` [m] and ``ipopt`` (raw IPOPT options): the
+        keyword arguments of ``refine.stage.RefineOptions``.
+    codegen : dict
+        ``flags`` (tuple of str) and ``compiler`` (str).
+    source : str
+        The file path, or ``"<built-in paper task>"``.
+    raw : dict
+        The resolved scenario (module docstring), the scenario echo of ``result.json``.
+    description : str
+    """
+
+    name: str
+    task: Task
+    algorithms: dict
+    seed: int
+    refine: dict
+    codegen: dict
+    source: str
+    raw: dict
+    description: str = ""
+
+    def __eq__(self, other):
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return self.raw == other.raw
+
+    __hash__ = None
+
+    def problem(self, compiled: bool = True, **kwargs):
+        """The scenario's :class:`symbolic.problem.TrajectoryProblem` (codegen settings applied)."""
+        from symbolic.problem import TrajectoryProblem
+        return TrajectoryProblem(self.task, compiled=compiled, flags=self.codegen["flags"],
+                                 cc=self.codegen["compiler"], **kwargs)
+
+
+# ---------------------------------------------------------------------- entry points
+def load_scenario(path: str | Path | None) -> Scenario:
+    """Read and check a scenario file; ``None`` gives the built-in paper task."""
+    if path is None:
+        res = importlib.resources.files("motplan").joinpath("data/puma560_paper.toml")
+        source, blob = BUILTIN, res.read_bytes()
+    else:
+        source = str(path)
+        try:
+            blob = Path(path).read_bytes()
+        except FileNotFoundError:
+            raise UserError(source, None, "no such file") from None
+        except IsADirectoryError:
+            raise UserError(source, None, "is a directory, not a scenario file") from None
+        except PermissionError:
+            raise UserError(source, None, "permission denied") from None
+        except OSError as exc:
+            raise UserError(source, None, f"cannot read the file: {exc.strerror or exc}") from None
+    try:
+        text = blob.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UserError(source, None, f"not UTF-8 text (byte {exc.start})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(source, None, f"invalid TOML: {exc}") from None
+    return scenario_from_dict(data, source)
+
+
+def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
+    """Check a parsed scenario mapping (as from ``tomllib``) and build the :class:`Scenario`."""
+    try:
+        with np.errstate(all="ignore"):  # overflowing input is caught by the finiteness checks
+            return _Builder(source).scenario(data)
+    except UserError:
+        raise
+    except (ValueError, TypeError, ArithmeticError) as exc:  # last resort: never a traceback
+        raise UserError(source, None, f"invalid scenario: {exc}") from None
+
+
+def task_record(task: Task) -> dict:
+    """A JSON-serialisable description of everything in ``task`` (for comparisons)."""
+    r = task.robot.to_dict()
+    return {
+        "name": task.name, "robot": r, "start": task.start.tolist(), "goal": task.goal.tolist(),
+        "payload_mass": float(task.payload_mass), "payload_com": task.payload_com.tolist(),
+        "payload_in_dynamics": bool(task.payload_in_dynamics),
+        "tool_offset": task.tool_offset.tolist(),
+        "gripper": {k: _plain(getattr(task.gripper, k)) for k in ("mu", "psi", "r_ab", "f_min", "f_max")},
+        "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
+                       "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
+        "trajectory": {k: _plain(getattr(task.trajectory, k)) for k in
+                       ("segments", "degree", "weight_pattern", "n_samples", "t_bounds", "integration")},
+        "collision_points": task.collision_points,
+    }
+
+
+def tasks_equal(a: Task, b: Task) -> bool:
+    """Whether two tasks hold exactly the same numbers."""
+    return task_record(a) == task_record(b)
+
+
+def _plain(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (tuple, list)):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+# ---------------------------------------------------------------------- reading tables
+def _what(v) -> str:
+    if v is None:
+        return "nothing (null)"
+    if isinstance(v, (bool, np.bool_)):
+        return "a boolean"
+    if isinstance(v, numbers.Integral):
+        return "an integer"
+    if isinstance(v, numbers.Real):
+        return "a number"
+    if isinstance(v, str):
+        return f'a string ("{v[:30]}")' if v else "an empty string"
+    if isinstance(v, (list, tuple)):
+        return f"an array of {len(v)}"
+    if isinstance(v, dict):
+        return "a table"
+    return f"a {type(v).__name__}"
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+class _Table:
+    """One table being read: knows its dotted key, rejects unknown keys up front, and
+    records which spelling (``k`` or ``k_deg``) each key was given in."""
+
+    def __init__(self, data, key: str, file: str, allowed, angles=()):
+        if not isinstance(data, dict):
+            raise UserError(file, key or None, f"expected a table, got {_what(data)}")
+        self.data, self.key, self.file = data, key, file
+        self.angles = set(angles)
+        names = list(dict.fromkeys([*allowed, *angles, *(a + "_deg" for a in angles)]))
+        for k in data:
+            if k not in names:
+                raise UserError(file, self.sub(k), f"unknown key{did_you_mean(k, names)}")
+        for a in angles:
+            if a in data and a + "_deg" in data:
+                raise UserError(file, self.sub(a + "_deg"), f"give either '{a}' or '{a}_deg', not both")
+        self.used = {}
+
+    def sub(self, k: str) -> str:
+        return f"{self.key}.{k}" if self.key else k
+
+    def error(self, k: str, reason: str) -> UserError:
+        return UserError(self.file, self.used.get(k, self.sub(k)), reason)
+
+    def has(self, k: str) -> bool:
+        return k in self.data or (k in self.angles and k + "_deg" in self.data)
+
+    def _get(self, k, default):
+        """(value, dotted key, in degrees?) or None when absent and defaulted."""
+        if k in self.angles and k + "_deg" in self.data:
+            v, name, deg = self.data[k + "_deg"], k + "_deg", True
+        elif k in self.data:
+            v, name, deg = self.data[k], k, False
+        else:
+            if default is _REQUIRED:
+                hint = f" (give '{k}' in rad or '{k}_deg' in degrees)" if k in self.angles else ""
+                raise UserError(self.file, self.sub(k), f"required key is missing{hint}")
+            return None
+        self.used[k] = self.sub(name)
+        if v is None and default is None:  # an explicit null for a nullable key (from JSON)
+            return None
+        return v, self.sub(name), deg
+
+    def table(self, k, allowed, angles=()) -> "_Table":
+        return _Table(self.data.get(k, {}), self.sub(k), self.file, allowed, angles)
+
+    def number(self, k, default=_REQUIRED, *, gt=None, ge=None, le=None):
+        got = self._get(k, default)
+        if got is None:
+            return default
+        v, key, deg = got
+        x = _scalar(v, key, self.file)
+        x = math.radians(x) if deg else x
+        _bounds(np.array([x]), key, self.file, gt, ge, le, deg, scalar=True)
+        return x
+
+    def integer(self, k, default=_REQUIRED, *, ge=None):
+        got = self._get(k, default)
+        if got is None:
+            return default
+        v, key, _ = got
+        if not (isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_))):
+            raise UserError(self.file, key, f"expected an integer, got {_what(v)}")
+        v = int(v)
+        if ge is not None and v < ge:
+            raise UserError(self.file, key, f"must be >= {ge}, got {v}")
+        return v
+
+    def flag(self, k, default=_REQUIRED) -> bool:
+        got = self._get(k, default)
+        if got is None:
+            return default
+        v, key, _ = got
+        if not isinstance(v, (bool, np.bool_)):
+            raise UserError(self.file, key, f"expected true or false, got {_what(v)}")
+        return bool(v)
+
+    def text(self, k, default=_REQUIRED, choices=None, allow_empty=False) -> str:
+        got = self._get(k, default)
+        if got is None:
+            return default
+        v, key, _ = got
+        if not isinstance(v, str) or not (v.strip() or allow_empty):
+            raise UserError(self.file, key, f"expected a non-empty string, got {_what(v)}")
+        if choices is not None and v not in choices:
+            opts = ", ".join(f'"{c}"' for c in choices)
+            raise UserError(self.file, key, f'unknown value "{v}"{did_you_mean(v, choices)}; '
+                                            f"expected one of {opts}")
+        return v
+
+    def array(self, k, shape, default=_REQUIRED, *, gt=None, ge=None, le=None) -> np.ndarray:
+        got = self._get(k, default)
+        if got is None:
+            return None if default is None else np.array(default, float)
+        v, key, deg = got
+        x = _array(v, shape, key, self.file)
+        x = np.radians(x) if deg else x
+        _bounds(x, key, self.file, gt, ge, le, deg)
+        return x
+
+
+def _scalar(v, key, file) -> float:
+    if not _is_number(v):
+        raise UserError(file, key, f"expected a number, got {_what(v)}")
+    x = float(v)
+    if not math.isfinite(x):
+        raise UserError(file, key, f"must be finite, got {x}")
+    return x
+
+
+def _array(v, shape, key, file) -> np.ndarray:
+    """Nested lists of the given shape (``None`` = any length >= 1) as a float array."""
+    if not shape:
+        return np.array(_scalar(v, key, file))
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    if not isinstance(v, (list, tuple)):
+        raise UserError(file, key, f"expected an array of {_count(shape)}, got {_what(v)}")
+    n = shape[0]
+    if (n is None and not v) or (n is not None and len(v) != n):
+        raise UserError(file, key, f"expected an array of {_count(shape)}, got {len(v)} "
+                                   f"entr{'y' if len(v) == 1 else 'ies'}")
+    return np.array([_array(e, shape[1:], f"{key}[{i}]", file) for i, e in enumerate(v)], float)
+
+
+def _depth(v) -> int:
+    """Nesting depth of lists (0 for a scalar), following first elements."""
+    if isinstance(v, np.ndarray):
+        return v.ndim
+    return 1 + _depth(v[0]) if isinstance(v, (list, tuple)) and v else int(isinstance(v, (list, tuple)))
+
+
+def _count(shape) -> str:
+    n = "one or more" if shape[0] is None else str(shape[0])
+    if len(shape) == 1:
+        return f"{n} numbers"
+    return f"{n} rows of shape {'x'.join(str(s) for s in shape[1:])}"
+
+
+def _bounds(x, key, file, gt, ge, le, deg, scalar=False):
+    shown = np.degrees(x) if deg else x
+    for op, lim, bad in (("> ", gt, None if gt is None else x <= gt),
+                         (">= ", ge, None if ge is None else x < ge),
+                         ("<= ", le, None if le is None else x > le)):
+        if bad is not None and np.any(bad):
+            idx = np.argwhere(bad)[0]
+            at = key if scalar else key + "".join(f"[{i}]" for i in idx)
+            raise UserError(file, at, f"must be {op}{lim:g}, got {shown[tuple(idx)]:.6g}")
+
+
+# ---------------------------------------------------------------------- ValueError -> key
+_FIELD = re.compile(r"^(\w+) fields? '(\w+)'(?:\[(\d+)\])?(?:/'\w+')?:\s*(.*)$")
+_FIELD_IDX = re.compile(r"^(\w+) field '(\w+)\[(\d+)\]':\s*(.*)$")
+_OBST = re.compile(r"^obstacle '.*' field '(\w+)':\s*(.*)$")
+
+
+def _convert(exc: ValueError, file: str, keys: dict, prefix: str) -> UserError:
+    """Map a ``ValueError`` of a :mod:`symbolic` dataclass (``"robot field 'mass[2]': ..."``)
+    to a UserError at the dotted key the user wrote (``keys``: field -> dotted key)."""
+    msg = str(exc)
+    m = _FIELD_IDX.match(msg) or _OBST.match(msg) or _FIELD.match(msg)
+    if m is None:
+        return UserError(file, prefix or None, msg)
+    groups = m.groups()
+    if len(groups) == 2:  # obstacle
+        field_, idx, reason = groups[0], None, groups[1]
+    else:
+        field_, idx, reason = groups[1], groups[2], groups[3]
+    key = keys.get(field_, f"{prefix}.{field_}" if prefix else field_)
+    return UserError(file, key + (f"[{idx}]" if idx is not None else ""), reason)
+
+
+def _build(fn, file, keys, prefix, *args, **kwargs):
+    try:
+        return fn(*args, **kwargs)
+    except ValueError as exc:
+        raise _convert(exc, file, keys, prefix) from None
+
+
+# ---------------------------------------------------------------------- the scenario
+class _Builder:
+    def __init__(self, file: str):
+        self.file = file
+
+    def scenario(self, data) -> Scenario:
+        top = _Table(data, "", self.file, ("name", "description", "robot", "task", "obstacles",
+                                           "trajectory", "collision", "algorithms", "refine", "codegen"))
+        default_name = Path(self.file).stem if not self.file.startswith("<") else "scenario"
+        name = top.text("name", default_name)
+        description = top.text("description", "", allow_empty=True)
+        robot, raw_robot = self.robot(top.table("robot", ("preset", "name", "gravity", "limits",
+                                                          *_DESCRIPTION), ("alpha", "theta")))
+        traj, raw_traj = self.trajectory(top.table("trajectory", ("segments", "weights", "samples",
+                                                                  "duration_min", "duration_max",
+                                                                  "integration")))
+        coll = top.table("collision", ("points", "margin"))
+        raw_coll = {"points": coll.text("points", _task_defaults()["collision_points"], ("tool", "arm")),
+                    "margin": coll.number("margin", 0.01, ge=0.0)}
+        obstacles, raw_obs = self.obstacles(data.get("obstacles", []))
+        task, raw_task = self.task(top.table("task", ("start", "goal", "payload_mass", "payload_com",
+                                                      "payload_in_dynamics", "tool_offset", "gripper"),
+                                             ("start", "goal")),
+                                   robot, traj, obstacles, raw_coll["points"], name)
+        algorithms, seed, raw_alg = self.algorithms(top.table("algorithms", ("run", "seed", "nsga2", "mode")))
+        refine, raw_ref = self.refine(top.table("refine", ("enabled", "objective", "weights", "reference",
+                                                           "max_iter", "friction_eps", "feas_tol",
+                                                           "ipopt")))
+        refine["margin"] = raw_coll["margin"]
+        codegen = self.codegen(top.table("codegen", ("flags", "compiler")))
+        raw = {"name": name, "description": description, "robot": raw_robot, "task": raw_task,
+               "obstacles": raw_obs, "trajectory": raw_traj, "collision": raw_coll,
+               "algorithms": raw_alg, "refine": raw_ref,
+               "codegen": {"flags": list(codegen["flags"]), "compiler": codegen["compiler"]}}
+        return Scenario(name=name, task=task, algorithms=algorithms, seed=seed, refine=refine,
+                        codegen=codegen, source=self.file, raw=raw, description=description)
+
+    # ------------------------------------------------------------------ robot
+    def robot(self, t: _Table):
+        preset = t.text("preset", None, tuple(PRESETS))
+        lim = t.table("limits", _LIMITS, ("q_max", "qd_max", "qdd_max", "jerk_max"))
+        if preset is None and not any(t.has(k) for k in _DESCRIPTION):
+            preset = "puma560"  # no description at all: the paper's robot (with any overrides)
+        base = PRESETS[preset]().to_dict() if preset else {}
+        hint = " for a robot without a preset (or set robot.preset)"
+        vals = {}
+        for k, shape, checks in (("a", (6,), {}), ("alpha", (6,), {}), ("d", (6,), {}),
+                                 ("theta", (6,), {}), ("mass", (6,), {"ge": 0.0}),
+                                 ("com", (6, 3), {}), ("inertia", None, {}),
+                                 ("motor_inertia", (6,), {"ge": 0.0}), ("fc", (6,), {"ge": 0.0}),
+                                 ("fd", (6,), {"ge": 0.0})):
+            if not t.has(k) and preset is None:
+                raise UserError(self.file, t.sub(k), "required key is missing" + hint)
+            if k == "inertia" and t.has(k):  # principal moments (6x3) or full tensors (6x3x3)
+                shape = (6, 3, 3) if _depth(t.data[k]) >= 3 else (6, 3)
+            vals[k] = t.array(k, shape, **checks) if t.has(k) else np.array(base[k])
+        for k in _LIMITS:
+            if not lim.has(k) and preset is None:
+                raise UserError(self.file, lim.sub(k), "required key is missing" + hint)
+            vals[k] = lim.array(k, (6,), gt=0.0) if lim.has(k) else np.array(base[k])
+        vals["gravity"] = t.number("gravity", base.get("gravity", GRAVITY), ge=0.0)
+        vals["name"] = t.text("name", preset or "custom")
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", vals["name"]):
+            raise t.error("name", f'"{vals["name"]}" is not usable as a C identifier '
+                                  "(letters, digits, _), which the generated code needs")
+        keys = {**{k: t.used.get(k, t.sub(k)) for k in _DESCRIPTION + ("gravity", "name")},
+                **{k: lim.used.get(k, lim.sub(k)) for k in _LIMITS}}
+        robot = _build(Robot, self.file, keys, "robot", **vals)
+        raw = robot.to_dict()
+        raw = {**({"preset": preset} if preset else {}),
+               **{k: v for k, v in raw.items() if k not in _LIMITS},
+               "limits": {k: raw[k] for k in _LIMITS}}
+        return robot, raw
+
+    # ------------------------------------------------------------------ trajectory
+    def trajectory(self, t: _Table):
+        d = TrajectorySpec()  # defaults live in symbolic.task
+        raw = {"segments": t.integer("segments", d.segments, ge=4),
+               "weights": t.array("weights", (None,), d.weight_pattern, gt=0.0).tolist(),
+               "samples": t.integer("samples", d.n_samples, ge=3),
+               "duration_min": t.number("duration_min", float(d.t_bounds[0]), gt=0.0),
+               "duration_max": t.number("duration_max", float(d.t_bounds[1]), gt=0.0),
+               "integration": t.text("integration", d.integration, ("trapezoid", "simpson"))}
+        if raw["duration_min"] >= raw["duration_max"]:
+            raise t.error("duration_min", f"must be < duration_max ({raw['duration_max']:g} s), "
+                                          f"got {raw['duration_min']:g} s")
+        if raw["integration"] == "simpson" and raw["samples"] % 2 == 0:
+            raise t.error("samples", f"Simpson's rule needs an odd number of samples, got {raw['samples']}")
+        keys = {"segments": t.sub("segments"), "weights": t.sub("weights"), "n_samples": t.sub("samples"),
+                "t_bounds": t.sub("duration_min"), "integration": t.sub("integration")}
+        spec = _build(TrajectorySpec, self.file, keys, "trajectory", segments=raw["segments"],
+                      weight_pattern=tuple(raw["weights"]), n_samples=raw["samples"],
+                      t_bounds=(raw["duration_min"], raw["duration_max"]),
+                      integration=raw["integration"])
+        return spec, raw
+
+    # ------------------------------------------------------------------ obstacles
+    def obstacles(self, data):
+        if isinstance(data, dict) or not isinstance(data, (list, tuple)):
+            raise UserError(self.file, "obstacles",
+                            f"expected an array of tables ([[obstacles]]), got {_what(data)}")
+        out, raw, names = [], [], set()
+        for i, d in enumerate(data):
+            t = _Table(d, f"obstacles[{i}]", self.file,
+                       ("name", "shape", "center", "radius", "semi_axes", "box_min", "box_max",
+                        "velocity"), ("spin",))
+            name = t.text("name", f"obstacle{i + 1}")
+            if name in names:
+                raise t.error("name", f'duplicate obstacle name "{name}"')
+            names.add(name)
+            sizes = [k for k in ("radius", "semi_axes") if t.has(k)]
+            box = [k for k in ("box_min", "box_max") if t.has(k)]
+            if len(sizes) + bool(box) != 1:
+                raise t.error("shape", "give exactly one of 'radius' (sphere), 'semi_axes' "
+                                       "(ellipsoid) or 'box_min' and 'box_max' (a box to circumscribe)")
+            implied = {"radius": "sphere", "semi_axes": "ellipsoid"}.get(sizes[0] if sizes else "", "sphere")
+            shape = t.text("shape", implied, ("sphere", "ellipsoid"))
+            if sizes and shape != implied:
+                article = "a sphere" if implied == "sphere" else "an ellipsoid"
+                raise t.error(sizes[0], f"'{sizes[0]}' describes {article}, but shape is \"{shape}\"")
+            velocity = t.array("velocity", (3,), (0.0, 0.0, 0.0))
+            spin = t.number("spin", 0.0)
+            if box:
+                if t.has("center"):
+                    raise t.error("center", "a box obstacle takes its centre from box_min/box_max")
+                lo, hi = t.array("box_min", (3,)), t.array("box_max", (3,))
+                if np.any(hi <= lo):
+                    j = int(np.argmax(hi <= lo))
+                    raise t.error("box_max", f"box_max[{j}] must exceed box_min[{j}] "
+                                             f"({hi[j]:g} <= {lo[j]:g})")
+                at = {"semi_axes": t.sub("box_max"), "center": t.sub("box_max")}
+                obs = _build(Obstacle.circumscribing_box, self.file, at, t.key,
+                             name, lo, hi, shape, velocity, spin)
+            else:
+                center = t.array("center", (3,))
+                if shape == "sphere":
+                    axes = np.full(3, t.number("radius", _REQUIRED, gt=0.0))
+                else:
+                    axes = t.array("semi_axes", (3,), gt=0.0)
+                keys = {"semi_axes": t.used.get("radius", t.used.get("semi_axes", t.sub("semi_axes")))}
+                obs = _build(Obstacle, self.file, {**keys, "center": t.sub("center"),
+                                                   "velocity": t.sub("velocity"),
+                                                   "spin": t.used.get("spin", t.sub("spin"))},
+                             t.key, name, center, axes, velocity, spin)
+            out.append(obs)
+            r = {"name": name, "shape": shape, "center": obs.center.tolist()}
+            r.update({"radius": float(obs.semi_axes[0])} if shape == "sphere"
+                     else {"semi_axes": obs.semi_axes.tolist()})
+            r.update({"velocity": obs.velocity.tolist(), "spin": obs.spin})
+            raw.append(r)
+        return tuple(out), raw
+
+    # ------------------------------------------------------------------ task
+    def task(self, t: _Table, robot, traj, obstacles, points, name):
+        start = t.array("start", (6,))
+        goal = t.array("goal", (6,))
+        for k, q in (("start", start), ("goal", goal)):
+            bad = np.abs(q) > robot.q_max
+            if np.any(bad):
+                j = int(np.argmax(bad))
+                deg = t.used[k].endswith("_deg")
+                f, u = (np.degrees, "deg") if deg else ((lambda v: v), "rad")
+                raise UserError(self.file, f"{t.used[k]}[{j}]",
+                                f"{f(q[j]):.6g} {u} is outside the joint limit "
+                                f"+-{f(robot.q_max[j]):.6g} {u} (|q| <= robot.limits.q_max)")
+        g = t.table("gripper", ("mu", "psi", "r_ab", "f_min", "f_max"), ("psi",))
+        d = Gripper()  # defaults live in symbolic.task
+        graw = {"mu": _floats(g.array("mu", (2,), d.mu, gt=0.0)),
+                "psi": _floats(g.array("psi", (2,), d.psi)),
+                "r_ab": _floats(g.array("r_ab", (2,), d.r_ab)),
+                "f_min": g.number("f_min", float(d.f_min), ge=0.0),
+                "f_max": g.number("f_max", float(d.f_max), gt=0.0)}
+        if graw["f_max"] <= graw["f_min"]:
+            raise g.error("f_max", f"must exceed f_min ({graw['f_min']:g} N), got {graw['f_max']:g} N")
+        gkeys = {k: g.used.get(k, g.sub(k)) for k in graw}
+        gripper = _build(Gripper, self.file, gkeys, g.key,
+                         **{k: tuple(v) if isinstance(v, list) else v for k, v in graw.items()})
+        _build(grasp.grasp_matrix, self.file, {"mu": gkeys["psi"]}, g.key, gripper)  # singular grasp
+        d = _task_defaults()
+        raw = {"start": start.tolist(), "goal": goal.tolist(),
+               "payload_mass": t.number("payload_mass", float(d["payload_mass"]), gt=0.0),
+               "payload_com": t.array("payload_com", (3,), d["payload_com"]).tolist(),
+               "payload_in_dynamics": t.flag("payload_in_dynamics", bool(d["payload_in_dynamics"])),
+               "tool_offset": t.array("tool_offset", (3,), d["tool_offset"]).tolist(),
+               "gripper": graw}
+        keys = {k: t.used.get(k, t.sub(k)) for k in raw}
+        keys.update({"collision_points": "collision.points"})
+        task = _build(Task, self.file, keys, "task", robot=robot, start=start, goal=goal,
+                      payload_mass=raw["payload_mass"], payload_com=raw["payload_com"],
+                      payload_in_dynamics=raw["payload_in_dynamics"], tool_offset=raw["tool_offset"],
+                      gripper=gripper, obstacles=obstacles, trajectory=traj,
+                      collision_points=points, name=name)
+        return task, raw
+
+    # ------------------------------------------------------------------ algorithms
+    def algorithms(self, t: _Table):
+        run = t._get("run", ["nsga2", "mode"])
+        names = ["nsga2", "mode"] if run is None else run[0]
+        if not isinstance(names, (list, tuple)) or not names:
+            raise t.error("run", f"expected a non-empty array of algorithm names, got {_what(names)}")
+        for i, n in enumerate(names):
+            key = f"{t.sub('run')}[{i}]"
+            if not isinstance(n, str):
+                raise UserError(self.file, key, f"expected an algorithm name, got {_what(n)}")
+            if n not in ALGORITHMS:
+                raise UserError(self.file, key, f'unknown algorithm "{n}"{did_you_mean(n, ALGORITHMS)}; '
+                                                'expected "nsga2" or "mode"')
+            if n in names[:i]:
+                raise UserError(self.file, key, f'"{n}" is listed twice')
+        seed = t.integer("seed", 1, ge=0)
+        a = t.table("nsga2", ("pop_size", "n_gen", "crossover_prob", "eta_c", "eta_m",
+                              "mutation_prob", "eliminate_duplicates"))
+        nsga2 = {"pop_size": a.integer("pop_size", 100, ge=4), "n_gen": a.integer("n_gen", 100, ge=1),
+                 "crossover_prob": a.number("crossover_prob", 0.6, ge=0.0, le=1.0),
+                 "eta_c": a.number("eta_c", 10.0, ge=0.0), "eta_m": a.number("eta_m", 100.0, ge=0.0),
+                 "mutation_prob": a.number("mutation_prob", None, ge=0.0, le=1.0),
+                 "eliminate_duplicates": a.flag("eliminate_duplicates", True)}
+        m = t.table("mode", ("pop_size", "n_gen", "CR", "F", "stop_when_all_rank1"))
+        mode = {"pop_size": m.integer("pop_size", 500, ge=4), "n_gen": m.integer("n_gen", 100, ge=1),
+                "CR": m.number("CR", 0.9, ge=0.0, le=1.0), "F": m.number("F", 0.5, gt=0.0, le=2.0),
+                "stop_when_all_rank1": m.flag("stop_when_all_rank1", True)}
+        algorithms = {"run": tuple(names), "nsga2": nsga2, "mode": mode}
+        raw = {"run": list(names), "seed": seed, "nsga2": dict(nsga2), "mode": dict(mode)}
+        return algorithms, seed, raw
+
+    # ------------------------------------------------------------------ refine / codegen
+    def refine(self, t: _Table):
+        raw = {"enabled": t.flag("enabled", True),
+               "objective": t.text("objective", "fuzzy", REFINE_OBJECTIVES),
+               "weights": _floats(t.array("weights", (6,), (1.0,) * 6, ge=0.0)),
+               "reference": _floats(t.array("reference", (6,), None)),
+               "max_iter": t.integer("max_iter", 200, ge=1),
+               "friction_eps": t.number("friction_eps", 0.01, gt=0.0),
+               "feas_tol": t.number("feas_tol", 1e-6, gt=0.0),
+               "ipopt": self.ipopt(t)}
+        if not any(raw["weights"]):
+            raise t.error("weights", "at least one weight must be > 0")
+        refine = {**raw, "weights": tuple(raw["weights"]), "ipopt": dict(raw["ipopt"]),
+                  "reference": None if raw["reference"] is None else tuple(raw["reference"])}
+        return refine, raw
+
+    def ipopt(self, t: _Table) -> dict:
+        opts = t.data.get("ipopt", {})
+        if not isinstance(opts, dict):
+            raise t.error("ipopt", f"expected a table of IPOPT options, got {_what(opts)}")
+        for k, v in opts.items():
+            ok = isinstance(v, str) or (_is_number(v) and math.isfinite(float(v)))
+            if not ok:
+                raise UserError(self.file, f"{t.sub('ipopt')}.{k}",
+                                f"an IPOPT option must be a string or a finite number, got {_what(v)}")
+        return {k: (v if isinstance(v, str) else int(v) if isinstance(v, numbers.Integral) else float(v))
+                for k, v in opts.items()}
+
+    def codegen(self, t: _Table) -> dict:
+        flags = t._get("flags", list(DEFAULT_FLAGS))
+        flags = list(DEFAULT_FLAGS) if flags is None else flags[0]
+        if not isinstance(flags, (list, tuple)):
+            raise t.error("flags", f"expected an array of strings, got {_what(flags)}")
+        for i, f in enumerate(flags):
+            if not isinstance(f, str) or not f.strip():
+                raise UserError(self.file, f"{t.sub('flags')}[{i}]",
+                                f"expected a non-empty string, got {_what(f)}")
+        flags = list(flags) + [f for f in ("-fPIC", "-shared") if f not in flags]
+        compiler = t.text("compiler", os.environ.get("CC") or "gcc")
+        return {"flags": tuple(flags), "compiler": compiler}
+
+
+def _task_defaults() -> dict:
+    """Default values of :class:`symbolic.task.Task`'s optional fields."""
+    out = {}
+    for f in fields(Task):
+        if f.default is not MISSING:
+            out[f.name] = f.default
+        elif f.default_factory is not MISSING:
+            out[f.name] = f.default_factory()
+    return out
+
+
+def _floats(x):
+    """An array as a list of floats (``None`` stays ``None``)."""
+    return None if x is None else [float(v) for v in np.ravel(x)]
