@@ -1,0 +1,306 @@
+"""Read a run folder and export a planned trajectory for a robot controller.
+
+A run folder holds ``result.json`` (DESIGN section 9): per algorithm the fuzzy pick
+and, optionally, its IPOPT refinement, each with its trajectory in the exchange
+format of DESIGN section 3. :func:`export_csv` rebuilds the chosen trajectory from
+that record with the numpy NURBS (:func:`symbolic.trajectory.motion_from_record`,
+not the compiled code), samples it at the controller rate and writes
+
+    t,q1..q6,qd1..qd6,qdd1..qdd6      [s, rad, rad/s, rad/s^2]
+
+one row per controller tick ``t = 0, 1/rate, ..., T`` (the last row is exactly T),
+every number with 17 significant digits (round-trips to the same float64);
+velocities and accelerations below 1e-12 (rounding noise at rest) are written as 0.
+
+Errors in the run folder (missing or corrupt ``result.json``, unknown algorithm,
+malformed trajectory record) raise :class:`ValueError` with one line naming the file,
+the key and the reason.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import uuid
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from symbolic.trajectory import motion_from_record
+
+RESULT_FILE = "result.json"
+SAMPLES_FILE = "samples.npz"
+FORMAT_VERSION = 1
+WHICH = ("refined", "pick", "best")
+REST_EPS = 1e-12  # rad/s, rad/s^2: smaller velocities/accelerations are written as 0
+CSV_COLUMNS = (["t"] + [f"q{j}" for j in range(1, 7)] + [f"qd{j}" for j in range(1, 7)]
+               + [f"qdd{j}" for j in range(1, 7)])
+
+
+class ExportNote(UserWarning):
+    """Issued by :func:`export_csv` when it exports something other than what was asked
+    (the pick instead of a missing or rejected refinement) or an infeasible solution."""
+
+
+# ---------------------------------------------------------------------- run folder
+def load_result(run_dir) -> dict:
+    """``result.json`` of a run folder, checked for the keys every reader needs.
+
+    Raises
+    ------
+    ValueError
+        The file is missing, is not JSON, has another ``format_version`` or no
+        ``algorithms`` table.
+    """
+    path = Path(run_dir) / RESULT_FILE
+    if not path.is_file():
+        raise ValueError(f"{path}: file not found (is '{run_dir}' a motplan run folder?)")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not readable as JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a JSON object at the top level")
+    version = data.get("format_version")
+    if version != FORMAT_VERSION:
+        raise ValueError(f"{path}: key 'format_version': expected {FORMAT_VERSION}, got {version!r}")
+    algs = data.get("algorithms")
+    if not isinstance(algs, dict) or not algs:
+        raise ValueError(f"{path}: key 'algorithms': missing or empty")
+    for name, entry in algs.items():
+        if not isinstance(entry, dict):
+            raise ValueError(f"{path}: key 'algorithms.{name}': expected an object")
+    if not isinstance(data.get("task"), dict):
+        raise ValueError(f"{path}: key 'task': missing or not an object")
+    data["_path"] = str(path)
+    return data
+
+
+def load_samples(run_dir) -> dict | None:
+    """The arrays of ``samples.npz`` (``{alg}_{which}_{field}``), or None if absent/corrupt."""
+    path = Path(run_dir) / SAMPLES_FILE
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError):
+        return None
+
+
+def check_record(rec, where: str) -> dict:
+    """Validate a DESIGN section-3 trajectory record; ``where`` names it in errors."""
+    if not isinstance(rec, dict):
+        raise ValueError(f"{where}: expected a trajectory record (object)")
+    for k in ("duration", "degree", "knots", "weights", "control_points"):
+        if k not in rec:
+            raise ValueError(f"{where}.{k}: missing")
+    try:
+        T = float(rec["duration"])
+        p = int(rec["degree"])
+        knots = np.asarray(rec["knots"], float)
+        w = np.asarray(rec["weights"], float)
+        V = np.asarray(rec["control_points"], float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: not numeric ({exc})") from None
+    if not (math.isfinite(T) and T > 0):
+        raise ValueError(f"{where}.duration: must be finite and > 0, got {T}")
+    if V.ndim != 2 or V.shape[1] != 6 or not np.all(np.isfinite(V)):
+        raise ValueError(f"{where}.control_points: expected finite shape (n_ctrl, 6), got {V.shape}")
+    if knots.ndim != 1 or knots.size != V.shape[0] + p + 1:
+        raise ValueError(f"{where}.knots: expected n_ctrl + degree + 1 = {V.shape[0] + p + 1} "
+                         f"values, got {knots.size}")
+    if w.shape != (V.shape[0],) or np.any(w <= 0):
+        raise ValueError(f"{where}.weights: expected {V.shape[0]} positive values")
+    return rec
+
+
+def solutions(result: dict) -> list[tuple[str, str, dict]]:
+    """Every reported solution with a trajectory: ``(algorithm, "pick"|"refined", entry)``."""
+    out = []
+    for alg, entry in result["algorithms"].items():
+        for which in ("pick", "refined"):
+            sol = entry.get(which)
+            if isinstance(sol, dict) and isinstance(sol.get("trajectory"), dict):
+                out.append((alg, which, sol))
+    return out
+
+
+# ---------------------------------------------------------------------- selection
+@dataclass(frozen=True)
+class Selection:
+    """The solution chosen for export: ``which`` is what is actually used."""
+
+    algorithm: str
+    which: str
+    solution: dict
+    note: str = ""
+
+
+def _max_constraint(sol: dict) -> float:
+    v = sol.get("max_constraint")
+    if v is None and sol.get("g"):
+        v = max(sol["g"])
+    return float(v) if v is not None else math.inf
+
+
+def _rank_key(sol: dict) -> tuple:
+    """Feasible solutions first, then the larger average membership (eq. 29)."""
+    mu = sol.get("mu_avg")
+    mu = float(mu) if mu is not None and math.isfinite(float(mu)) else -math.inf
+    return (_max_constraint(sol) <= 1e-9, mu)
+
+
+def _choose_in(alg: str, entry: dict, which: str) -> Selection | None:
+    pick, ref = entry.get("pick"), entry.get("refined")
+    if not (isinstance(pick, dict) and isinstance(pick.get("trajectory"), dict)):
+        return None
+    ref_ok = isinstance(ref, dict) and bool(ref.get("accepted")) and isinstance(ref.get("trajectory"), dict)
+    if which == "pick":
+        return Selection(alg, "pick", pick)
+    if which == "refined":
+        if ref_ok:
+            return Selection(alg, "refined", ref)
+        if ref is None:
+            why = "the run has no refinement"
+        elif not isinstance(ref, dict) or not isinstance(ref.get("trajectory"), dict):
+            why = "the refinement has no trajectory"
+        else:
+            reason = ref.get("reason") or ref.get("status") or "no reason given"
+            why = f"the refinement was not accepted ({reason})"
+        return Selection(alg, "pick", pick, f"{alg}: {why}; exporting the fuzzy pick instead")
+    cands = [("pick", pick)] + ([("refined", ref)] if ref_ok else [])
+    w, sol = max(cands, key=lambda c: _rank_key(c[1]))
+    return Selection(alg, w, sol)
+
+
+def select_solution(result: dict, algorithm: str | None = None, which: str = "refined") -> Selection:
+    """Choose the solution to export.
+
+    Parameters
+    ----------
+    result : dict
+        From :func:`load_result`.
+    algorithm : str, optional
+        ``"nsga2"``, ``"mode"``...; default: the algorithm whose chosen solution ranks
+        best (feasible first, then the highest ``mu_avg``), or the only one.
+    which : {"refined", "pick", "best"}
+        ``"refined"`` falls back to the pick when the refinement is null or was not
+        accepted (``Selection.note`` says so); ``"best"`` takes the better of the pick
+        and an accepted refinement by the same ranking.
+    """
+    where = result.get("_path", RESULT_FILE)
+    if which not in WHICH:
+        raise ValueError(f"which: expected one of {', '.join(WHICH)}, got {which!r}")
+    algs = result["algorithms"]
+    if algorithm is not None:
+        if algorithm not in algs:
+            raise ValueError(f"{where}: key 'algorithms.{algorithm}': unknown algorithm "
+                             f"(the run has: {', '.join(algs)})")
+        sel = _choose_in(algorithm, algs[algorithm], which)
+        if sel is None:
+            raise ValueError(f"{where}: key 'algorithms.{algorithm}.pick': no pick with a trajectory")
+    else:
+        chosen = [s for s in (_choose_in(a, e, which) for a, e in algs.items()) if s is not None]
+        if not chosen:
+            raise ValueError(f"{where}: key 'algorithms': no algorithm has a pick with a trajectory")
+        sel = max(chosen, key=lambda s: _rank_key(s.solution))  # first on ties
+    check_record(sel.solution["trajectory"],
+                 f"{where}: key 'algorithms.{sel.algorithm}.{sel.which}.trajectory'")
+    notes = [sel.note] if sel.note else []
+    mc = _max_constraint(sel.solution)
+    if mc > 1e-9:
+        notes.append(f"{sel.algorithm} {sel.which} violates its constraints "
+                     f"(largest normalised constraint {mc:+.3g})")
+    if result.get("complete") is False:
+        notes.append("the run is marked incomplete")
+    return Selection(sel.algorithm, sel.which, sel.solution, "; ".join(notes))
+
+
+# ---------------------------------------------------------------------- CSV
+def controller_times(duration: float, rate: float) -> np.ndarray:
+    """``0, 1/rate, 2/rate, ...`` up to and including ``duration`` [s] (the last tick is
+    replaced by, or followed by, exactly ``duration``)."""
+    n = int(math.floor(duration * rate + 1e-9))
+    t = np.arange(n + 1) / rate
+    if duration - t[-1] <= 1e-9 / rate or t[-1] > duration:
+        t[-1] = duration
+    else:
+        t = np.append(t, duration)
+    return t
+
+
+def write_atomic(path: Path, write) -> None:
+    """Call ``write(file)`` on a temporary file beside ``path``, then rename it into place
+    (``os.replace``), so a reader never sees a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+    try:
+        with open(tmp, "x", encoding="utf-8", newline="") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+@dataclass(frozen=True)
+class Exported:
+    """What :func:`export_trajectory` wrote."""
+
+    path: Path
+    algorithm: str
+    which: str
+    duration: float
+    n_rows: int
+    note: str = ""
+
+
+def export_trajectory(run_dir, out_path=None, algorithm: str | None = None,
+                      which: str = "refined", rate: float = 1000.0) -> Exported:
+    """Write the chosen trajectory as CSV (see module docstring); returns what was done.
+
+    Parameters
+    ----------
+    run_dir : path
+        Run folder with ``result.json``.
+    out_path : path, optional
+        Default ``run_dir/trajectory_<algorithm>_<which>.csv``.
+    algorithm, which
+        See :func:`select_solution`.
+    rate : float
+        Controller rate [Hz], > 0.
+    """
+    rate = float(rate)
+    if not (math.isfinite(rate) and rate > 0):
+        raise ValueError(f"rate: must be a positive number of Hz, got {rate}")
+    sel = select_solution(load_result(run_dir), algorithm, which)
+    rec = sel.solution["trajectory"]
+    T = float(rec["duration"])
+    t = controller_times(T, rate)
+    m = motion_from_record(rec, t)
+    data = np.column_stack([t, m["q"], m["qd"], m["qdd"]])
+    # rest at both ends is exact by construction (DESIGN 3); drop the 1e-16 rounding noise
+    data[:, 7:] = np.where(np.abs(data[:, 7:]) < REST_EPS, 0.0, data[:, 7:])
+    out = Path(out_path) if out_path is not None else \
+        Path(run_dir) / f"trajectory_{sel.algorithm}_{sel.which}.csv"
+    write_atomic(out, lambda fh: np.savetxt(fh, data, fmt="%.17g", delimiter=",",
+                                            header=",".join(CSV_COLUMNS), comments=""))
+    return Exported(out, sel.algorithm, sel.which, T, len(t), sel.note)
+
+
+def export_csv(run_dir, out_path=None, algorithm: str | None = None, which: str = "refined",
+               rate: float = 1000.0) -> Path:
+    """Write the chosen trajectory as CSV and return its path.
+
+    Same parameters as :func:`export_trajectory`. A fallback (the pick exported because
+    the refinement is null or not accepted) or an infeasible solution is announced by an
+    :class:`ExportNote` warning; call :func:`export_trajectory` to get the note instead.
+    """
+    ex = export_trajectory(run_dir, out_path, algorithm, which, rate)
+    if ex.note:
+        warnings.warn(ex.note, ExportNote, stacklevel=2)
+    return ex.path

@@ -1,0 +1,458 @@
+"""Figures of a run folder (paper Figs. 8-13), written as PNG into ``run_dir/figures/``.
+
+:func:`make_figures` draws, from ``result.json`` alone:
+
+- ``path3d.png``: the tool centre point's path of every pick and refinement among the
+  obstacles (wireframe ellipsoids; a moving one at the start, middle and end of the
+  motion, fading), start and goal marked, equal axis scaling (Fig. 8);
+- ``motion_<alg>_<which>.png``: displacement, velocity, acceleration and jerk of the six
+  joints against time with the +-limits dashed (Figs. 9-10);
+- ``front_parallel.png`` / ``front_scatter.png``: the six-objective fronts as parallel
+  coordinates and as a scatter matrix (Figs. 11-12);
+- ``picks.png``: the picks and refinements objective by objective (Fig. 13);
+- ``grasp.png``: the finger forces against time with the allowed range shaded;
+- ``convergence.png``: hypervolume against function evaluations.
+
+Curves are re-evaluated from each solution's DESIGN section-3 record with the numpy
+reference path (:func:`motplan.verify.physics_np`) on a fine time grid, so what happens
+between the optimisation's samples is visible; the samples themselves are dots.
+"""
+from __future__ import annotations
+
+import os
+import re
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
+
+from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
+from symbolic.numeric import link_frames_np  # noqa: E402
+
+from .export import check_record, load_result, solutions  # noqa: E402
+from .verify import physics_np, task_from_result  # noqa: E402
+
+FIG_DIR = "figures"
+DPI = 120
+ALG_NAMES = {"nsga2": "NSGA-II", "mode": "MODE"}
+ALG_COLOURS = {"nsga2": "tab:blue", "mode": "tab:orange"}
+_SPARE = ["tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"]
+JOINT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
+OBSTACLE_COLOURS = ["tab:red", "tab:purple", "tab:gray", "tab:brown", "tab:olive", "tab:cyan"]
+MOTION_ROWS = (("q", "displacement", "rad"), ("qd", "velocity", "rad/s"),
+               ("qdd", "acceleration", "rad/s^2"), ("jerk", "jerk", "rad/s^3"))
+
+
+def _unit(u: str) -> str:
+    """``rad^2/s^5`` -> mathtext superscripts."""
+    return re.sub(r"\^(\d+)", r"$^{\1}$", u)
+
+
+@dataclass
+class Solution:
+    """One plotted solution: dense curves and the optimisation's samples."""
+
+    alg: str
+    which: str
+    sol: dict
+    dense: dict
+    samples: dict
+    colour: str
+
+    @property
+    def label(self) -> str:
+        lab = f"{ALG_NAMES.get(self.alg, self.alg)} {self.which}"
+        if self.which == "refined" and not self.sol.get("accepted", True):
+            lab += " (rejected)"
+        return lab
+
+    @property
+    def style(self) -> str:
+        return "-" if self.which == "pick" else "--"
+
+    @property
+    def duration(self) -> float:
+        return float(self.sol["trajectory"]["duration"])
+
+    @property
+    def f(self) -> np.ndarray | None:
+        """Reported objectives (6,), or None if absent or malformed."""
+        try:
+            a = np.asarray(self.sol.get("f"), float).reshape(-1)
+        except (TypeError, ValueError):
+            return None
+        return a if a.shape == (len(OBJECTIVES),) else None
+
+
+class _Run:
+    """What the figures need: result, task, colours, solutions with their curves."""
+
+    def __init__(self, run_dir):
+        self.dir = Path(run_dir)
+        self.result = load_result(run_dir)
+        self.task = task_from_result(self.result)
+        self.algs = list(self.result["algorithms"])
+        spare = iter(_SPARE)
+        self.colour = {a: ALG_COLOURS.get(a) or next(spare, "k") for a in self.algs}
+        N = self.task.trajectory.n_samples
+        n_dense = max(401, 5 * (N - 1) + 1)
+        self.solutions = []
+        where = self.result["_path"]
+        for alg, which, sol in solutions(self.result):
+            rec = check_record(sol["trajectory"], f"{where}: key 'algorithms.{alg}.{which}.trajectory'")
+            T = float(rec["duration"])
+            self.solutions.append(Solution(alg, which, sol,
+                                           physics_np(self.task, rec, np.linspace(0, T, n_dense)),
+                                           physics_np(self.task, rec, T * np.linspace(0, 1, N)),
+                                           self.colour[alg]))
+
+    def fronts(self) -> dict:
+        """Finite front objective rows per algorithm, (n, 6) each."""
+        out = {}
+        for alg in self.algs:
+            try:
+                F = np.asarray((self.result["algorithms"][alg].get("front") or {}).get("f") or [],
+                               float).reshape(-1, len(OBJECTIVES))
+            except (TypeError, ValueError):  # malformed: draw no front rather than fail
+                F = np.zeros((0, len(OBJECTIVES)))
+            out[alg] = F[np.all(np.isfinite(F), axis=1)]
+        return out
+
+    def union_range(self):
+        """Column min/max over the fronts and the solutions, and a 'constant' mask."""
+        rows = [F for F in self.fronts().values() if len(F)]
+        rows += [s.f[None] for s in self.solutions if s.f is not None]
+        U = np.concatenate(rows) if rows else np.zeros((1, len(OBJECTIVES)))
+        finite = np.all(np.isfinite(U), axis=1)
+        U = U[finite] if np.any(finite) else np.zeros((1, len(OBJECTIVES)))
+        lo, hi = U.min(axis=0), U.max(axis=0)
+        const = (hi - lo) <= 1e-12 * np.maximum(1.0, np.abs(hi))
+        return lo, hi, const
+
+    def normalise(self, F):
+        lo, hi, const = self.union_range()
+        span = np.where(const, 1.0, hi - lo)
+        return np.where(const, 0.5, (np.asarray(F, float) - lo) / span)
+
+
+def _objective_labels(const=None) -> list:
+    labs = []
+    for k, (n, u) in enumerate(zip(OBJECTIVES, OBJECTIVE_UNITS)):
+        lab = f"{n}\n[{_unit(u)}]" + (" (max)" if MAXIMIZE[k] else "")
+        if const is not None and const[k]:
+            lab += "\n(constant)"
+        labs.append(lab)
+    return labs
+
+
+def _save(fig, path: Path) -> Path:
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.png")
+    try:
+        fig.savefig(tmp, dpi=DPI, format="png")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+# ---------------------------------------------------------------------- Fig. 8
+def _ellipsoid(obs, t: float, n_u: int = 24, n_v: int = 12):
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u), np.linspace(0, np.pi, n_v))
+    a = obs.semi_axes
+    P = np.stack([a[0] * np.cos(u) * np.sin(v), a[1] * np.sin(u) * np.sin(v), a[2] * np.cos(v)])
+    c, s = np.cos(obs.spin * t), np.sin(obs.spin * t)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # R(t) = Rz(spin t)
+    P = np.einsum("ij,jkl->ikl", R, P) + (obs.center + obs.velocity * t)[:, None, None]
+    return P
+
+
+def _moving(obs) -> bool:
+    return bool(np.any(obs.velocity != 0) or (obs.spin != 0 and not obs.is_sphere))
+
+
+def fig_path3d(run: _Run, path: Path) -> Path:
+    fig = plt.figure(figsize=(12, 8.5))
+    ax = fig.add_subplot(projection="3d")
+    pts = [np.zeros((1, 3))]  # the robot base
+    for s in run.solutions:
+        P = s.dense["tool"]
+        ax.plot(*P.T, s.style, color=s.colour, lw=2.2, label=f"{s.label} (T = {s.duration:.2f} s)")
+        pts.append(P)
+    if run.solutions:
+        P = run.solutions[0].dense["tool"]
+        ax.scatter(*P[0], color="green", s=70, marker="o", depthshade=False, label="start", zorder=5)
+        ax.scatter(*P[-1], color="red", s=70, marker="X", depthshade=False, label="goal", zorder=5)
+    # the arm (frame origins) at the start and goal configurations, for scale
+    for q, ls, lab in ((run.task.start, "-", "arm at start"), (run.task.goal, ":", "arm at goal")):
+        O = link_frames_np(run.task.robot, q)[:, :3, 3]
+        ax.plot(*O.T, ls, color="0.35", lw=1.5, marker=".", label=lab)
+        pts.append(O)
+    ax.scatter(0, 0, 0, color="k", s=60, marker="^", depthshade=False, label="robot base")
+    T = max((s.duration for s in run.solutions), default=0.0)
+    for o, obs in enumerate(run.task.obstacles):
+        col = OBSTACLE_COLOURS[o % len(OBSTACLE_COLOURS)]
+        instants = [(0.0, 0.55), (T / 2, 0.3), (T, 0.14)] if _moving(obs) and T > 0 else [(0.0, 0.35)]
+        for t, alpha in instants:
+            X, Y, Z = _ellipsoid(obs, t)
+            lab = f"{obs.name} at t = {t:.2f} s" if len(instants) > 1 else f"{obs.name} (fixed)"
+            kw = {"color": col, "alpha": alpha, "linewidth": 0.6, "label": lab}
+            try:
+                ax.plot_wireframe(X, Y, Z, axlim_clip=True, **kw)
+            except (TypeError, AttributeError):  # matplotlib < 3.10: no clipping
+                ax.plot_wireframe(X, Y, Z, **kw)
+        ax.text(*obs.center, obs.name, color=col, fontsize=9)
+        pts.append(obs.center[None])
+    # equal scaling: a cube around the paths, the arm and the obstacle centres
+    # (obstacles larger than that are clipped to it)
+    allp = np.concatenate(pts)
+    mid = (allp.max(axis=0) + allp.min(axis=0)) / 2
+    half = max(float(np.max(allp.max(axis=0) - allp.min(axis=0))) / 2 * 1.15, 0.25)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title("Tool centre point path among the obstacles (base frame, equal scales)")
+    fig.subplots_adjust(left=0.0, right=0.72, bottom=0.02, top=0.95)
+    fig.legend(*ax.get_legend_handles_labels(), loc="center left", bbox_to_anchor=(0.72, 0.5), fontsize=9)
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------- Figs. 9-10
+def fig_motion(run: _Run, s: Solution, path: Path) -> Path:
+    fig, axes = plt.subplots(4, 6, figsize=(20, 10.5), sharex=True)
+    lims = run.task.robot.limits
+    td, ts = s.dense["t"], s.samples["t"]
+    for r, (k, name, unit) in enumerate(MOTION_ROWS):
+        for j in range(6):
+            ax = axes[r, j]
+            y, lim = s.dense[k][:, j], float(lims[k][j])
+            ax.plot(td, y, color=JOINT_COLOURS[j], lw=1.4)
+            ax.plot(ts, s.samples[k][:, j], ".", color=JOINT_COLOURS[j], ms=3)
+            for sgn in (1, -1):
+                ax.axhline(sgn * lim, ls="--", color="k", lw=1)
+            over = np.abs(y) > lim
+            if np.any(over):
+                ax.fill_between(td, y, np.clip(y, -lim, lim), where=over, color="red", alpha=0.5)
+            m = max(lim, float(np.max(np.abs(y))))
+            ax.set_ylim(-1.12 * m, 1.12 * m)
+            ax.grid(alpha=0.3)
+            if r == 0:
+                ax.set_title(f"joint {j + 1}")
+            if j == 0:
+                ax.set_ylabel(f"{name} [{_unit(unit)}]")
+            if r == 3:
+                ax.set_xlabel("time [s]")
+    handles = [Line2D([], [], color="gray", lw=1.4, label="trajectory (fine grid)"),
+               Line2D([], [], color="gray", ls="", marker=".", label="optimisation samples"),
+               Line2D([], [], color="k", ls="--", label="$\\pm$ limit (Table III)"),
+               Patch(color="red", alpha=0.5, label="beyond the limit")]
+    fig.legend(handles=handles, loc="upper right", ncol=4, fontsize=9)
+    fig.suptitle(f"{s.label}: joint motion, T = {s.duration:.3f} s", x=0.02, ha="left", fontsize=13)
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.06, top=0.91, wspace=0.3, hspace=0.12)
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------- Figs. 11-12
+def fig_front_parallel(run: _Run, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(12, 6.5))
+    lo, hi, const = run.union_range()
+    x = np.arange(len(OBJECTIVES))
+    handles = []
+    for alg, F in run.fronts().items():
+        if not len(F):
+            continue
+        c = run.colour[alg]
+        alpha = float(np.clip(8.0 / len(F), 0.08, 0.6))
+        for row in run.normalise(F):
+            ax.plot(x, row, color=c, alpha=alpha, lw=1)
+        feas = "" if run.result["algorithms"][alg].get("feasible", True) else ", infeasible"
+        count = f"{len(F)} point" + ("s" if len(F) != 1 else "")
+        handles.append(Line2D([], [], color=c, lw=1.5,
+                              label=f"{ALG_NAMES.get(alg, alg)} front ({count}{feas})"))
+    for s in run.solutions:
+        if s.f is None:
+            continue
+        mk = "o" if s.which == "pick" else "s"
+        ax.plot(x, run.normalise(s.f), s.style, color=s.colour, lw=3, marker=mk, ms=8,
+                markeredgecolor="k", zorder=4)
+        handles.append(Line2D([], [], color=s.colour, ls=s.style, lw=3, marker=mk,
+                              markeredgecolor="k", label=s.label))
+    for i in x:
+        ax.axvline(i, color="k", lw=0.8)
+        ax.text(i, -0.05, f"{lo[i]:.4g}", ha="center", va="top", fontsize=8)
+        ax.text(i, 1.05, f"{hi[i]:.4g}", ha="center", va="bottom", fontsize=8)
+    ax.set_xticks(x, _objective_labels(const))
+    ax.set_xlim(-0.3, len(x) - 0.7)
+    ax.set_ylim(-0.15, 1.15)
+    ax.set_ylabel("objective, normalised (0 = union min, 1 = union max)")
+    ax.set_title("Pareto fronts in parallel coordinates (axis ends: the union's min and max)")
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _padded(lo, hi):
+    if hi - lo <= 1e-12 * max(1.0, abs(hi)):
+        d = 0.5 * abs(hi) if hi != 0 else 1.0
+        return lo - d, hi + d
+    d = 0.06 * (hi - lo)
+    return lo - d, hi + d
+
+
+def fig_front_scatter(run: _Run, path: Path) -> Path:
+    n = len(OBJECTIVES)
+    fig = plt.figure(figsize=(15, 15))
+    lo, hi, const = run.union_range()
+    labels = [f"{o} [{_unit(u)}]" for o, u in zip(OBJECTIVES, OBJECTIVE_UNITS)]
+    fronts = run.fronts()
+    for i in range(n):
+        for j in range(n):
+            if j > i:
+                continue
+            ax = fig.add_subplot(n, n, i * n + j + 1)
+            for alg, F in fronts.items():
+                if not len(F):
+                    continue
+                c = run.colour[alg]
+                if i == j:
+                    ax.hist(F[:, i], bins=min(12, max(1, len(F))), range=_padded(lo[i], hi[i]),
+                            histtype="step", color=c, lw=1.5)
+                else:
+                    ax.scatter(F[:, j], F[:, i], s=10, color=c, alpha=0.6)
+            if i != j:
+                for s in run.solutions:
+                    if s.f is not None:
+                        f = s.f
+                        ax.scatter(f[j], f[i], s=110, color=s.colour, edgecolor="k", zorder=4,
+                                   marker="*" if s.which == "pick" else "D")
+                ax.set_ylim(*_padded(lo[i], hi[i]))
+            ax.set_xlim(*_padded(lo[j], hi[j]))
+            ax.xaxis.set_major_locator(MaxNLocator(4))
+            ax.yaxis.set_major_locator(MaxNLocator(5))
+            ax.tick_params(labelsize=7)
+            if i == n - 1:
+                ax.set_xlabel(labels[j], fontsize=9)
+            if j == 0:
+                ax.set_ylabel(labels[i] if i else f"count ({labels[0]})", fontsize=9)
+    handles = [Line2D([], [], ls="", marker="o", color=run.colour[a], label=f"{ALG_NAMES.get(a, a)} front")
+               for a in run.algs if len(fronts[a])]
+    handles += [Line2D([], [], ls="", marker="*" if s.which == "pick" else "D", ms=11, color=s.colour,
+                       markeredgecolor="k", label=s.label) for s in run.solutions]
+    fig.legend(handles=handles, loc="upper right", fontsize=11, bbox_to_anchor=(0.95, 0.95))
+    fig.suptitle("Pareto fronts: pairwise scatter (diagonal: histograms)", fontsize=14)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.95, wspace=0.35, hspace=0.3)
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------- Fig. 13
+def fig_picks(run: _Run, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(13, 6.5))
+    lo, hi, const = run.union_range()
+    sols = [s for s in run.solutions if s.f is not None]
+    x = np.arange(len(OBJECTIVES))
+    width = 0.8 / max(1, len(sols))
+    for k, s in enumerate(sols):
+        h = run.normalise(s.f)
+        pos = x - 0.4 + width * (k + 0.5)
+        mu = s.sol.get("mu_avg")
+        lab = s.label + (f" ($\\mu_{{avg}}$ = {mu:.3f})" if isinstance(mu, (int, float)) else "")
+        ax.bar(pos, h, width * 0.92, color=s.colour, alpha=0.85 if s.which == "pick" else 0.5,
+               edgecolor="k", linewidth=1.2, hatch=None if s.which == "pick" else "//", label=lab)
+        for xp, hv, v in zip(pos, h, s.f):
+            ax.annotate(f"{v:.4g}", (xp, hv), xytext=(0, 3), textcoords="offset points",
+                        rotation=90, ha="center", va="bottom", fontsize=8)
+    ax.set_xticks(x, _objective_labels(const))
+    ax.set_ylim(0, 1.45)
+    ax.set_ylabel("objective, normalised by the union range of fronts and picks")
+    ax.set_title("Best-compromise solutions (fuzzy average membership, eq. 29) and refinements; "
+                 "labels: actual values")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(loc="upper right", fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------- grasp, convergence
+def fig_grasp(run: _Run, path: Path) -> Path:
+    fig, axes = plt.subplots(2, 1, figsize=(11, 7.5), sharex=True)
+    g = run.task.gripper
+    for k, ax in enumerate(axes):
+        flagged = False
+        ax.axhspan(g.f_min, g.f_max, color="green", alpha=0.12,
+                   label=f"allowed [{g.f_min:g}, {g.f_max:g}] N")
+        for s in run.solutions:
+            t, F = s.dense["t"], s.dense["forces"][:, k]
+            ax.plot(t, F, s.style, color=s.colour, lw=1.6, label=s.label)
+            ax.plot(s.samples["t"], s.samples["forces"][:, k], ".", color=s.colour, ms=4)
+            over = (F < g.f_min) | (F > g.f_max)
+            if np.any(over):
+                ax.fill_between(t, F, np.clip(F, g.f_min, g.f_max), where=over, color="red", alpha=0.5,
+                                label=None if flagged else "outside the range")
+                flagged = True
+        ax.set_ylabel(f"finger force F{k + 1} [N]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    axes[0].set_title(f"Grasp forces on the {run.task.payload_mass:g} kg payload "
+                      "(dots: optimisation samples)")
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_convergence(run: _Run, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(9, 5.5))
+    drawn = False
+    for alg in run.algs:
+        conv = run.result["algorithms"][alg].get("convergence") or {}
+        ne = np.asarray(conv.get("n_eval") or [], float)
+        hv = np.asarray(conv.get("hypervolume") or [], float)
+        n = min(len(ne), len(hv))
+        if n:
+            ax.plot(ne[:n], hv[:n], "-o", ms=3, color=run.colour[alg], label=ALG_NAMES.get(alg, alg))
+            drawn = True
+    if not drawn:
+        ax.text(0.5, 0.5, "no convergence history in this run", ha="center", va="center",
+                transform=ax.transAxes)
+    else:
+        ax.legend()
+    ax.set_xlabel("function evaluations")
+    ax.set_ylabel("hypervolume of the front [-]")
+    ax.set_title("Convergence: hypervolume against evaluations")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------- entry point
+def make_figures(run_dir) -> list[Path]:
+    """Draw every figure of a run folder into ``run_dir/figures/``; returns the PNG paths.
+
+    Raises
+    ------
+    ValueError
+        ``result.json`` is missing or corrupt (see :func:`motplan.export.load_result`).
+    """
+    run = _Run(run_dir)
+    out = run.dir / FIG_DIR
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [fig_path3d(run, out / "path3d.png")]
+    for s in run.solutions:
+        paths.append(fig_motion(run, s, out / f"motion_{s.alg}_{s.which}.png"))
+    paths += [fig_front_parallel(run, out / "front_parallel.png"),
+              fig_front_scatter(run, out / "front_scatter.png"),
+              fig_picks(run, out / "picks.png"),
+              fig_grasp(run, out / "grasp.png"),
+              fig_convergence(run, out / "convergence.png")]
+    return paths

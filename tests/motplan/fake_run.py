@@ -1,0 +1,146 @@
+"""A small but real run folder for the plot/export/verify tests.
+
+:func:`make_run` writes ``result.json`` and ``samples.npz`` in the run-folder format
+(DESIGN section 9) from real evaluations of a :class:`symbolic.problem.TrajectoryProblem`
+(CasADi's in-memory Functions, no C compile): a handful of decision vectors near the
+straight joint-space line form each algorithm's "front", the fuzzy pick (eq. 29) is one
+of them and the "refinement" is another vector, so every number in the folder is
+consistent with every other. The metrics and convergence history are placeholders
+(plausible numbers, not computed).
+
+Default durations are multiples of 20 ms with 21 samples, so the optimisation's sample
+times ``T u_k`` fall on a 1 kHz controller grid.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
+from symbolic.problem import TrajectoryProblem
+from symbolic.task import Task, TrajectorySpec, paper_task
+
+DEFAULT_DURATIONS = (6.0, 7.0, 8.0, 9.0, 10.0)
+
+
+def small_task(n_samples: int = 21, **changes) -> Task:
+    """The paper task with fewer samples (fast to evaluate); ``changes`` replace fields."""
+    task = paper_task()
+    return replace(task, trajectory=TrajectorySpec(n_samples=n_samples), **changes)
+
+
+def task_dict(task: Task) -> dict:
+    g = task.gripper
+    return {"robot": task.robot.to_dict(), "start": task.start.tolist(), "goal": task.goal.tolist(),
+            "tool_offset": task.tool_offset.tolist(), "payload_mass": task.payload_mass,
+            "payload_com": task.payload_com.tolist(),
+            "gripper": {"mu": list(g.mu), "psi": list(g.psi), "r_ab": list(g.r_ab),
+                        "f_min": g.f_min, "f_max": g.f_max},
+            "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
+                           "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
+            "collision_points": task.collision_points, "n_samples": task.trajectory.n_samples}
+
+
+def _mu_avg(F, zmin, zmax):
+    span = np.where(zmax > zmin, zmax - zmin, 1.0)
+    mu = np.where(np.asarray(MAXIMIZE), (F - zmin) / span, (zmax - F) / span)
+    mu[:, zmax == zmin] = 1.0
+    return mu.mean(axis=1)
+
+
+def _solution(problem, x, f, g, mu):
+    return {"x": x.tolist(), "f": f.tolist(), "g": g.tolist(), "mu_avg": float(mu),
+            "max_constraint": float(g.max()), "trajectory": problem.param.to_record(x)}
+
+
+def front_vectors(problem, rng, durations, scale=0.05):
+    """Straight-line vectors of the given durations, free control points jittered."""
+    xl, xu = problem.xl, problem.xu
+    X = []
+    for T in durations:
+        x = problem.param.straight_line(T)
+        x[1:] += rng.normal(0.0, scale, x.size - 1)
+        X.append(np.clip(x, xl, xu))
+    return np.array(X)
+
+
+def make_run(folder, task: Task | None = None, algorithms=("nsga2", "mode"), refined=True,
+             durations=DEFAULT_DURATIONS, xs: dict | None = None, seed: int = 1,
+             problem: TrajectoryProblem | None = None) -> Path:
+    """Write a run folder; returns its path.
+
+    Parameters
+    ----------
+    folder : path
+        Created if missing.
+    task : Task, optional
+        Default :func:`small_task` (paper task, 21 samples).
+    algorithms : sequence of str
+    refined : bool
+        Write a refinement (accepted) per algorithm, else ``null``.
+    durations : sequence of float
+        Durations [s] of the front's vectors (their count is the front size).
+    xs : dict, optional
+        ``{alg: X (P, n_var)}`` explicit fronts instead of jittered straight lines.
+    problem : TrajectoryProblem, optional
+        Evaluate with this problem (e.g. a compiled one) instead of building an
+        in-memory one for ``task``.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    if problem is None:
+        problem = TrajectoryProblem(task or small_task(), compiled=False, chunk=4)
+    task = problem.task
+    rng = np.random.default_rng(seed)
+    algs, arrays = {}, {}
+    for a, alg in enumerate(algorithms):
+        X = np.asarray(xs[alg], float) if xs and alg in xs else \
+            front_vectors(problem, rng, durations, 0.05 * (a + 1))
+        F, G = problem.evaluate(X)
+        zmin, zmax = F.min(axis=0), F.max(axis=0)
+        mu = _mu_avg(F, zmin, zmax)
+        i = int(np.argmax(mu))
+        pick = {"index": i, **_solution(problem, X[i], F[i], G[i], mu[i])}
+        entry_refined = None
+        sols = {"pick": X[i]}
+        if refined:
+            xr = X[i].copy()
+            xr[1:] = problem.param.straight_line(X[i, 0])[1:]  # "polished": back to the line
+            fr, gr = problem.evaluate_one(xr)
+            mur = _mu_avg(fr[None], zmin, zmax)[0]
+            entry_refined = {"status": "Solve_Succeeded", "accepted": True, "reason": "improved mu_avg",
+                             **_solution(problem, xr, fr, gr, mur), "iterations": 12, "time": 0.5,
+                             "objective_before": float(1 - mu[i]), "objective_after": float(1 - mur)}
+            sols["refined"] = xr
+        for which, x in sols.items():
+            for k, v in problem.sample(x).items():
+                arrays[f"{alg}_{which}_{k}"] = v
+        n_eval = 100 * (a + 1) * 10
+        algs[alg] = {
+            "params": {"pop_size": 100, "n_gen": 10}, "n_eval": n_eval, "n_gen": 10,
+            "time_total": 1.5, "time_eval": 1.0, "n_nonfinite": 0,
+            "feasible": bool(np.any(G.max(axis=1) <= 0)), "n_feasible": int(np.sum(G.max(axis=1) <= 0)),
+            "front": {"x": X.tolist(), "f": F.tolist(), "g": G.tolist()},
+            "zmin": zmin.tolist(), "zmax": zmax.tolist(), "pick": pick, "refined": entry_refined,
+            "metrics": {"ssm": 0.8, "rni": 0.5, "optimizer_overhead": 0.3, "algorithm_effort": 1.5e-3,
+                        "algorithm_effort_fixed": {"t_run": 2.0, "n_eval": 1300.0, "effort": 2.0 / 1300},
+                        "hypervolume": 0.4 + 0.1 * a},
+            "convergence": {"n_eval": list(range(100, n_eval + 1, 100)),
+                            "hypervolume": list(np.linspace(0.1, 0.4 + 0.1 * a, n_eval // 100))},
+        }
+    result = {
+        "format_version": 1, "complete": True, "motplan_version": "0.1.0",
+        "versions": {"numpy": np.__version__}, "seed": seed, "scenario_source": "fake_run",
+        "scenario": {"name": task.name, "task": {"payload_in_dynamics": task.payload_in_dynamics},
+                     "trajectory": {"n_samples": task.trajectory.n_samples,
+                                    "segments": task.trajectory.segments,
+                                    "integration": task.trajectory.integration}},
+        "task": task_dict(task), "objectives": list(OBJECTIVES), "objective_units": list(OBJECTIVE_UNITS),
+        "maximize": list(MAXIMIZE), "constraints": list(CONSTRAINTS), "algorithms": algs,
+    }
+    (folder / "result.json").write_text(json.dumps(result, indent=1))
+    np.savez(folder / "samples.npz", **arrays)
+    return folder
