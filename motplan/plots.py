@@ -436,23 +436,50 @@ def fig_convergence(run: _Run, path: Path) -> Path:
 
 
 # ---------------------------------------------------------------------- entry point
-def make_figures(run_dir) -> list[Path]:
+def _figure_jobs(run: _Run, out: Path) -> list:
+    jobs = [(fig_path3d, (out / "path3d.png",))]
+    for s in run.solutions:
+        jobs.append((fig_motion, (s, out / f"motion_{s.alg}_{s.which}.png")))
+    jobs += [(fig_front_parallel, (out / "front_parallel.png",)),
+             (fig_front_scatter, (out / "front_scatter.png",)),
+             (fig_picks, (out / "picks.png",)),
+             (fig_grasp, (out / "grasp.png",)),
+             (fig_convergence, (out / "convergence.png",))]
+    return jobs
+
+
+_FORK_RUN = None
+
+
+def _draw(job):
+    fn, args = job
+    return fn(_FORK_RUN, *args)
+
+
+def make_figures(run_dir, workers: int | None = None) -> list[Path]:
     """Draw every figure of a run folder into ``run_dir/figures/``; returns the PNG paths.
+
+    Figures are drawn by ``workers`` forked processes (default: the CPU count, at most
+    4); drawing the 4x6 motion grids dominates the time and is independent per figure.
 
     Raises
     ------
     ValueError
         ``result.json`` is missing or corrupt (see :func:`motplan.export.load_result`).
     """
+    global _FORK_RUN
     run = _Run(run_dir)
     out = run.dir / FIG_DIR
     out.mkdir(parents=True, exist_ok=True)
-    paths = [fig_path3d(run, out / "path3d.png")]
-    for s in run.solutions:
-        paths.append(fig_motion(run, s, out / f"motion_{s.alg}_{s.which}.png"))
-    paths += [fig_front_parallel(run, out / "front_parallel.png"),
-              fig_front_scatter(run, out / "front_scatter.png"),
-              fig_picks(run, out / "picks.png"),
-              fig_grasp(run, out / "grasp.png"),
-              fig_convergence(run, out / "convergence.png")]
-    return paths
+    jobs = _figure_jobs(run, out)
+    workers = min(4, os.cpu_count() or 1) if workers is None else workers
+    if workers > 1 and hasattr(os, "fork"):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+        _FORK_RUN = run
+        try:
+            with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as ex:
+                return list(ex.map(_draw, jobs))
+        finally:
+            _FORK_RUN = None
+    return [fn(run, *args) for fn, args in jobs]
