@@ -65,28 +65,51 @@ def _default_out(name: str, seed: int) -> Path:
 
 
 def cmd_run(args) -> int:
-    from .runner import RunOptions, run_scenario, write_run
-    from .scenario import load_scenario
-    sc = load_scenario(args.scenario)
-    algs = tuple(sc.algorithms.get("run", ("nsga2", "mode")))
-    if args.algorithm:
-        algs = ("nsga2", "mode") if args.algorithm == "both" else (args.algorithm,)
-    seed = sc.seed if args.seed is None else args.seed
-    out = Path(args.out) if args.out else _default_out(sc.name, seed)
-    if out.exists() and not out.is_dir():
-        raise UserError(str(out), "--out", "exists and is not a folder")
+    from .runner import CHECKPOINT, Interrupted, RunOptions, execute_run, read_checkpoint
+    from .scenario import load_scenario, scenario_from_dict
+    ck = {}
+    if args.resume:
+        run_dir = Path(args.resume)
+        if args.scenario:
+            raise UserError(args.scenario, None, "give either a scenario or --resume RUN_DIR")
+        if not (run_dir / CHECKPOINT).exists():
+            if (run_dir / "result.json").exists():
+                _load_result(run_dir)
+                print(f"{run_dir}: the run is already complete")
+                return 0
+            raise UserError(str(run_dir), None, "no checkpoint to resume from")
+        try:
+            ck = read_checkpoint(run_dir)
+        except Exception as exc:  # noqa: BLE001 — a corrupt checkpoint is bad input
+            raise UserError(str(run_dir / CHECKPOINT), None, f"unreadable checkpoint: {exc}") from None
+        sc = scenario_from_dict(ck["raw"], ck["source"])
+        o = ck["options"]
+        algs, seed, do_refine, out = tuple(o["algorithms"]), o["seed"], o["refine"], run_dir
+    else:
+        sc = load_scenario(args.scenario)
+        algs = tuple(sc.algorithms.get("run", ("nsga2", "mode")))
+        if args.algorithm:
+            algs = ("nsga2", "mode") if args.algorithm == "both" else (args.algorithm,)
+        seed = sc.seed if args.seed is None else args.seed
+        out = Path(args.out) if args.out else _default_out(sc.name, seed)
+        if out.exists() and not out.is_dir():
+            raise UserError(str(out), "--out", "exists and is not a folder")
+        if out.exists() and any(out.iterdir()):
+            raise UserError(str(out), "--out", "folder exists and is not empty (choose another, "
+                            "or --resume it)")
+        do_refine = sc.refine.get("enabled", True) if args.refine is None else args.refine
     budgets = {a: sc.algorithms.get(a, {}).get("n_gen") or 100 for a in algs}
     prog = Progress(sys.stderr.isatty() and not args.quiet, budgets)
-    do_refine = sc.refine.get("enabled", True) if args.refine is None else args.refine
     opts = RunOptions(algorithms=algs, refine=do_refine, seed=seed, progress=prog)
     t0 = time.perf_counter()
-    result, samples = run_scenario(sc, opts)
+    try:
+        result = execute_run(sc, out, opts, resume=bool(args.resume), plots=not args.no_plots,
+                             checkpoint_every=args.checkpoint_every)
+    except Interrupted as exc:
+        prog.done()
+        print(f"motplan: {exc}", file=sys.stderr)
+        return exc.exit_code
     prog.done()
-    writers = []
-    if not args.no_plots:
-        from .plots import make_figures
-        writers.append(lambda folder: make_figures(folder))
-    write_run(out, result, samples, writers)
     from .summary import summary_markdown
     print(summary_markdown(result))
     print(f"run folder: {out}  ({time.perf_counter() - t0:.1f} s)")
@@ -189,6 +212,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="run folder to write (default: runs/<name>-seed<N>)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--resume", metavar="RUN_DIR",
+                   help="continue an interrupted run from its checkpoint (same result as an "
+                   "uninterrupted run)")
+    p.add_argument("--checkpoint-every", type=int, metavar="K",
+                   help="checkpoint every K generations (default: automatic, <= 2%% overhead; "
+                   "0 disables)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("codegen", help="write generated C, header and compiled library",
                        description="Write the scenario's compiled model as C sources, a header "

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import shutil
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -29,6 +28,8 @@ from symbolic.problem import TrajectoryProblem
 from . import __version__
 
 FORMAT_VERSION = 1
+_UMASK = os.umask(0)
+os.umask(_UMASK)
 ALGORITHMS = {"nsga2": NSGA2, "mode": MODE}
 HV_MARGIN = 0.1  # reference point: 10% beyond the union's nadir, normalised
 
@@ -87,17 +88,6 @@ def _hv(F, bounds):
     return evolution.hypervolume(Z, np.full(Z.shape[1], 1.0 + HV_MARGIN))
 
 
-def run_algorithm(problem, name, params, seed, options: RunOptions):
-    alg = _algorithm(name, params)
-    rng = np.random.default_rng([seed, 7])  # the initial population's own stream
-    X0 = initial_population(problem, alg.pop_size, rng, options.straight_fraction)
-    cb = None
-    if options.progress is not None:
-        cb = lambda info: options.progress(name, info)  # noqa: E731
-    res = minimize(problem, alg, seed=seed, callback=cb, history=True, initial_X=X0)
-    return alg, res
-
-
 def _solution(problem, x, f, g, zmin, zmax) -> dict:
     from refine.scalarize import mu_avg
     return {"x": np.asarray(x).tolist(), "f": np.asarray(f).tolist(), "g": np.asarray(g).tolist(),
@@ -137,71 +127,159 @@ def build_problem(scenario) -> TrajectoryProblem:
                              cc=cg.get("compiler"))
 
 
-def run_scenario(scenario, options: RunOptions | None = None, problem=None):
-    """Run the hybrid optimisation; returns ``(result dict, samples dict)``."""
-    opts = options or RunOptions()
-    t_start = time.perf_counter()
-    if problem is None:
-        problem = build_problem(scenario)
-    t_build = time.perf_counter() - t_start
-    results, picks = {}, {}
+class Interrupted(Exception):
+    """SIGINT/SIGTERM arrived: a checkpoint and a partial result.json were written."""
+
+    def __init__(self, signum: int, out_dir: Path):
+        super().__init__(f"interrupted by signal {signum}; resume with "
+                         f"`motplan run --resume {out_dir}`")
+        self.signum = signum
+        self.exit_code = 128 + signum
+
+
+class _Signals:
+    """While active, SIGINT and SIGTERM only set ``caught`` (the run stops at the end
+    of the current generation or stage)."""
+
+    def __init__(self):
+        self.caught = None
+        self._old = {}
+
+    def __enter__(self):
+        import signal
+        import threading
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        self.caught = signum
+
+    def __exit__(self, *exc):
+        import signal
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
+
+
+CHECKPOINT = "checkpoint.pkl"
+
+
+class _Checkpointer:
+    """Writes ``checkpoint.pkl`` atomically, every ``every`` generations, or (default)
+    whenever 50 times the last write's duration has passed since the previous one, so
+    that checkpoints cost at most about 2% of the run."""
+
+    def __init__(self, folder: Path, base: dict, every: int | None):
+        self.path = Path(folder) / CHECKPOINT
+        self.base = base
+        self.every = every
+        self.last_write = 0.0
+        self.last_cost = 0.0
+
+    def due(self, n_gen: int) -> bool:
+        if self.every is not None:
+            return self.every > 0 and n_gen % self.every == 0
+        return time.perf_counter() - self.last_write >= 50.0 * self.last_cost
+
+    def write(self, **payload):
+        from evolution.checkpoint import dumps
+        t0 = time.perf_counter()
+        write_bytes_atomic(self.path, dumps({**self.base, **payload}))
+        self.last_write = time.perf_counter()
+        self.last_cost = self.last_write - t0
+
+
+def _history_entry(info):
+    from evolution.result import HistoryEntry
+    return HistoryEntry(info.n_gen, info.n_eval, np.array(info.front_F, copy=True), info.time_total)
+
+
+def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals):
+    """Run (or continue) each algorithm; returns ``{name: (alg, result, history)}``."""
+    done = dict(resumed.get("results", {}))
+    out = {}
     for name in opts.algorithms:
-        params = (scenario.algorithms or {}).get(name, {})
-        alg, res = run_algorithm(problem, name, params, opts.seed, opts)
-        results[name] = (alg, res)
-    bounds = _hv_bounds([r.F for _, r in results.values() if r.feasible])
-    out_algs, samples = {}, {}
-    for name, (alg, res) in results.items():
-        fp = fuzzy_pick(res.F, MAXIMIZE)
-        i = int(fp.index)
-        zmin, zmax = fp.zmin, fp.zmax
-        picks[name] = (res.X[i], zmin, zmax)
-        n_eff, eff_fixed = evolution.algorithm_effort_fixed_time(res.n_eval, res.time_total, 2.0)
-        rec = {
-            "params": alg.params(), "n_eval": int(res.n_eval), "n_gen": int(res.n_gen),
-            "stop_reason": res.stop_reason, "time_total": float(res.time_total),
-            "time_eval": float(res.time_eval), "n_nonfinite": int(res.n_nonfinite),
-            "feasible": bool(res.feasible),
-            "n_feasible": int(np.count_nonzero(np.max(res.pop_G, axis=1) <= 0)),
-            "front": {"x": res.X.tolist(), "f": res.F.tolist(), "g": res.G.tolist()},
-            "zmin": np.asarray(zmin).tolist(), "zmax": np.asarray(zmax).tolist(),
-            "pick": {"index": i, **_solution(problem, res.X[i], res.F[i], res.G[i], zmin, zmax)},
-            "refined": None,
-            "metrics": {
-                "ssm": float(evolution.ssm(res.F, maximize=MAXIMIZE)) if len(res.F) > 1 else 0.0,
-                "rni": float(evolution.rni(res.pop_F, res.pop_G, maximize=MAXIMIZE)),
-                "optimizer_overhead": float(evolution.optimiser_overhead(res.time_total, res.time_eval)),
-                "algorithm_effort": float(evolution.algorithm_effort(res.time_total, res.n_eval)),
-                "algorithm_effort_fixed": {"t_run": 2.0, "n_eval": int(n_eff), "effort": float(eff_fixed)},
-                "hypervolume": _hv(res.F, bounds) if res.feasible else 0.0,
-            },
-            "convergence": {"n_eval": [int(h.n_eval) for h in res.history],
-                            "hypervolume": [_hv(h.F, bounds) for h in res.history]},
-        }
-        if not res.feasible:
-            rec["infeasible"] = {
-                "message": "no feasible trajectory was found; the least-violating solutions "
-                           "are reported", "binding": _binding(res.G[i])}
-        out_algs[name] = rec
-        samples.update({f"{name}_pick_{k}": v for k, v in problem.sample(res.X[i]).items()})
-    if opts.refine and (scenario.refine or {}).get("enabled", True):
-        ropts = refine_options(scenario.refine)
-        refs = refine_all(problem, picks, ropts, opts.parallel_refine)
-        for name, ref in refs.items():
-            zmin, zmax = picks[name][1:]
-            rec = {"status": ref.status, "accepted": bool(ref.accepted), "reason": ref.reason,
-                   **_solution(problem, ref.x, ref.f, ref.g, zmin, zmax),
-                   "iterations": ref.iterations, "time": ref.time, "method": ref.method,
-                   "objective_before": ref.objective_before, "objective_after": ref.objective_after}
-            out_algs[name]["refined"] = rec
-            samples.update({f"{name}_refined_{k}": v for k, v in problem.sample(ref.x).items()})
-    task = scenario.task
-    result = {
+        alg = _algorithm(name, (scenario.algorithms or {}).get(name, {}))
+        if name in done:
+            res, hist = done[name]
+            out[name] = (alg, res, hist)
+            continue
+        state, hist = None, []
+        if resumed.get("current") == name:
+            state = resumed["state"]
+            hist = [h for h in resumed["history"] if h.n_gen < state.n_gen]
+        X0 = None
+        if state is None:
+            rng = np.random.default_rng([opts.seed, 7])  # the initial population's own stream
+            X0 = initial_population(problem, alg.pop_size, rng, opts.straight_fraction)
+
+        def callback(info, name=name, hist=hist):
+            hist.append(_history_entry(info))
+            if opts.progress is not None:
+                opts.progress(name, info)
+            if signals.caught is not None:
+                return True
+            if ckpt is not None and ckpt.due(info.n_gen):
+                ckpt.write(results=done, current=name, state=info.state, history=hist)
+            return False
+
+        res = minimize(problem, alg, seed=opts.seed, callback=callback, initial_X=X0,
+                       state=state)
+        if signals.caught is not None:
+            if ckpt is not None:
+                ckpt.write(results=done, current=name, state=res.state, history=hist)
+            out[name] = (alg, res, hist)
+            return out, name
+        done[name] = (res, hist)
+        out[name] = (alg, res, hist)
+        if ckpt is not None:
+            ckpt.write(results=done, current=None, state=None, history=[])
+    return out, None
+
+
+def algorithm_record(problem, name, alg, res, hist, bounds) -> tuple[dict, tuple]:
+    """The ``result.json`` record of one algorithm's run, and its pick ``(x, zmin, zmax)``."""
+    fp = fuzzy_pick(res.F, MAXIMIZE)
+    i = int(fp.index)
+    zmin, zmax = fp.zmin, fp.zmax
+    n_eff, eff_fixed = evolution.algorithm_effort_fixed_time(res.n_eval, res.time_total, 2.0)
+    rec = {
+        "params": alg.params(), "n_eval": int(res.n_eval), "n_gen": int(res.n_gen),
+        "stop_reason": res.stop_reason, "time_total": float(res.time_total),
+        "time_eval": float(res.time_eval), "n_nonfinite": int(res.n_nonfinite),
+        "feasible": bool(res.feasible),
+        "n_feasible": int(np.count_nonzero(np.max(res.pop_G, axis=1) <= 0)),
+        "front": {"x": res.X.tolist(), "f": res.F.tolist(), "g": res.G.tolist()},
+        "zmin": np.asarray(zmin).tolist(), "zmax": np.asarray(zmax).tolist(),
+        "pick": {"index": i, **_solution(problem, res.X[i], res.F[i], res.G[i], zmin, zmax)},
+        "refined": None,
+        "metrics": {
+            "ssm": float(evolution.ssm(res.F, maximize=MAXIMIZE)) if len(res.F) > 1 else 0.0,
+            "rni": float(evolution.rni(res.pop_F, res.pop_G, maximize=MAXIMIZE)),
+            "optimizer_overhead": float(evolution.optimiser_overhead(res.time_total, res.time_eval)),
+            "algorithm_effort": float(evolution.algorithm_effort(res.time_total, res.n_eval)),
+            "algorithm_effort_fixed": {"t_run": 2.0, "n_eval": int(n_eff), "effort": float(eff_fixed)},
+            "hypervolume": _hv(res.F, bounds) if res.feasible else 0.0,
+        },
+        "convergence": {"n_eval": [int(h.n_eval) for h in hist],
+                        "hypervolume": [_hv(h.F, bounds) for h in hist]},
+    }
+    if not res.feasible:
+        rec["infeasible"] = {
+            "message": "no feasible trajectory was found; the least-violating solutions "
+                       "are reported", "binding": _binding(res.G[i])}
+    return rec, (res.X[i], zmin, zmax)
+
+
+def _result_header(scenario, opts, problem, t_build, t_start, bounds) -> dict:
+    return {
         "format_version": FORMAT_VERSION, "complete": True, "motplan_version": __version__,
         "versions": {"python": platform.python_version(), "casadi": ca.__version__,
                      "numpy": np.__version__},
         "scenario": scenario.raw, "scenario_source": scenario.source, "seed": opts.seed,
-        "task": task_record(task),
+        "task": task_record(scenario.task),
         "objectives": list(OBJECTIVES), "objective_units": list(OBJECTIVE_UNITS),
         "maximize": list(MAXIMIZE), "constraints": list(CONSTRAINTS),
         "n_var": int(problem.n_var), "compiled": bool(problem.compiled),
@@ -210,9 +288,111 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None):
         "hv_normalisation": None if bounds is None else {
             "sign": bounds[0].tolist(), "lo": bounds[1].tolist(), "span": bounds[2].tolist(),
             "reference": 1.0 + HV_MARGIN},
-        "algorithms": out_algs,
     }
+
+
+def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_dir=None,
+                 resumed: dict | None = None, checkpoint_every: int | None = None,
+                 signals=None):
+    """Run the hybrid optimisation; returns ``(result dict, samples dict)``.
+
+    With ``out_dir``, checkpoints go to ``out_dir/checkpoint.pkl``; ``resumed`` is a
+    loaded checkpoint to continue from. If ``signals.caught`` becomes set, the run
+    stops at the end of the current generation and :class:`Interrupted` is raised
+    after a checkpoint and a partial ``result.json`` (``"complete": false``).
+    """
+    opts = options or RunOptions()
+    t_start = time.perf_counter()
+    if problem is None:
+        problem = build_problem(scenario)
+    t_build = time.perf_counter() - t_start
+    signals = signals or _Signals()
+    ckpt = None
+    if out_dir is not None:
+        base = {"raw": scenario.raw, "source": scenario.source,
+                "options": {"algorithms": list(opts.algorithms), "refine": opts.refine,
+                            "seed": opts.seed, "straight_fraction": opts.straight_fraction}}
+        ckpt = _Checkpointer(out_dir, base, checkpoint_every)
+    runs, stopped = _run_algorithms(problem, scenario, opts, ckpt, resumed or {}, signals)
+    finished = {n: v for n, v in runs.items() if n != stopped}
+    bounds = _hv_bounds([r.F for _, r, _ in finished.values() if r.feasible])
+    out_algs, samples, picks = {}, {}, {}
+    for name, (alg, res, hist) in finished.items():
+        out_algs[name], picks[name] = algorithm_record(problem, name, alg, res, hist, bounds)
+        samples.update({f"{name}_pick_{k}": v for k, v in problem.sample(picks[name][0]).items()})
+    result = _result_header(scenario, opts, problem, t_build, t_start, bounds)
+    if stopped is None and signals.caught is None and opts.refine \
+            and (scenario.refine or {}).get("enabled", True):
+        refs = refine_all(problem, picks, refine_options(scenario.refine), opts.parallel_refine)
+        for name, ref in refs.items():
+            zmin, zmax = picks[name][1:]
+            out_algs[name]["refined"] = {
+                "status": ref.status, "accepted": bool(ref.accepted), "reason": ref.reason,
+                **_solution(problem, ref.x, ref.f, ref.g, zmin, zmax),
+                "iterations": ref.iterations, "time": ref.time, "method": ref.method,
+                "objective_before": ref.objective_before, "objective_after": ref.objective_after}
+            samples.update({f"{name}_refined_{k}": v for k, v in problem.sample(ref.x).items()})
+    result["algorithms"] = out_algs
+    result["time_total"] = time.perf_counter() - t_start
+    if signals.caught is not None:
+        import signal as _signal
+        alg_name = stopped or (opts.algorithms[-1] if opts.algorithms else None)
+        state = runs[stopped][1].state if stopped else None
+        result["complete"] = False
+        result["interrupted"] = {
+            "signal": _signal.Signals(signals.caught).name, "algorithm": alg_name,
+            "n_gen": None if state is None else int(state.n_gen),
+            "n_eval": None if state is None else int(state.n_eval),
+            "resume": f"motplan run --resume {out_dir}"}
+        if out_dir is not None:
+            if stopped is None and ckpt is not None:  # interrupted during refinement
+                done = {n: (r, h) for n, (_, r, h) in runs.items()}
+                ckpt.write(results=done, current=None, state=None, history=[])
+            write_json_atomic(Path(out_dir) / "result.json", result)
+        raise Interrupted(signals.caught, out_dir)
     return result, samples
+
+
+def execute_run(scenario, out_dir, options: RunOptions | None = None, resume: bool = False,
+                plots: bool = True, checkpoint_every: int | None = None, problem=None) -> dict:
+    """Run a scenario into ``out_dir`` with checkpoints; with ``resume``, continue from
+    ``out_dir/checkpoint.pkl`` (a run whose result.json is complete is returned as is).
+    Raises :class:`Interrupted` on SIGINT/SIGTERM (exit code 130/143)."""
+    out_dir = Path(out_dir)
+    resumed = {}
+    if resume:
+        done = out_dir / "result.json"
+        if (out_dir / CHECKPOINT).exists():
+            problem = problem or build_problem(scenario)
+            resumed = load_checkpoint(out_dir, problem)
+        elif done.exists():
+            data = json.loads(done.read_text())
+            if data.get("complete"):
+                return data
+    if problem is None:
+        problem = build_problem(scenario)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with _Signals() as signals:
+        result, samples = run_scenario(scenario, options, problem, out_dir, resumed,
+                                       checkpoint_every, signals)
+        writers = []
+        if plots:
+            from .plots import make_figures
+            writers.append(make_figures)
+        write_run(out_dir, result, samples, writers)
+    (out_dir / CHECKPOINT).unlink(missing_ok=True)
+    return result
+
+
+def read_checkpoint(out_dir) -> dict:
+    """The raw checkpoint payload (scenario, options) without attaching a problem."""
+    from evolution.checkpoint import loads
+    return loads((Path(out_dir) / CHECKPOINT).read_bytes(), None)
+
+
+def load_checkpoint(out_dir, problem) -> dict:
+    from evolution.checkpoint import loads
+    return loads((Path(out_dir) / CHECKPOINT).read_bytes(), problem)
 
 
 def refine_options(cfg: dict | None) -> RefineOptions:
@@ -240,37 +420,39 @@ def task_record(task) -> dict:
             "collision_points": task.collision_points, "n_samples": task.trajectory.n_samples}
 
 
-def write_json_atomic(path: Path, data) -> None:
+def write_bytes_atomic(path: Path, data: bytes) -> None:
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=1, allow_nan=True)
-    os.replace(tmp, path)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_UMASK)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json_atomic(path: Path, data) -> None:
+    write_bytes_atomic(path, json.dumps(data, indent=1).encode())
 
 
 def write_run(out_dir: Path, result: dict, samples: dict, extra_writers=()) -> Path:
-    """Write ``result.json``, ``samples.npz``, ``summary.md`` (and whatever
-    ``extra_writers(folder)`` add, e.g. figures) into a fresh folder, then move it to
-    ``out_dir``; an existing ``out_dir`` is replaced only once the new one is complete."""
+    """Write ``samples.npz``, ``summary.md``, ``result.json`` and then whatever
+    ``extra_writers(folder)`` add (figures, drawn from result.json) into ``out_dir``.
+    Every file is written to a temporary name and renamed, so none is ever
+    half-written; a figure lost to an interruption is redrawn by ``motplan plot``."""
+    import io
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=out_dir.parent, prefix=f".{out_dir.name}.tmp-"))
-    try:
-        np.savez(tmp / "samples.npz", **samples)
-        with open(tmp / "result.json", "w") as fh:
-            json.dump(result, fh, indent=1)
-        from .summary import summary_markdown
-        (tmp / "summary.md").write_text(summary_markdown(result))
-        for writer in extra_writers:
-            writer(tmp)
-        if out_dir.exists():
-            old = out_dir.with_name(f".{out_dir.name}.old-{os.getpid()}")
-            os.replace(out_dir, old)
-            os.replace(tmp, out_dir)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    out_dir.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    np.savez(buf, **samples)
+    write_bytes_atomic(out_dir / "samples.npz", buf.getvalue())
+    from .summary import summary_markdown
+    write_bytes_atomic(out_dir / "summary.md", summary_markdown(result).encode())
+    write_json_atomic(out_dir / "result.json", result)
+    for writer in extra_writers:
+        writer(out_dir)
     return out_dir
