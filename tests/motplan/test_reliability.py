@@ -1,0 +1,142 @@
+"""Reliability: interrupted runs resume bit for bit, cached libraries are not trusted
+blindly, a failing compiler is named, old result files are refused."""
+import json
+import os
+import signal
+import stat
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motplan import cli
+from motplan.runner import CHECKPOINT, Interrupted, RunOptions, execute_run
+from motplan.scenario import load_scenario, scenario_from_dict
+from symbolic.codegen import CompilerError, compile_functions
+from symbolic.problem import TrajectoryProblem
+from symbolic.task import TrajectorySpec
+
+SMALL = {"nsga2": {"pop_size": 16, "n_gen": 8}, "mode": {"pop_size": 16, "n_gen": 8}}
+
+
+@pytest.fixture(scope="module")
+def small_scenario():
+    sc = load_scenario(None)
+    raw = json.loads(json.dumps(sc.raw))
+    raw["trajectory"]["samples"] = 21
+    for k, v in SMALL.items():
+        raw["algorithms"][k].update(v)
+    return scenario_from_dict(raw, "<small test scenario>")
+
+
+@pytest.fixture(scope="module")
+def small_problem(small_scenario):
+    return TrajectoryProblem(small_scenario.task)
+
+
+class _StopAt:
+    """Progress callback that raises the interruption flag at a given generation."""
+
+    def __init__(self, alg, gen, signals_box):
+        self.alg, self.gen, self.box = alg, gen, signals_box
+
+    def __call__(self, name, info):
+        if name == self.alg and info.n_gen == self.gen:
+            self.box["signals"].caught = signal.SIGINT
+
+
+def _fronts(result):
+    return {a: (r["front"]["x"], r["front"]["f"], r["pick"]["x"])
+            for a, r in result["algorithms"].items()}
+
+
+@pytest.mark.parametrize("stop_alg", ["nsga2", "mode"])
+def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, small_scenario,
+                                                             small_problem, monkeypatch, stop_alg):
+    opts = RunOptions(refine=False, seed=5)
+    ref = execute_run(small_scenario, tmp_path / "ref", opts, plots=False, problem=small_problem)
+    # interrupt at generation 4 of one algorithm: the flag is what SIGINT would set
+    import motplan.runner as runner
+    box = {}
+    real = runner._Signals
+
+    class Capture(real):
+        def __enter__(self):
+            box["signals"] = self
+            return super().__enter__()
+
+    monkeypatch.setattr(runner, "_Signals", Capture)
+    out = tmp_path / "cut"
+    opts_cut = RunOptions(refine=False, seed=5, progress=_StopAt(stop_alg, 4, box))
+    with pytest.raises(Interrupted) as exc:
+        execute_run(small_scenario, out, opts_cut, plots=False, checkpoint_every=1,
+                    problem=small_problem)
+    assert exc.value.exit_code == 130
+    partial = json.loads((out / "result.json").read_text())
+    assert partial["complete"] is False and partial["interrupted"]["algorithm"] == stop_alg
+    assert (out / CHECKPOINT).exists()
+    monkeypatch.setattr(runner, "_Signals", real)
+    done = execute_run(small_scenario, out, opts, resume=True, plots=False, problem=small_problem)
+    assert done["complete"] is True
+    assert _fronts(done) == _fronts(ref)  # bit for bit: JSON floats round-trip exactly
+    assert not (out / CHECKPOINT).exists()
+    assert done["algorithms"][stop_alg]["n_eval"] == ref["algorithms"][stop_alg]["n_eval"]
+    conv = done["algorithms"][stop_alg]["convergence"]
+    assert conv == ref["algorithms"][stop_alg]["convergence"]
+
+
+def test_truncated_or_corrupted_library_is_rebuilt(tmp_path, small_scenario):
+    cache = tmp_path / "cache"
+    p1 = TrajectoryProblem(small_scenario.task, cache_dir=cache)
+    lib = p1.library.path
+    X = p1.xl + np.random.default_rng(0).random((7, p1.n_var)) * (p1.xu - p1.xl)
+    F1, G1 = p1.evaluate(X)
+    data = lib.read_bytes()
+    for damage in (data[: len(data) // 3], data[:1000] + b"\0" * 64 + data[1064:]):
+        # a new file under the old name (p1 has the old one mapped: overwriting it in
+        # place would pull the code from under the running process)
+        tmp = lib.with_name(lib.name + ".damaged")
+        tmp.write_bytes(damage)
+        os.replace(tmp, lib)
+        p2 = TrajectoryProblem(small_scenario.task, cache_dir=cache)
+        assert p2.library.rebuilt
+        F2, G2 = p2.evaluate(X)
+        np.testing.assert_array_equal(F1, F2)
+        np.testing.assert_array_equal(G1, G2)
+    # a manifest from another CasADi version or other flags does not match the key
+    meta = json.loads(lib.with_suffix(".json").read_text())
+    meta["key"] = "0" * 20
+    lib.with_suffix(".json").write_text(json.dumps(meta))
+    assert TrajectoryProblem(small_scenario.task, cache_dir=cache).library.rebuilt
+    # other flags: another cache entry, never the old library
+    p3 = TrajectoryProblem(small_scenario.task, cache_dir=cache, flags=("-O1", "-fPIC", "-shared"))
+    assert p3.library.path != lib
+
+
+def test_failing_compiler_is_named_with_its_message(tmp_path, small_scenario):
+    fake = tmp_path / "badcc"
+    fake.write_text("#!/bin/sh\necho 'badcc: fatal error: out of licences' >&2\nexit 3\n")
+    fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
+    with pytest.raises(CompilerError, match=r"badcc.*out of licences"):
+        TrajectoryProblem(small_scenario.task, cache_dir=tmp_path / "c", cc=str(fake))
+
+
+def test_no_compiler_falls_back_with_one_warning(tmp_path, small_scenario, monkeypatch):
+    import symbolic.codegen as cg
+    monkeypatch.setattr(cg, "_warned_no_cc", False)
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        p = TrajectoryProblem(small_scenario.task, cache_dir=tmp_path, cc="no-such-cc-xyz")
+    assert not p.compiled
+    f, g = p.evaluate(p.xl[None, :] + 0.0)
+    assert f.shape == (1, 6) and g.shape == (1, 32)
+
+
+def test_result_of_another_format_version_is_refused(tmp_path, capsys):
+    run = tmp_path / "old"
+    run.mkdir()
+    (run / "result.json").write_text(json.dumps({"format_version": 0, "algorithms": {}}))
+    for cmd in (["compare"], ["plot"], ["export"], ["verify"]):
+        assert cli.main([*cmd, str(run)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert "format_version" in err and "not supported" in err and "\n" not in err
