@@ -100,7 +100,8 @@ def cmd_run(args) -> int:
         do_refine = sc.refine.get("enabled", True) if args.refine is None else args.refine
     budgets = {a: sc.algorithms.get(a, {}).get("n_gen") or 100 for a in algs}
     prog = Progress(sys.stderr.isatty() and not args.quiet, budgets)
-    opts = RunOptions(algorithms=algs, refine=do_refine, seed=seed, progress=prog)
+    opts = RunOptions(algorithms=algs, refine=do_refine, seed=seed, progress=prog,
+                      straight_fraction=sc.algorithms.get("straight_fraction", 0.1))
     t0 = time.perf_counter()
     try:
         result = execute_run(sc, out, opts, resume=bool(args.resume), plots=not args.no_plots,

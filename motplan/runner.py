@@ -398,7 +398,7 @@ def load_checkpoint(out_dir, problem) -> dict:
 def refine_options(cfg: dict | None) -> RefineOptions:
     cfg = dict(cfg or {})
     keep = {k: cfg[k] for k in ("objective", "weights", "reference", "max_iter",
-                                "friction_eps", "margin", "feas_tol", "ipopt")
+                                "friction_eps", "margin", "feas_tol", "compile", "ipopt")
             if cfg.get(k) is not None}
     for k in ("weights", "reference"):
         if k in keep:

@@ -416,10 +416,11 @@ class _Builder:
                                                       "payload_in_dynamics", "tool_offset", "gripper"),
                                              ("start", "goal")),
                                    robot, traj, obstacles, raw_coll["points"], name)
-        algorithms, seed, raw_alg = self.algorithms(top.table("algorithms", ("run", "seed", "nsga2", "mode")))
+        algorithms, seed, raw_alg = self.algorithms(top.table("algorithms", ("run", "seed", "nsga2", "mode",
+                                                                           "straight_fraction")))
         refine, raw_ref = self.refine(top.table("refine", ("enabled", "objective", "weights", "reference",
                                                            "max_iter", "friction_eps", "feas_tol",
-                                                           "ipopt")))
+                                                           "compile", "ipopt")))
         refine["margin"] = raw_coll["margin"]
         codegen = self.codegen(top.table("codegen", ("flags", "compiler")))
         raw = {"name": name, "description": description, "robot": raw_robot, "task": raw_task,
@@ -613,8 +614,12 @@ class _Builder:
         mode = {"pop_size": m.integer("pop_size", 500, ge=4), "n_gen": m.integer("n_gen", 100, ge=1),
                 "CR": m.number("CR", 0.9, ge=0.0, le=1.0), "F": m.number("F", 0.5, gt=0.0, le=2.0),
                 "stop_when_all_rank1": m.flag("stop_when_all_rank1", True)}
-        algorithms = {"run": tuple(names), "nsga2": nsga2, "mode": mode}
-        raw = {"run": list(names), "seed": seed, "nsga2": dict(nsga2), "mode": dict(mode)}
+        # fraction of each initial population that are straight joint-space motions
+        # (motplan.runner.initial_population); 0 = the paper's purely random start
+        frac = t.number("straight_fraction", 0.1, ge=0.0, le=1.0)
+        algorithms = {"run": tuple(names), "nsga2": nsga2, "mode": mode, "straight_fraction": frac}
+        raw = {"run": list(names), "seed": seed, "straight_fraction": frac,
+               "nsga2": dict(nsga2), "mode": dict(mode)}
         return algorithms, seed, raw
 
     # ------------------------------------------------------------------ refine / codegen
@@ -626,6 +631,7 @@ class _Builder:
                "max_iter": t.integer("max_iter", 200, ge=1),
                "friction_eps": t.number("friction_eps", 0.01, gt=0.0),
                "feas_tol": t.number("feas_tol", 1e-6, gt=0.0),
+               "compile": t.flag("compile", False),
                "ipopt": self.ipopt(t)}
         if not any(raw["weights"]):
             raise t.error("weights", "at least one weight must be > 0")
