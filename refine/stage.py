@@ -120,9 +120,10 @@ def _solver(task, opts: RefineOptions):
 
 
 def _re_lower_bounds(problem, x0, nlp, margin):
-    """Per (obstacle, point) row the lower bound on r_e: the margin's, unless the pick
-    already violates it at the first or last sample (an obstacle around the start or
-    goal cannot be cleared): then the pick's own minimum, so it goes no deeper."""
+    """Per (obstacle, point) row the lower bound on r_e: the margin's, unless the start
+    or goal configuration already violates it (an obstacle around the start or goal
+    cannot be cleared): then the smaller of the two end values, so that the motion goes
+    no deeper into it than its fixed ends must."""
     task = problem.task
     n_pts = nlp.n_points
     re = problem.sample(x0)["re"]  # (N, n_obs * n_pts)
@@ -131,7 +132,7 @@ def _re_lower_bounds(problem, x0, nlp, margin):
         need = (1.0 + margin / float(np.min(obs.semi_axes))) ** 2
         for k in range(n_pts):
             col = re[:, o * n_pts + k]
-            lb.append(need if min(col[0], col[-1]) > need else min(need, col.min()))
+            lb.append(min(need, col[0], col[-1]))
     return np.asarray(lb), re
 
 
