@@ -48,6 +48,12 @@ class Progress:
         sys.stderr.write(line)
         sys.stderr.flush()
 
+    def stage(self, message: str):
+        if self.enabled:
+            self.done()
+            sys.stderr.write(message + "\n")
+            sys.stderr.flush()
+
     def done(self):
         if self.enabled and self.current is not None:
             sys.stderr.write("\n")

@@ -323,6 +323,8 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
     result = _result_header(scenario, opts, problem, t_build, t_start, bounds)
     if stopped is None and signals.caught is None and opts.refine \
             and (scenario.refine or {}).get("enabled", True):
+        if hasattr(opts.progress, "stage"):
+            opts.progress.stage(f"refining the picks of {', '.join(picks)} with IPOPT ...")
         refs = refine_all(problem, picks, refine_options(scenario.refine), opts.parallel_refine)
         for name, ref in refs.items():
             zmin, zmax = picks[name][1:]
