@@ -1,9 +1,9 @@
 """The hybrid optimisation of one scenario: evolutionary search, fuzzy pick, refinement.
 
 :func:`run_scenario` returns the ``result.json`` content (and the sample arrays);
-:func:`write_run` writes a run folder atomically (everything goes to a temporary
-folder beside the target, renamed into place at the end, so a run folder is never
-half-written).
+:func:`execute_run` runs into a run folder with checkpoints, resumes from them, and
+stops cleanly on SIGINT/SIGTERM; every file of a run folder is written to a temporary
+name and renamed, so none is ever half-written.
 """
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import os
 import platform
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
@@ -21,8 +21,8 @@ import numpy as np
 import evolution
 from evolution import MODE, NSGA2, fuzzy_pick, minimize
 from refine.stage import RefineOptions, refine_pick
-from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.codegen import DEFAULT_FLAGS
+from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 
 from . import __version__
@@ -44,7 +44,6 @@ class RunOptions:
     progress: object = None
     parallel_refine: bool = True
     straight_fraction: float = 0.1
-    extra: dict = field(default_factory=dict)
 
 
 def initial_population(problem, n: int, rng: np.random.Generator, straight_fraction: float):
