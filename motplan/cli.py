@@ -91,6 +91,7 @@ def cmd_run(args) -> int:
         sc = scenario_from_dict(ck["raw"], ck["source"])
         o = ck["options"]
         algs, seed, do_refine, out = tuple(o["algorithms"]), o["seed"], o["refine"], run_dir
+        args.no_plots = args.no_plots or not o.get("plots", True)
     else:
         sc = load_scenario(args.scenario)
         algs = tuple(sc.algorithms.get("run", ("nsga2", "mode")))
@@ -107,7 +108,8 @@ def cmd_run(args) -> int:
     budgets = {a: sc.algorithms.get(a, {}).get("n_gen") or 100 for a in algs}
     prog = Progress(sys.stderr.isatty() and not args.quiet, budgets)
     opts = RunOptions(algorithms=algs, refine=do_refine, seed=seed, progress=prog,
-                      straight_fraction=sc.algorithms.get("straight_fraction", 0.1))
+                      straight_fraction=sc.algorithms.get("straight_fraction", 0.1),
+                      plots=not args.no_plots)
     t0 = time.perf_counter()
     try:
         result = execute_run(sc, out, opts, resume=bool(args.resume), plots=not args.no_plots,
@@ -124,30 +126,46 @@ def cmd_run(args) -> int:
 
 
 def _load_result(run_dir) -> dict:
+    """``result.json`` of a run folder, or a UserError saying what is wrong with it."""
+    from .export import load_result
+    from .runner import FORMAT_VERSION
     run_dir = Path(run_dir)
-    path = run_dir / "result.json"
+    if not run_dir.exists():
+        raise UserError(str(run_dir), None, "no such run folder")
     if not run_dir.is_dir():
-        raise UserError(str(run_dir), None, "is not a run folder (no such directory)")
+        raise UserError(str(run_dir), None, "is not a folder (expected a motplan run folder)")
+    path = run_dir / "result.json"
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise UserError(str(path), None, "missing: not a motplan run folder") from None
-    except (OSError, ValueError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise UserError(str(path), None, f"unreadable: {exc}") from None
-    from .runner import FORMAT_VERSION
-    ver = data.get("format_version") if isinstance(data, dict) else None
+    if not isinstance(data, dict):
+        raise UserError(str(path), None, "expected a JSON object at the top level")
+    ver = data.get("format_version")
     if ver != FORMAT_VERSION:
         raise UserError(str(path), "format_version",
                         f"{ver!r} is not supported (this motplan reads version {FORMAT_VERSION})")
-    if "algorithms" not in data:
-        raise UserError(str(path), "algorithms", "missing")
+    if data.get("complete") is False and not data.get("algorithms"):
+        raise UserError(str(path), "algorithms", "empty: the run was interrupted before any "
+                        f"algorithm finished; resume it with `motplan run --resume {run_dir}`")
+    try:
+        load_result(run_dir)  # the keys every reader needs
+    except ValueError as exc:
+        raise UserError(None, None, str(exc)) from None
     return data
 
 
 def cmd_compare(args) -> int:
     from refine.compare import compare_rows, markdown_table
     data = _load_result(args.run_dir)
-    print(markdown_table(compare_rows(data["algorithms"])))
+    try:
+        rows = compare_rows(data["algorithms"])
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        raise UserError(str(Path(args.run_dir) / "result.json"), "algorithms",
+                        f"malformed algorithm record ({type(exc).__name__}: {exc})") from None
+    print(markdown_table(rows))
     return 0
 
 
@@ -161,16 +179,18 @@ def cmd_plot(args) -> int:
 
 def cmd_export(args) -> int:
     data = _load_result(args.run_dir)
-    from .export import export_csv
+    from .export import export_trajectory
     if args.algorithm and args.algorithm not in data["algorithms"]:
         raise UserError(str(Path(args.run_dir) / "result.json"), "--algorithm",
                         f"{args.algorithm!r} is not in this run "
                         f"({', '.join(data['algorithms'])})")
     try:
-        path = export_csv(Path(args.run_dir), args.out, args.algorithm, args.which, args.rate)
+        ex = export_trajectory(Path(args.run_dir), args.out, args.algorithm, args.which, args.rate)
     except ValueError as exc:
-        raise UserError(str(args.run_dir), None, str(exc)) from None
-    print(path)
+        raise UserError(None, None, str(exc)) from None
+    if ex.note:
+        print(f"motplan: note: {ex.note}", file=sys.stderr)
+    print(ex.path)
     return 0
 
 
@@ -271,6 +291,11 @@ def main(argv=None) -> int:
     if getattr(args, "factor", 1) < 1:
         parser.error("--factor must be >= 1")
     try:
+        if getattr(args, "seed", None) is not None and args.seed < 0:
+            raise UserError(None, "--seed", f"must be >= 0, got {args.seed}")
+        if getattr(args, "checkpoint_every", None) is not None and args.checkpoint_every < 0:
+            raise UserError(None, "--checkpoint-every",
+                            f"must be >= 0 (0 disables checkpoints), got {args.checkpoint_every}")
         return args.func(args)
     except UserError as exc:
         print(f"motplan: error: {exc}", file=sys.stderr)

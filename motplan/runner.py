@@ -44,6 +44,7 @@ class RunOptions:
     progress: object = None
     parallel_refine: bool = True
     straight_fraction: float = 0.1
+    plots: bool = True  # recorded in checkpoints so that a resumed run draws (or not) alike
 
 
 def initial_population(problem, n: int, rng: np.random.Generator, straight_fraction: float):
@@ -310,7 +311,8 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
     if out_dir is not None:
         base = {"raw": scenario.raw, "source": scenario.source,
                 "options": {"algorithms": list(opts.algorithms), "refine": opts.refine,
-                            "seed": opts.seed, "straight_fraction": opts.straight_fraction}}
+                            "seed": opts.seed, "straight_fraction": opts.straight_fraction,
+                            "plots": opts.plots}}
         ckpt = _Checkpointer(out_dir, base, checkpoint_every)
     runs, stopped = _run_algorithms(problem, scenario, opts, ckpt, resumed or {}, signals)
     finished = {n: v for n, v in runs.items() if n != stopped}

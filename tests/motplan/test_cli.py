@@ -1,0 +1,424 @@
+"""End-to-end tests of the ``motplan`` command line, run as subprocesses.
+
+References: DESIGN section 9 (the run folder and the CLI contract), section 3 (the
+trajectory record); ``motplan/cli.py``'s exit codes (0 success, 1 a failed check,
+2 bad input, 128 + signal number when interrupted).
+
+The run folder of the session fixture ``cli_run`` (conftest.py; the paper task with
+30 samples, populations of 20 for 5 generations, both algorithms, IPOPT refinement and
+the figures) is the one run that draws figures; every other ``run`` here uses
+``--no-plots``. All scenarios share the task of ``cli_run`` except for bounds that do
+not enter the generated C (durations, budgets), so one compiled library serves them all.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import select
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motplan.scenario import load_scenario
+from symbolic.model import CONSTRAINTS, OBJECTIVES
+from symbolic.trajectory import Parameterisation, motion_from_record
+
+ALGS = ("nsga2", "mode")
+SAMPLE_KEYS = ("t", "q", "qd", "qdd", "jerk", "tau", "forces", "load", "grasp_torque", "manip",
+               "tool", "power_sq", "re", "clearance")
+
+
+def _solutions(result):
+    for alg in ALGS:
+        rec = result["algorithms"][alg]
+        yield alg, "pick", rec["pick"]
+        if rec["refined"] is not None:
+            yield alg, "refined", rec["refined"]
+
+
+# ---------------------------------------------------------------------- run
+def test_run_prints_the_tables_and_writes_the_run_folder(cli_run):
+    proc, out = cli_run.proc, cli_run.path
+    # not a terminal: no progress output at all, and nothing else on stderr either
+    assert proc.stderr == ""
+    for heading in ("# motplan run: cli_small", "## Objectives (Table IV)",
+                    "## Algorithm effort (Table V)", "## Performance metrics (Table VI)"):
+        assert heading in proc.stdout
+    for label in ("NSGA-II pick", "NSGA-II refined", "MODE pick", "MODE refined"):
+        assert f"| {label}" in proc.stdout
+    assert proc.stdout.rstrip().splitlines()[-1].startswith(f"run folder: {out}  (")
+    summary = (out / "summary.md").read_text()
+    assert summary.strip() and summary.strip() in proc.stdout
+    names = {p.name for p in out.iterdir()}
+    assert names == {"result.json", "samples.npz", "summary.md", "figures"}  # no checkpoint, no temp
+    figs = sorted((out / "figures").glob("*.png"))
+    assert {p.name for p in figs} >= {"path3d.png", "front_parallel.png", "convergence.png",
+                                      *(f"motion_{a}_{w}.png" for a in ALGS
+                                        for w in ("pick", "refined"))}
+    for p in figs:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", p
+        assert p.stat().st_size > 1000, p
+
+
+def test_result_json_is_complete(cli_run):
+    res = cli_run.result
+    sc = load_scenario(cli_run.scenario)
+    assert res["format_version"] == 1 and res["complete"] is True and "interrupted" not in res
+    assert res["scenario"] == json.loads(json.dumps(sc.raw))  # the resolved scenario echo
+    assert res["scenario_source"] == str(cli_run.scenario)
+    assert res["seed"] == 1
+    assert set(res["versions"]) >= {"python", "casadi", "numpy"} and res["motplan_version"]
+    assert res["objectives"] == list(OBJECTIVES) and len(res["objective_units"]) == 6
+    assert res["constraints"] == list(CONSTRAINTS) and len(res["maximize"]) == 6
+    assert res["compiled"] is True and res["library"] and Path(res["library"]).is_file()
+    assert Path(res["library"]).parent == Path(os.environ["MOTPLAN_CACHE"])  # the shared cache
+    assert res["task"]["n_samples"] == 30 and len(res["task"]["obstacles"]) == 3
+    assert res["time_total"] > 0 and res["time_build"] >= 0
+    assert res["hv_normalisation"] is None or res["hv_normalisation"]["reference"] > 1
+    param = Parameterisation.from_task(sc.task)
+    n_var = res["n_var"]
+    assert n_var == param.n_var == 31
+    assert list(res["algorithms"]) == list(ALGS)
+    for alg in ALGS:
+        rec = res["algorithms"][alg]
+        assert rec["params"]["pop_size"] == 20
+        assert 1 <= rec["n_gen"] <= 5 and 20 < rec["n_eval"] <= 20 * (rec["n_gen"] + 1)
+        assert rec["stop_reason"] and rec["time_total"] > 0 and 0 < rec["time_eval"] <= rec["time_total"]
+        assert isinstance(rec["feasible"], bool) and 0 <= rec["n_feasible"] <= 20
+        X, F, G = (np.array(rec["front"][k]) for k in ("x", "f", "g"))
+        k = len(X)
+        assert k >= 1 and X.shape == (k, n_var) and F.shape == (k, 6) and G.shape == (k, 32)
+        assert np.all(np.isfinite(F)) and np.all(np.isfinite(G))
+        assert np.all(X >= param.bounds[0]) and np.all(X <= param.bounds[1])
+        if rec["feasible"]:  # the feasible non-dominated members ...
+            assert np.all(G.max(axis=1) <= 0) and rec["n_feasible"] >= 1
+        else:  # ... or, with none feasible, the least-violating ones
+            assert np.all(G.max(axis=1) > 0) and rec["n_feasible"] == 0
+        assert len(rec["zmin"]) == len(rec["zmax"]) == 6
+        pick = rec["pick"]
+        i = pick["index"]
+        assert 0 <= i < k
+        assert pick["x"] == rec["front"]["x"][i] and pick["f"] == rec["front"]["f"][i]
+        assert pick["g"] == rec["front"]["g"][i]
+        assert set(rec["metrics"]) >= {"ssm", "rni", "optimizer_overhead", "algorithm_effort",
+                                       "algorithm_effort_fixed", "hypervolume"}
+        assert len(rec["convergence"]["n_eval"]) == len(rec["convergence"]["hypervolume"]) >= 1
+        if not rec["feasible"]:
+            assert rec["infeasible"]["binding"] and rec["metrics"]["hypervolume"] == 0.0
+        ref = rec["refined"]
+        assert ref is not None  # refinement is on by default
+        assert isinstance(ref["status"], str) and isinstance(ref["accepted"], bool)
+        assert {"reason", "iterations", "time", "method", "objective_before",
+                "objective_after"} <= set(ref)
+        for sol in (pick, ref):
+            assert len(sol["x"]) == n_var and len(sol["f"]) == 6 and len(sol["g"]) == 32
+            assert sol["max_constraint"] == max(sol["g"])
+            assert 0.0 <= sol["mu_avg"] <= 1.0
+            # the section-3 record is exactly the decision vector's
+            assert sol["trajectory"] == param.to_record(np.array(sol["x"]))
+            assert sol["trajectory"]["duration"] == sol["x"][0]
+
+
+def test_record_reproduces_the_saved_samples(cli_run):
+    res = cli_run.result
+    with np.load(cli_run.path / "samples.npz", allow_pickle=False) as z:
+        S = {k: z[k] for k in z.files}
+    assert set(S) == {f"{a}_{w}_{k}" for a, w, _ in _solutions(res) for k in SAMPLE_KEYS}
+    for alg, which, sol in _solutions(res):
+        rec = sol["trajectory"]
+        t = S[f"{alg}_{which}_t"]
+        assert t.shape == (30,)
+        np.testing.assert_allclose(t, rec["duration"] * np.linspace(0, 1, 30), rtol=0, atol=1e-12)
+        m = motion_from_record(rec, t)
+        for k in ("q", "qd", "qdd", "jerk"):
+            saved = S[f"{alg}_{which}_{k}"]
+            assert saved.shape == (30, 6), k
+            err = np.max(np.abs(m[k] - saved))
+            assert err <= 1e-9, f"{alg} {which} {k}: |rebuilt - saved| = {err:.3g}"
+        assert np.all(np.abs(S[f"{alg}_{which}_qd"][[0, -1]]) < 1e-12)  # rest to rest
+
+
+def test_resume_of_a_complete_run_says_so_and_changes_nothing(cli, cli_run):
+    before = cli.tree(cli_run.path)
+    proc = cli.run("run", "--resume", cli_run.path)
+    cli.assert_ok(proc)
+    assert proc.stdout == f"{cli_run.path}: the run is already complete\n" and proc.stderr == ""
+    assert cli.tree(cli_run.path) == before
+
+
+# ---------------------------------------------------------------------- compare / plot
+def test_compare_tabulates_picks_and_refinements(cli, cli_run):
+    proc = cli.run("compare", cli_run.path)
+    cli.assert_ok(proc)
+    assert proc.stderr == ""
+    lines = proc.stdout.strip().splitlines()
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    assert head[:8] == ["algorithm", "solution", *OBJECTIVES]
+    rows = [[c.strip() for c in ln.strip("|").split("|")] for ln in lines[2:]]
+    assert [(r[0], r[1]) for r in rows] == [(a, w) for a, w, _ in _solutions(cli_run.result)]
+    for r, (_, which, sol) in zip(rows, _solutions(cli_run.result)):
+        for cell, v in zip(r[2:8], sol["f"]):
+            assert float(cell) == pytest.approx(v, rel=1e-5, abs=1e-300)
+        assert float(r[8]) == pytest.approx(sol["max_constraint"], rel=1e-2, abs=1e-3)
+        if which == "refined":
+            assert sol["status"] in r[10]
+
+
+def test_plot_redraws_the_figures_of_run(cli, cli_run, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(cli_run.path, run, ignore=shutil.ignore_patterns("figures"))
+    proc = cli.run("plot", run)
+    cli.assert_ok(proc)
+    assert proc.stderr == ""
+    paths = [Path(p) for p in proc.stdout.splitlines()]
+    assert all(p.parent == run / "figures" and p.is_file() for p in paths)
+    assert sorted(p.name for p in paths) == sorted(p.name for p in (cli_run.path / "figures").iterdir())
+    assert sorted(p.name for p in (run / "figures").iterdir()) == sorted(p.name for p in paths)
+
+
+# ---------------------------------------------------------------------- export
+def _read_csv(path):
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], np.array(rows[1:], float)
+
+
+def test_export_writes_the_trajectory_at_the_controller_rate(cli, cli_run, tmp_path):
+    sol = cli_run.result["algorithms"]["mode"]["pick"]
+    rec = sol["trajectory"]
+    out = tmp_path / "deep" / "mode_pick.csv"
+    proc = cli.run("export", cli_run.path, "--algorithm", "mode", "--which", "pick",
+                   "--rate", 50, "--out", out)
+    cli.assert_ok(proc)
+    assert proc.stdout == f"{out}\n"
+    head, data = _read_csv(out)
+    assert head == ["t", *(f"{k}{j}" for k in ("q", "qd", "qdd") for j in range(1, 7))]
+    T = rec["duration"]
+    assert data.shape[1] == 19
+    # ticks k / 50 s from 0, the last row exactly T
+    t = data[:, 0]
+    assert t[0] == 0.0 and t[-1] == T
+    np.testing.assert_array_equal(t[:-1], np.arange(len(t) - 1) / 50.0)
+    assert 0 < t[-1] - t[-2] <= 0.02 + 1e-12
+    # 17 significant digits: the numbers of the numpy rebuild, exactly (rest noise -> 0)
+    m = motion_from_record(rec, t)
+    np.testing.assert_array_equal(data[:, 1:7], m["q"])
+    for k, cols in (("qd", slice(7, 13)), ("qdd", slice(13, 19))):
+        np.testing.assert_array_equal(data[:, cols], np.where(np.abs(m[k]) < 1e-12, 0.0, m[k]),
+                                      err_msg=k)
+    assert np.all(data[[0, -1], 7:] == 0.0)
+    np.testing.assert_allclose(data[0, 1:7], cli_run.result["task"]["start"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(data[-1, 1:7], cli_run.result["task"]["goal"], rtol=0, atol=1e-12)
+    assert not any(p.name.endswith(".csv") for p in cli_run.path.iterdir())  # only --out written
+
+
+def test_export_default_path_and_infeasible_note(cli, cli_run, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(cli_run.path, run, ignore=shutil.ignore_patterns("figures"))
+    proc = cli.run("export", run)
+    cli.assert_ok(proc)
+    path = Path(proc.stdout.strip())
+    assert path.parent == run and path.is_file()
+    assert path.name in {f"trajectory_{a}_{w}.csv" for a in ALGS for w in ("refined", "pick")}
+    # each pick that violates its constraints is exported with a note, not refused
+    for alg in ALGS:
+        pick = cli_run.result["algorithms"][alg]["pick"]
+        proc = cli.run("export", run, "--algorithm", alg, "--which", "pick", "--rate", 10)
+        cli.assert_ok(proc)
+        assert Path(proc.stdout.strip()) == run / f"trajectory_{alg}_pick.csv"
+        assert ("violates its constraints" in proc.stderr) == (pick["max_constraint"] > 1e-9)
+
+
+# ---------------------------------------------------------------------- verify
+def test_verify_rechecks_every_solution(cli, cli_run):
+    proc = cli.run("verify", cli_run.path, "--factor", 2)
+    assert proc.returncode in (0, 1), cli.describe(proc)
+    assert proc.stderr == ""
+    out = proc.stdout
+    assert out.startswith(f"motplan verify: {cli_run.path}\n")
+    for alg, which, sol in _solutions(cli_run.result):
+        assert f"\n{alg} {which}" in out
+    # the numpy re-evaluation agrees with the compiled model at the optimisation's samples
+    cc = [ln for ln in out.splitlines() if "cross-check at the 30 optimisation samples" in ln]
+    assert len(cc) == 4 and all(ln.endswith("OK") for ln in cc), cc
+    last = out.strip().splitlines()[-1]
+    assert last.startswith("result: OK" if proc.returncode == 0 else "result: PROBLEMS")
+    # a pick infeasible at its own samples is necessarily a violation the dense check sees
+    if any(s["max_constraint"] > 1e-6 for _, _, s in _solutions(cli_run.result)):
+        assert proc.returncode == 1 and "VIOLATIONS:" in out
+
+
+# ---------------------------------------------------------------------- infeasible task
+def test_an_infeasible_task_is_reported_not_an_error(cli, tmp_path):
+    # 110 deg on joint 1 in at most 1 s is far beyond the 60 deg/s^3 jerk limit (the
+    # duration bounds are not part of the generated C: the session's library is reused)
+    toml = cli.write_scenario(tmp_path / "rushed.toml", cli.small_dict(
+        name="rushed", trajectory={"duration_min": 0.5, "duration_max": 1.0}))
+    out = tmp_path / "run"
+    proc = cli.run("run", toml, "--out", out, "--no-plots", "--quiet")
+    cli.assert_ok(proc)
+    assert proc.stderr == ""
+    res = json.loads((out / "result.json").read_text())
+    assert res["complete"] is True
+    for alg, label in (("nsga2", "NSGA-II"), ("mode", "MODE")):
+        rec = res["algorithms"][alg]
+        assert rec["feasible"] is False and rec["n_feasible"] == 0
+        assert rec["metrics"]["hypervolume"] == 0.0
+        inf = rec["infeasible"]
+        assert "no feasible trajectory" in inf["message"]
+        binding = inf["binding"]
+        assert 1 <= len(binding) <= 5
+        assert all(b["constraint"] in CONSTRAINTS and b["value"] > 0 for b in binding)
+        assert [b["value"] for b in binding] == sorted((b["value"] for b in binding), reverse=True)
+        assert binding[0]["value"] == max(rec["pick"]["g"])
+        assert any(b["constraint"].startswith("jerk") for b in binding)
+        assert rec["pick"]["max_constraint"] > 0
+        assert f"**{label}: no feasible trajectory found.**" in proc.stdout
+        assert f"{binding[0]['constraint']} ({binding[0]['value']:.3g})" in proc.stdout
+        assert rec["refined"] is not None  # refinement still attempted, and reported
+    assert "## Objectives (Table IV)" in proc.stdout
+
+
+# ---------------------------------------------------------------------- progress output
+def _run_with_terminal_stderr(cli, args, timeout=120):
+    """Run motplan with stderr on a pseudo-terminal; returns (rc, stdout, terminal text)."""
+    import pty
+    master, slave = pty.openpty()
+    try:
+        p = subprocess.Popen(cli.cmd(*args), env=cli.env(), stdin=subprocess.DEVNULL,
+                             stdout=subprocess.PIPE, stderr=slave)
+    finally:
+        os.close(slave)
+    chunks, deadline = [], time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline:
+            r, _, _ = select.select([master], [], [], 0.2)
+            if r:
+                try:
+                    data = os.read(master, 65536)
+                except OSError:  # EIO: the child closed the terminal
+                    break
+                if not data:
+                    break
+                chunks.append(data)
+            elif p.poll() is not None:
+                break
+        stdout = p.communicate(timeout=max(1.0, deadline - time.monotonic()))[0]
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        os.close(master)
+    return p.returncode, stdout.decode(), b"".join(chunks).decode(errors="replace")
+
+
+@pytest.mark.parametrize("quiet", [False, True], ids=["terminal", "quiet"])
+def test_progress_bar_only_on_a_terminal_without_quiet(cli, cli_small_toml, tmp_path, quiet):
+    args = ["run", cli_small_toml, "--algorithm", "nsga2", "--no-plots",
+            "--out", tmp_path / "run"] + (["--quiet"] if quiet else [])
+    rc, stdout, term = _run_with_terminal_stderr(cli, args)
+    assert rc == 0, (stdout, term)
+    assert "## Objectives (Table IV)" in stdout and "| NSGA-II refined" in stdout
+    if quiet:  # neither the bar nor the refinement stage's line
+        assert term == ""
+    else:  # the control: the same run on a terminal does draw its bar
+        assert "nsga2" in term and "gen    5/5" in term and "#" in term and "\r" in term
+        assert "IPOPT" in term
+
+
+# ---------------------------------------------------------------------- interruption
+LONG = {"name": "cli_long", "algorithms": {"mode": {"pop_size": 60, "n_gen": 400,
+                                                    "stop_when_all_rank1": False}}}
+LONG_ARGS = ("--algorithm", "mode", "--no-refine", "--no-plots")
+
+
+@pytest.fixture(scope="module")
+def long_toml(cli, tmp_path_factory):
+    return cli.write_scenario(tmp_path_factory.mktemp("cli-long") / "long.toml", cli.small_dict(**LONG))
+
+
+@pytest.fixture(scope="module")
+def long_reference(cli, long_toml, tmp_path_factory):
+    """The uninterrupted run (default checkpointing) of the long scenario."""
+    out = tmp_path_factory.mktemp("cli-long-ref") / "run"
+    proc = cli.run("run", long_toml, *LONG_ARGS, "--quiet", "--out", out)
+    cli.assert_ok(proc)
+    return json.loads((out / "result.json").read_text())
+
+
+def _wait_for_checkpoint(p, path, writes: int, timeout=120):
+    """Wait until ``path`` has been written ``writes`` times (mtime changes)."""
+    seen, last, deadline = 0, None, time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert p.poll() is None, f"the run ended (exit {p.returncode}) before {writes} checkpoint(s)"
+        try:
+            st = path.stat()
+            stamp = (st.st_mtime_ns, st.st_ino)
+        except FileNotFoundError:
+            stamp = None
+        if stamp is not None and stamp != last:
+            seen, last = seen + 1, stamp
+            if seen >= writes:
+                return
+        time.sleep(0.002)
+    pytest.fail(f"no checkpoint after {timeout} s")
+
+
+def _same_outcome(a, b):
+    ra, rb = a["algorithms"]["mode"], b["algorithms"]["mode"]
+    for k in ("x", "f", "g"):  # == on floats parsed from JSON repr: bit for bit
+        assert ra["front"][k] == rb["front"][k], k
+    assert ra["pick"]["x"] == rb["pick"]["x"] and ra["pick"]["index"] == rb["pick"]["index"]
+    assert ra["pick"]["f"] == rb["pick"]["f"]
+    for k in ("n_gen", "n_eval", "stop_reason", "zmin", "zmax", "n_feasible", "convergence"):
+        assert ra[k] == rb[k], k
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_interrupted_run_resumes_to_the_uninterrupted_result(cli, long_toml, long_reference,
+                                                             tmp_path, sig):
+    out = tmp_path / "run"
+    p = cli.popen("run", long_toml, *LONG_ARGS, "--checkpoint-every", 1, "--out", out)
+    try:
+        # SIGINT right after the first checkpoint; SIGKILL a few generations later
+        _wait_for_checkpoint(p, out / "checkpoint.pkl", 1 if sig == signal.SIGINT else 5)
+        p.send_signal(sig)
+        stdout, stderr = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert (out / "checkpoint.pkl").is_file()
+    if sig == signal.SIGINT:
+        assert p.returncode == 130, (stdout, stderr)
+        assert stdout == "" and "Traceback" not in stderr
+        assert stderr == (f"motplan: interrupted by signal {int(sig)}; resume with "
+                          f"`motplan run --resume {out}`\n")
+        part = json.loads((out / "result.json").read_text())
+        assert part["format_version"] == 1 and part["complete"] is False
+        intr = part["interrupted"]
+        assert intr["signal"] == "SIGINT" and intr["algorithm"] == "mode"
+        assert 0 <= intr["n_gen"] < 400 and intr["n_eval"] == 60 * (intr["n_gen"] + 1)
+        assert intr["resume"] == f"motplan run --resume {out}"
+        assert part["algorithms"] == {}  # MODE had not finished
+        assert part["scenario"] == long_reference["scenario"]
+    else:
+        assert p.returncode == -signal.SIGKILL
+        assert not (out / "result.json").exists()  # nothing but the checkpoint was written
+    proc = cli.run("run", "--resume", out, "--no-plots")
+    cli.assert_ok(proc)
+    assert proc.stderr == "" and "## Objectives (Table IV)" in proc.stdout
+    done = json.loads((out / "result.json").read_text())
+    assert done["complete"] is True and "interrupted" not in done
+    assert list(done["algorithms"]) == ["mode"] and done["algorithms"]["mode"]["refined"] is None
+    _same_outcome(done, long_reference)
+    assert not (out / "checkpoint.pkl").exists()
+    assert {"result.json", "samples.npz", "summary.md"} <= {f.name for f in out.iterdir()}
+    if sig == signal.SIGINT:  # (SIGKILL may leave a temporary file of a write it cut short)
+        assert not [f.name for f in out.iterdir() if f.name.startswith(".")]
