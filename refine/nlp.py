@@ -10,8 +10,8 @@ Constraints at every sample (not only their maxima), all normalised:
 - ``|qd|, |qdd|, |jerk| <= limit`` per joint (``|q| <= q_max`` follows from the bounds
   on the control points by the convex-hull property);
 - torques: the exact model's torque is ``tau_r + f_c sign(qd)`` with ``tau_r`` the
-  rigid-body, motor-inertia and viscous part. The NLP bounds ``tau_r + f_c <= tau_max``
-  and ``tau_r - f_c >= -tau_max``, which imply ``|tau| <= tau_max`` for either sign of
+  rigid-body, motor-inertia and viscous part. The NLP bounds
+  ``|tau_r| <= tau_max - f_c``, which implies ``|tau| <= tau_max`` for either sign of
   qd, so the smoothed NLP is conservative for the exact model (by at most f_c);
 - finger forces: each force is affine in ``|L_z|`` (grasp.py); with the smooth
   ``s = sqrt(L_z^2 + e^2)`` we have ``s - e <= |L_z| <= s``, and each bound uses the
@@ -52,17 +52,21 @@ class RefineNLP:
     method: str
 
 
-def _force_bounds(gripper, ly, lz, eps):
-    """Conservative lower/upper bounds of (F1, F2) with |lz| in [s - eps, s]."""
+def _force_rows(gripper, ly, lz, eps):
+    """Finger forces computed with ``s = sqrt(lz^2 + eps^2)`` for ``|lz|`` and, per
+    finger, the amount ``|b| eps`` by which the exact force may lie below them.
+
+    Each force is ``a ly + b |lz|`` (grasp.py) and ``s - eps <= |lz| <= s``, so the
+    exact force lies in ``[F_s - |b| eps, F_s]`` if ``b > 0`` and in
+    ``[F_s, F_s + |b| eps]`` otherwise; the returned shifts make both NLP bounds
+    conservative."""
     A, det = grasp_matrix(gripper)
-    s_hi = ca.sqrt(lz * lz + eps * eps)
-    s_lo = s_hi - eps
-    coef = [(A[1, 1] / det, -A[0, 1] / det), (-A[1, 0] / det, A[0, 0] / det)]
-    lo, hi = [], []
-    for a, b in coef:
-        hi.append(a * ly + b * (s_hi if b > 0 else s_lo))
-        lo.append(a * ly + b * (s_lo if b > 0 else s_hi))
-    return lo, hi
+    s = ca.sqrt(lz * lz + eps * eps)
+    rows = []
+    for a, b in ((A[1, 1] / det, -A[0, 1] / det), (-A[1, 0] / det, A[0, 0] / det)):
+        lo_shift, hi_shift = (abs(b) * eps, 0.0) if b > 0 else (0.0, abs(b) * eps)
+        rows.append((a * ly + b * s, lo_shift, hi_shift))
+    return rows
 
 
 def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
@@ -93,24 +97,22 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
     def add(expr, lo, hi):
         g.append(ca.vec(expr))
         n = expr.numel()
-        lbg.append(np.full(n, lo))
-        ubg.append(np.full(n, hi))
+        lbg.append(np.resize(np.asarray(lo, float).ravel(order="F"), n))
+        ubg.append(np.resize(np.asarray(hi, float).ravel(order="F"), n))
 
     # |q| <= q_max needs no rows: the control points are bounded by the joint limits
     # and a NURBS with positive weights stays in their convex hull.
     for key, v in zip(("qd", "qdd", "jerk"), (qd, qdd, jerk)):
         add(v / ca.repmat(ca.DM(lim[key]), 1, N), -1.0, 1.0)
-    fc = ca.repmat(ca.DM(dyn.fc), 1, N)
-    tau_r = ph["tau"] - fc * ca.tanh(qd / friction_eps)
+    # torque without its Coulomb part, bounded by tau_max - f_c on either side (one row)
+    tau_r = ph["tau"] - ca.repmat(ca.DM(dyn.fc), 1, N) * ca.tanh(qd / friction_eps)
     tmax = ca.repmat(ca.DM(lim["tau"]), 1, N)
-    add((tau_r + fc) / tmax, -np.inf, 1.0)
-    add((tau_r - fc) / tmax, -1.0, np.inf)
+    band = 1.0 - dyn.fc / lim["tau"]  # per joint, repeated over the samples (column-major)
+    add(tau_r / tmax, np.tile(-band, N), np.tile(band, N))
     load = ph["load"]
-    f_lo, f_hi = _force_bounds(grip, load[1, :], load[2, :], force_eps)
     c, h = (grip.f_min + grip.f_max) / 2, (grip.f_max - grip.f_min) / 2
-    for k in range(2):
-        add((f_hi[k] - c) / h, -np.inf, 1.0)
-        add((f_lo[k] - c) / h, -1.0, np.inf)
+    for f_s, lo_shift, hi_shift in _force_rows(grip, load[1, :], load[2, :], force_eps):
+        add((f_s - c) / h, -1.0 + lo_shift / h, 1.0 - hi_shift / h)
     n_before = sum(a.size for a in lbg)
     n_re = ph["re"].numel()
     if n_re:
