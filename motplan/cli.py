@@ -6,6 +6,7 @@
     motplan plot RUN_DIR          (re)draw the figures of a run folder
     motplan export RUN_DIR        the chosen trajectory at a controller rate, as CSV
     motplan verify RUN_DIR        re-check every pick densely with the numpy path
+    motplan campaign SPEC         many runs (scenarios x algorithms x seeds) on Dask, with statistics
 
 Exit codes: 0 success; 1 a check failed (verify found a violation) or the
 environment failed (e.g. the C compiler); 2 bad input (one line on stderr naming the
@@ -280,6 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run_dir")
     p.add_argument("--factor", type=int, default=10, help="density factor (default 10)")
     p.set_defaults(func=cmd_verify)
+    from .campaign import add_parser as add_campaign_parser
+    add_campaign_parser(sub)
     return ap
 
 

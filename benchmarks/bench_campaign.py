@@ -1,0 +1,126 @@
+"""Campaign benchmark: 8 runs one after another against the same 8 runs as a campaign.
+
+Run: ``/work/venv/bin/python benchmarks/bench_campaign.py`` (about 3 minutes on 2 cores).
+
+The 8 runs are the paper task (built in) x {NSGA-II 100 x 100, MODE 500 x 100, the
+paper's budgets} x seeds 1..4, each with the IPOPT refinement of its pick (what
+``motplan run --algorithm A --seed N`` does), unless ``--no-refine``.
+
+1. Sequential: :func:`motplan.runner.execute_run` for each run in this process, one
+   after another, each building its problem (warm compile cache) as a campaign task does.
+   With ``--cli-baseline``, also as 8 ``motplan run`` commands (what a user without
+   campaigns types: each a new process).
+2. Campaign: :func:`motplan.campaign.execute_campaign` of the same runs into a fresh
+   folder on a new ``LocalCluster`` (``--workers``, default one per core), timed from
+   before the cluster starts to the statistics written.
+
+Both write their run folders under a temporary directory; every run's evolutionary
+front and pick are checked to be identical between the two, and the refined solutions
+to agree to 1e-9 (relative; see ``_refined_diff``). Target (issue): campaign /
+sequential <= 0.6 on the 2-core machine. Run it on an otherwise idle machine.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+
+def _deterministic(result: dict) -> dict:
+    """The evolutionary part of result.json: must not depend on where the run ran."""
+    (alg, rec), = result["algorithms"].items()
+    return {"alg": alg, "front": rec["front"], "pick": rec["pick"], "n_eval": rec["n_eval"]}
+
+
+def _refined_diff(a: dict, b: dict) -> float:
+    """Largest relative difference of the refined objectives (0 without refinement).
+
+    IPOPT's MUMPS runs on CasADi's bundled OpenBLAS, whose results change in the last
+    digits with its thread count; Dask starts workers with OMP_NUM_THREADS=1 and
+    OPENBLAS_NUM_THREADS=1, this process with the default (one thread per core)."""
+    import numpy as np
+    (_, ra), = a["algorithms"].items()
+    (_, rb), = b["algorithms"].items()
+    if not ra.get("refined"):
+        return 0.0
+    fa, fb = np.asarray(ra["refined"]["f"]), np.asarray(rb["refined"]["f"])
+    return float(np.max(np.abs(fa - fb) / np.maximum(np.abs(fa), 1e-300)))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--no-refine", action="store_true", help="evolutionary search only")
+    ap.add_argument("--workers", type=int, default=None, help="LocalCluster workers")
+    ap.add_argument("--seeds", type=int, default=4, help="seeds per algorithm (default 4)")
+    ap.add_argument("--cli-baseline", action="store_true",
+                    help="also time the 8 runs as 8 `motplan run` commands (new processes)")
+    args = ap.parse_args(argv)
+
+    from motplan.campaign import campaign_from_dict, execute_campaign
+    from motplan.runner import RunOptions, build_problem, execute_run
+    from motplan.scenario import scenario_from_dict
+    import json
+
+    spec = {"name": "bench", "seeds": list(range(1, args.seeds + 1)),
+            "refine": not args.no_refine,
+            "variants": [{"name": "nsga2", "algorithm": "nsga2"},
+                         {"name": "mode", "algorithm": "mode"}]}
+    if args.workers:
+        spec["dask"] = {"workers": args.workers}
+    campaign = campaign_from_dict(spec, "<bench>")
+    tmp = Path(tempfile.mkdtemp(prefix="bench-campaign-"))
+    runs = campaign.runs(tmp / "sequential")
+    for sc in campaign.scenarios.values():
+        build_problem(sc)  # warm the compile cache for both sides
+    print(f"{len(runs)} runs ({', '.join(r.id for r in runs)}), refine "
+          f"{'on' if campaign.refine else 'off'}, {campaign.workers} workers, "
+          f"{os.cpu_count()} cores")
+
+    t0 = time.perf_counter()
+    seq = {}
+    for r in runs:
+        t = time.perf_counter()
+        sc = scenario_from_dict(r.raw, r.source)
+        res = execute_run(sc, r.folder, RunOptions(algorithms=(r.algorithm,), refine=r.refine,
+                                                   seed=r.seed), resume=True, plots=False)
+        seq[r.id] = res
+        print(f"  sequential {r.id}: {time.perf_counter() - t:.1f} s")
+    t_seq = time.perf_counter() - t0
+
+    t_cli = None
+    if args.cli_baseline:
+        import subprocess
+        t0 = time.perf_counter()
+        for r in runs:
+            cmd = [sys.executable, "-m", "motplan.cli", "run", "--algorithm", r.algorithm,
+                   "--seed", str(r.seed), "--no-plots", "--quiet",
+                   "--refine" if r.refine else "--no-refine", "--out", str(tmp / "cli" / r.id)]
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        t_cli = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    out = execute_campaign(campaign, tmp / "campaign",
+                           echo=lambda line: print("  campaign " + line))
+    t_camp = time.perf_counter() - t0
+    assert not out["failed"], out["failed"]
+    got = {r.id: json.loads((Path(r.folder) / "result.json").read_text()) for r in out["runs"]}
+    same = all(_deterministic(got[k]) == _deterministic(seq[k]) for k in seq)
+    diff = max(_refined_diff(seq[k], got[k]) for k in seq)
+    print(f"sequential: {t_seq:.1f} s   campaign: {t_camp:.1f} s   ratio {t_camp / t_seq:.3f} "
+          f"(target <= 0.6)")
+    if t_cli is not None:
+        print(f"sequential as {len(runs)} `motplan run` commands: {t_cli:.1f} s   ratio "
+              f"{t_camp / t_cli:.3f}")
+    print(f"evolutionary results identical: {same}; refined objectives: largest relative "
+          f"difference {diff:.1e} (BLAS thread count, see _refined_diff)")
+    print(f"folders: {tmp}")
+    return 0 if same and diff < 1e-9 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

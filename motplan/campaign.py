@@ -1,0 +1,773 @@
+"""Campaigns: scenarios x algorithm variants x seeds, run through Dask, with statistics.
+
+    motplan campaign SPEC.toml [--out DIR] [--scheduler ADDRESS] [--workers N] [--quiet]
+
+Spec (TOML; every key optional; scenario paths are relative to the spec file)::
+
+    name = "paper-nsga2-vs-mode"      # default: the spec file's name
+    description = "..."
+    scenarios = ["paper", "cell.toml"]  # "paper" = the built-in paper task (default)
+    n_seeds = 11                      # seeds 1..11 (default), or
+    # seeds = [1, 2, 3]               # an explicit list (not both)
+    refine = false                    # IPOPT refinement of each pick (default false:
+                                      # the statistics are about the evolutionary search)
+    [[variants]]                      # default: nsga2 and mode with the scenario's parameters
+    name = "nsga2"                    # default: the algorithm's name; letters, digits, . _ -
+    algorithm = "nsga2"               # "nsga2" | "mode"
+    pop_size = 100                    # overrides of [algorithms.<algorithm>] in the scenario:
+    n_gen = 100                       #   nsga2: pop_size n_gen crossover_prob eta_c eta_m
+                                      #          mutation_prob eliminate_duplicates
+                                      #   mode:  pop_size n_gen CR F stop_when_all_rank1
+    [dask]
+    workers = 2                       # LocalCluster worker processes (default: the cores)
+    threads_per_worker = 1
+    retries = 3                       # per run: Dask retries on an exception, and the
+                                      # scheduler's allowed-failures for lost workers
+    [statistics]
+    attainment = ["z1_time", "z2_energy"]   # the objective pair of the attainment plot
+
+The campaign folder (``--out``, default ``campaigns/<name>``)::
+
+    campaign.json                     the resolved spec and the list of runs
+    runs/<scenario>__<variant>__seed<N>/   ordinary run folders (result.json, ...)
+    statistics.md, statistics.json    :mod:`motplan.stats`
+    figures/hv_boxplot.png, figures/attainment_z1_z2.png
+
+Each run is one Dask task, :func:`execute_campaign_run`, which calls
+:func:`motplan.runner.execute_run` with ``resume=True``: a finished run is returned
+from its ``result.json``, an unfinished one continues from its ``checkpoint.pkl`` bit
+for bit, so an interrupted campaign, or one whose worker died, loses nothing: run the
+same command again (or let Dask re-run the lost task: ``retries``). Runs whose folder
+already holds a complete result are not even submitted. A run folder that holds a
+different run (the spec or a scenario file changed) is an error rather than silently
+reused. All runs form one Dask task group, queued on the scheduler and handed out
+longest first (population x generations) as workers free up. When this command stops
+(Ctrl-C, SIGTERM), its tasks are cancelled and each executing run stops at its next
+generation, leaving its checkpoint (:class:`RunAbandoned`).
+
+By default a ``LocalCluster`` runs on this machine (one single-threaded worker process
+per core; workers inherit the environment, ``MOTPLAN_CACHE`` included, and the compiled
+library of each scenario is built once in this process before submitting). With
+``--scheduler ADDRESS`` the runs go to an existing Dask cluster: its workers need
+motplan installed and must see the campaign folder at the same absolute path (a shared
+filesystem; a run whose result the client cannot read is reported as failed).
+
+Refined solutions (``refine = true``) agree with ``motplan run`` to about 1e-14 relative,
+not bit for bit: Dask starts workers with ``OMP_NUM_THREADS=1`` and
+``OPENBLAS_NUM_THREADS=1``, and IPOPT's MUMPS on CasADi's OpenBLAS rounds differently
+with another thread count. The evolutionary results are identical.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import logging
+import os
+import re
+import sys
+import threading
+import time
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import UserError, did_you_mean
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+PAPER = "paper"
+DEFAULT_N_SEEDS = 11
+SPEC_KEYS = ("name", "description", "scenarios", "seeds", "n_seeds", "variants", "refine",
+             "dask", "statistics")
+ALGORITHM_PARAMS = {
+    "nsga2": ("pop_size", "n_gen", "crossover_prob", "eta_c", "eta_m", "mutation_prob",
+              "eliminate_duplicates"),
+    "mode": ("pop_size", "n_gen", "CR", "F", "stop_when_all_rank1"),
+}
+DASK_KEYS = ("workers", "threads_per_worker", "retries")
+STATISTICS_KEYS = ("attainment",)
+RUNS = "runs"
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+@dataclass(frozen=True)
+class Variant:
+    """An algorithm with parameter overrides (``params``: keyword arguments of
+    ``evolution.NSGA2`` / ``evolution.MODE``)."""
+
+    name: str
+    algorithm: str
+    params: dict
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a campaign: everything a worker needs (plain, picklable data)."""
+
+    id: str
+    scenario: str
+    variant: str
+    algorithm: str
+    seed: int
+    folder: str
+    raw: dict
+    source: str
+    refine: bool
+    cost: float
+
+
+@dataclass
+class Campaign:
+    """A checked campaign spec (module docstring)."""
+
+    name: str
+    description: str
+    source: str
+    scenarios: dict  # {folder-safe name: Scenario}
+    variants: tuple
+    seeds: tuple
+    refine: bool
+    workers: int
+    threads_per_worker: int
+    retries: int
+    attainment: tuple
+    raw: dict
+
+    def runs(self, out_dir) -> list:
+        """Every (scenario, variant, seed) as a :class:`RunSpec` under ``out_dir/runs``."""
+        out_dir = Path(out_dir).resolve()
+        out = []
+        for sname, sc in self.scenarios.items():
+            for v in self.variants:
+                base = variant_raw(sc.raw, v, self.refine)
+                params = base["algorithms"][v.algorithm]
+                cost = float(params["pop_size"]) * float(params["n_gen"])
+                for seed in self.seeds:
+                    raw = copy.deepcopy(base)
+                    raw["algorithms"]["seed"] = int(seed)
+                    rid = f"{sname}__{v.name}__seed{seed}"
+                    out.append(RunSpec(rid, sname, v.name, v.algorithm, int(seed),
+                                       str(out_dir / RUNS / rid), raw, sc.source,
+                                       self.refine, cost))
+        return out
+
+
+# ---------------------------------------------------------------------- the spec
+def load_campaign(path) -> Campaign:
+    """Read and check a campaign spec file; raises :class:`UserError` naming the key."""
+    source = str(path)
+    try:
+        text = Path(path).read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise UserError(source, None, "no such file") from None
+    except IsADirectoryError:
+        raise UserError(source, None, "is a directory, not a campaign spec") from None
+    except UnicodeDecodeError as exc:
+        raise UserError(source, None, f"not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise UserError(source, None, f"cannot read the file: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(source, None, f"invalid TOML: {exc}") from None
+    return campaign_from_dict(data, source, Path(path).resolve().parent,
+                              default_name=Path(path).stem)
+
+
+def campaign_from_dict(data: dict, source: str = "<dict>", base_dir=None,
+                       default_name: str = "campaign") -> Campaign:
+    """Check a parsed spec; scenario paths are relative to ``base_dir`` (default: cwd)."""
+    base_dir = Path(base_dir or ".")
+    _keys(data, "", SPEC_KEYS, source)
+    name = _text(data, "name", source, default_name)
+    description = _text(data, "description", source, "", allow_empty=True)
+    scenarios = _scenarios(data, source, base_dir)
+    seeds = _seeds(data, source)
+    variants = _variants(data, source)
+    refine = data.get("refine", False)
+    if not isinstance(refine, bool):
+        raise UserError(source, "refine", f"expected true or false, got {_what(refine)}")
+    d = data.get("dask", {})
+    if not isinstance(d, dict):
+        raise UserError(source, "dask", f"expected a table, got {_what(d)}")
+    _keys(d, "dask", DASK_KEYS, source)
+    workers = _int(d, "workers", source, default_workers(), 1, "dask.")
+    threads = _int(d, "threads_per_worker", source, 1, 1, "dask.")
+    retries = _int(d, "retries", source, 3, 0, "dask.")
+    st = data.get("statistics", {})
+    if not isinstance(st, dict):
+        raise UserError(source, "statistics", f"expected a table, got {_what(st)}")
+    _keys(st, "statistics", STATISTICS_KEYS, source)
+    attainment = _attainment(st, source)
+    # every (scenario, variant) must make a valid scenario: check now, naming the spec key
+    for sc in scenarios.values():
+        for i, v in enumerate(variants):
+            _check_variant(sc, v, i, refine, source)
+    raw = {"name": name, "description": description,
+           "scenarios": {k: s.source for k, s in scenarios.items()},
+           "seeds": list(seeds), "refine": refine,
+           "variants": [{"name": v.name, "algorithm": v.algorithm, **v.params} for v in variants],
+           "dask": {"workers": workers, "threads_per_worker": threads, "retries": retries},
+           "statistics": {"attainment": list(attainment)}}
+    return Campaign(name, description, source, scenarios, variants, seeds, refine, workers,
+                    threads, retries, attainment, raw)
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def variant_raw(raw: dict, variant: Variant, refine: bool) -> dict:
+    """A scenario's ``raw`` for one variant: only its algorithm runs, with the overrides,
+    and refinement on or off as the campaign says (so the run folder's scenario echo
+    reproduces the run with ``motplan run``)."""
+    raw = copy.deepcopy(raw)
+    raw["algorithms"]["run"] = [variant.algorithm]
+    raw["algorithms"][variant.algorithm].update(variant.params)
+    raw["refine"]["enabled"] = bool(refine)
+    return raw
+
+
+def _what(v) -> str:
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, int):
+        return "an integer"
+    if isinstance(v, float):
+        return "a number"
+    if isinstance(v, str):
+        return f'a string ("{v[:30]}")' if v else "an empty string"
+    if isinstance(v, list):
+        return f"an array of {len(v)}"
+    if isinstance(v, dict):
+        return "a table"
+    return f"a {type(v).__name__}"
+
+
+def _keys(data, prefix, allowed, source):
+    for k in data:
+        if k not in allowed:
+            raise UserError(source, f"{prefix}.{k}" if prefix else k,
+                            f"unknown key{did_you_mean(k, allowed)}")
+
+
+def _text(data, key, source, default, allow_empty=False, prefix=""):
+    v = data.get(key, default)
+    if not isinstance(v, str) or not (v.strip() or allow_empty):
+        raise UserError(source, prefix + key, f"expected a non-empty string, got {_what(v)}")
+    return v
+
+
+def _int(data, key, source, default, ge, prefix=""):
+    v = data.get(key, default)
+    if not isinstance(v, int) or isinstance(v, bool):
+        raise UserError(source, prefix + key, f"expected an integer, got {_what(v)}")
+    if v < ge:
+        raise UserError(source, prefix + key, f"must be >= {ge}, got {v}")
+    return v
+
+
+def _scenarios(data, source, base_dir) -> dict:
+    from .scenario import load_scenario
+    items = data.get("scenarios", [PAPER])
+    if isinstance(items, str):
+        items = [items]
+    if not isinstance(items, list) or not items:
+        raise UserError(source, "scenarios", "expected a non-empty array of scenario files "
+                        f'(or "{PAPER}"), got {_what(items)}')
+    out, where = {}, {}
+    for i, item in enumerate(items):
+        key = f"scenarios[{i}]"
+        if not isinstance(item, str) or not item.strip():
+            raise UserError(source, key, f"expected a scenario file name, got {_what(item)}")
+        if item == PAPER:
+            sc = load_scenario(None)
+        else:
+            path = (base_dir / item).resolve()
+            if not path.is_file():
+                raise UserError(source, key, f'no such scenario file "{item}" (looked for {path})')
+            sc = load_scenario(path)
+        name = re.sub(r"[^A-Za-z0-9_.-]", "-", sc.name) or "scenario"
+        if name in out:
+            raise UserError(source, key, f'scenario "{sc.name}" is already listed as '
+                            f"{where[name]} (two scenarios need distinct names)")
+        out[name], where[name] = sc, key
+    return out
+
+
+def _seeds(data, source) -> tuple:
+    if "seeds" in data and "n_seeds" in data:
+        raise UserError(source, "n_seeds", "give either 'seeds' or 'n_seeds', not both")
+    if "seeds" in data:
+        s = data["seeds"]
+        if not isinstance(s, list) or not s:
+            raise UserError(source, "seeds", f"expected a non-empty array of integers, got {_what(s)}")
+        for i, v in enumerate(s):
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise UserError(source, f"seeds[{i}]", f"expected an integer >= 0, got {_what(v)}")
+            if v in s[:i]:
+                raise UserError(source, f"seeds[{i}]", f"seed {v} is listed twice")
+        return tuple(s)
+    n = _int(data, "n_seeds", source, DEFAULT_N_SEEDS, 1)
+    return tuple(range(1, n + 1))
+
+
+def _variants(data, source) -> tuple:
+    items = data.get("variants")
+    if items is None:
+        return (Variant("nsga2", "nsga2", {}), Variant("mode", "mode", {}))
+    if not isinstance(items, list) or not items:
+        raise UserError(source, "variants", "expected a non-empty array of tables "
+                        f"([[variants]]), got {_what(items)}")
+    out, names = [], {}
+    for i, d in enumerate(items):
+        key = f"variants[{i}]"
+        if not isinstance(d, dict):
+            raise UserError(source, key, f"expected a table, got {_what(d)}")
+        if "algorithm" not in d:
+            raise UserError(source, f"{key}.algorithm", 'required key is missing ("nsga2" or "mode")')
+        alg = d["algorithm"]
+        if alg not in ALGORITHM_PARAMS:
+            hint = did_you_mean(alg, ALGORITHM_PARAMS) if isinstance(alg, str) else ""
+            raise UserError(source, f"{key}.algorithm",
+                            f"unknown algorithm {alg!r}{hint}; expected \"nsga2\" or \"mode\"")
+        _keys(d, key, ("name", "algorithm", *ALGORITHM_PARAMS[alg]), source)
+        name = _text(d, "name", source, alg, prefix=key + ".")
+        if not _NAME.fullmatch(name) or "__" in name:
+            raise UserError(source, f"{key}.name", f'"{name}" is not usable in a folder name '
+                            "(letters, digits, '.', '_', '-'; no '__')")
+        if name in names:
+            raise UserError(source, f"{key}.name", f'variant "{name}" is already defined by '
+                            f"{names[name]} (give each [[variants]] a distinct name)")
+        names[name] = key
+        out.append(Variant(name, alg, {k: v for k, v in d.items() if k not in ("name", "algorithm")}))
+    return tuple(out)
+
+
+def _attainment(st, source) -> tuple:
+    from symbolic.model import OBJECTIVES
+    pair = st.get("attainment", ["z1_time", "z2_energy"])
+    if not (isinstance(pair, list) and len(pair) == 2):
+        raise UserError(source, "statistics.attainment",
+                        f"expected two objective names, got {_what(pair)}")
+    for i, p in enumerate(pair):
+        if p not in OBJECTIVES:
+            hint = did_you_mean(p, OBJECTIVES) if isinstance(p, str) else ""
+            raise UserError(source, f"statistics.attainment[{i}]",
+                            f"unknown objective {p!r}{hint}; expected one of {', '.join(OBJECTIVES)}")
+    if pair[0] == pair[1]:
+        raise UserError(source, "statistics.attainment[1]", "the two objectives must differ")
+    return tuple(pair)
+
+
+def _check_variant(sc, v: Variant, i: int, refine: bool, source):
+    from .scenario import scenario_from_dict
+    try:
+        scenario_from_dict(variant_raw(sc.raw, v, refine), sc.source)
+    except UserError as exc:
+        prefix = f"algorithms.{v.algorithm}."
+        if exc.key and exc.key.startswith(prefix) and exc.key[len(prefix):] in v.params:
+            raise UserError(source, f"variants[{i}].{exc.key[len(prefix):]}", exc.reason) from None
+        raise
+
+
+# ---------------------------------------------------------------------- one run (a Dask task)
+def run_state(folder) -> str:
+    """``"complete"`` (result.json complete, no checkpoint), ``"checkpoint"`` (an
+    unfinished run to resume) or ``"new"``."""
+    from .runner import CHECKPOINT
+    folder = Path(folder)
+    if (folder / CHECKPOINT).exists():
+        return "checkpoint"
+    try:
+        if json.loads((folder / "result.json").read_text()).get("complete"):
+            return "complete"
+    except (OSError, ValueError, AttributeError):
+        pass
+    return "new"
+
+
+def execute_campaign_run(run: RunSpec) -> dict:
+    """Run (or resume, or return) one campaign run in its folder; the Dask task.
+
+    The worker builds its own problem (the compiled library comes from the on-disk
+    cache, ``MOTPLAN_CACHE``). Returns a short summary: ``id, state`` (what the folder
+    held when the task started: ``new``, ``checkpoint`` or ``complete``), ``pid, host,
+    time`` [s] of this task, ``n_eval, n_gen, feasible, front_size``.
+    """
+    import socket
+
+    from .runner import RunOptions, execute_run
+    from .scenario import scenario_from_dict
+    t0 = time.perf_counter()
+    state = run_state(run.folder)
+    sc = scenario_from_dict(run.raw, run.source)
+    opts = RunOptions(algorithms=(run.algorithm,), refine=run.refine, seed=run.seed,
+                      progress=_stop_when_abandoned())
+    result = execute_run(sc, run.folder, opts, resume=True, plots=False)
+    rec = result["algorithms"][run.algorithm]
+    return {"id": run.id, "state": state, "pid": os.getpid(), "host": socket.gethostname(),
+            "time": time.perf_counter() - t0, "n_eval": rec["n_eval"], "n_gen": rec["n_gen"],
+            "feasible": rec["feasible"], "front_size": len(rec["front"]["f"])}
+
+
+class RunAbandoned(Exception):
+    """The task was cancelled or its worker is closing: the run stops at a generation
+    boundary, leaving its last checkpoint to resume from."""
+
+
+def _stop_when_abandoned():
+    """A per-generation progress callback that raises :class:`RunAbandoned` once the
+    Dask task running it is cancelled or its worker closes (a running task cannot be
+    interrupted otherwise, and closing a cluster would wait for it); None outside Dask."""
+    try:
+        from distributed import get_worker
+        worker = get_worker()
+        key = worker.get_current_task()
+    except (ImportError, ValueError, KeyError):
+        return None
+    live = {"running", "paused"}
+
+    def progress(name, info):
+        ts = getattr(worker, "state", None) and worker.state.tasks.get(key)
+        task_state = getattr(ts, "state", "executing")
+        if worker.status.name not in live or task_state in ("cancelled", "released", "forgotten"):
+            raise RunAbandoned(f"{key}: stopped at generation {info.n_gen} "
+                               f"(worker {worker.status.name}, task {task_state})")
+    return progress
+
+
+def _canon(x):
+    return json.loads(json.dumps(x))
+
+
+def check_run_folder(run: RunSpec) -> None:
+    """Raise :class:`UserError` if ``run.folder`` holds a different run than ``run``."""
+    from .runner import CHECKPOINT, read_checkpoint
+    folder = Path(run.folder)
+    if (folder / CHECKPOINT).exists():
+        try:
+            held = read_checkpoint(folder)["raw"]
+        except Exception as exc:  # noqa: BLE001 — a corrupt checkpoint is bad input
+            raise UserError(str(folder / CHECKPOINT), None, f"unreadable checkpoint: {exc}; "
+                            "delete the run folder to start that run again") from None
+    elif (folder / "result.json").exists():
+        try:
+            held = json.loads((folder / "result.json").read_text())["scenario"]
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise UserError(str(folder / "result.json"), None, f"unreadable: {exc}; delete "
+                            "the run folder to start that run again") from None
+    else:
+        return
+    if _canon(held) != _canon(run.raw):
+        raise UserError(str(folder), None, "holds a different run (the spec or a scenario file "
+                        "changed since it ran): use another --out, or delete that folder")
+
+
+# ---------------------------------------------------------------------- the campaign
+@contextmanager
+def dask_client(campaign: Campaign, client=None, scheduler=None, workers=None):
+    """``(client, local)``: the given client, one connected to ``scheduler``, or a new
+    ``LocalCluster`` (closed at exit) with ``workers`` processes of
+    ``campaign.threads_per_worker`` threads."""
+    if client is not None:
+        yield client, False
+        return
+    import dask
+    from dask.distributed import Client, LocalCluster
+    if scheduler:
+        try:
+            c = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise UserError(scheduler, "--scheduler", f"cannot connect: {exc}") from None
+        try:
+            yield c, False
+        finally:
+            c.close()
+        return
+    env = {k: os.environ[k] for k in ("MOTPLAN_CACHE", "CC") if k in os.environ}
+    # a lost worker's runs are rescheduled up to `retries` times; each worker holds only
+    # the run it executes (the others wait, longest first, on the scheduler); no
+    # statistical profiler in the workers (it feeds the dashboard only, and costs about
+    # 10% of a run with refinement, measured)
+    with dask.config.set({"distributed.scheduler.allowed-failures": campaign.retries,
+                          "distributed.scheduler.worker-saturation": 1.0,
+                          "distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=workers or campaign.workers,
+                               threads_per_worker=campaign.threads_per_worker, processes=True,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL, env=env)
+    try:
+        c = Client(cluster)
+        try:
+            yield c, True
+        finally:
+            c.close()
+    finally:
+        cluster.close()
+
+
+def _prepare_folder(out_dir: Path, campaign: Campaign) -> None:
+    if out_dir.exists() and not out_dir.is_dir():
+        raise UserError(str(out_dir), "--out", "exists and is not a folder")
+    if out_dir.exists() and any(out_dir.iterdir()) and not (out_dir / "campaign.json").exists():
+        raise UserError(str(out_dir), "--out", "folder exists, is not empty and is not a "
+                        "campaign folder (no campaign.json): choose another")
+
+
+_STATE_WORDS = {"new": "ran", "checkpoint": "resumed from its checkpoint",
+                "complete": "already complete"}
+
+
+def execute_campaign(campaign: Campaign, out_dir, *, client=None, scheduler=None,
+                     workers=None, echo=None) -> dict:
+    """Run every run of ``campaign`` into ``out_dir`` and write the statistics.
+
+    Parameters
+    ----------
+    client : dask.distributed.Client, optional
+        Use this client's cluster (else ``scheduler``'s, else a new ``LocalCluster``).
+    scheduler : str, optional
+        Address of an existing Dask scheduler.
+    workers : int, optional
+        LocalCluster worker processes (default ``campaign.workers``).
+    echo : callable, optional
+        ``echo(line)`` receives one progress line per finished run.
+
+    Returns
+    -------
+    dict
+        ``runs`` (list of :class:`RunSpec`), ``outcomes`` (``{id: task summary}``, state
+        ``kept`` for runs not submitted because complete), ``failed`` (``{id: message}``),
+        ``files`` (paths written: statistics and figures; empty when a run failed),
+        ``time`` [s].
+    """
+    from . import __version__
+    from .runner import write_json_atomic
+    t0 = time.perf_counter()
+    out_dir = Path(out_dir).resolve()
+    _prepare_folder(out_dir, campaign)
+    runs = campaign.runs(out_dir)
+    for r in runs:
+        check_run_folder(r)
+    (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out_dir / "campaign.json", {
+        "motplan_version": __version__, "spec_source": campaign.source, "spec": campaign.raw,
+        "runs": [{"id": r.id, "scenario": r.scenario, "variant": r.variant,
+                  "algorithm": r.algorithm, "seed": r.seed, "folder": f"{RUNS}/{r.id}"}
+                 for r in runs]})
+    echo = echo or (lambda line: None)
+    n, done = len(runs), 0
+    outcomes, failed = {}, {}
+    todo = []
+    for r in runs:
+        if run_state(r.folder) == "complete":
+            done += 1
+            outcomes[r.id] = {"id": r.id, "state": "kept"}
+            echo(f"[{done:>{len(str(n))}}/{n}] {r.id}: kept (already complete)")
+        else:
+            todo.append(r)
+    if todo:
+        todo.sort(key=lambda r: -r.cost)  # longest first
+        # the report's imports (scipy.stats, matplotlib: about 1 s) while the runs execute
+        threading.Thread(target=_import_report_modules, daemon=True).start()
+        with dask_client(campaign, client, scheduler, workers) as (cl, _):
+            if not scheduler:  # compile each scenario's library once, before the workers
+                from .runner import build_problem
+                for sc in campaign.scenarios.values():
+                    build_problem(sc)
+            done, _ = _submit_and_wait(cl, todo, campaign.retries, outcomes, failed, done, n, echo)
+    files = []
+    if not failed:
+        files = write_statistics(campaign, runs, out_dir)
+    return {"runs": runs, "outcomes": outcomes, "failed": failed, "files": files,
+            "time": time.perf_counter() - t0}
+
+
+def _import_report_modules():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+    import moocore  # noqa: F401
+    import scipy.stats  # noqa: F401
+
+
+def _submit_and_wait(cl, todo, retries, outcomes, failed, done, n, echo):
+    from dask.distributed import as_completed
+    token = uuid.uuid4().hex[:8]
+    runs, futures = {}, []
+    for rank, r in enumerate(todo):
+        # one key prefix for all runs: one task group, which Dask queues on the scheduler
+        # and hands out in priority order as workers free up (it ends with the run id)
+        fut = cl.submit(execute_campaign_run, r, key=f"motplan-campaign-{token}-{r.id}",
+                        retries=retries, pure=False, priority=len(todo) - rank)
+        runs[fut.key] = r
+        futures.append(fut)
+    w = len(str(n))
+    pending = as_completed(futures)
+    try:
+        for fut in pending:
+            done = _report(fut, runs[fut.key], outcomes, failed, done, n, w, echo)
+            fut.release()
+    except BaseException:  # interrupted: queued runs must not start while the cluster closes
+        try:
+            cl.cancel([f for f in futures if not f.done()])
+        except Exception:  # noqa: BLE001 — the client may already be closing
+            pass
+        raise
+    return done, failed
+
+
+def _report(fut, r, outcomes, failed, done, n, w, echo) -> int:
+    done += 1
+    if fut.status == "finished":
+        res = fut.result()
+        if run_state(r.folder) != "complete":
+            failed[r.id] = (f"the worker wrote {r.folder} but it is not complete here: "
+                            "the campaign folder must be shared with the workers")
+            echo(f"[{done:>{w}}/{n}] {r.id}: FAILED ({failed[r.id]})")
+        else:
+            outcomes[r.id] = res
+            echo(f"[{done:>{w}}/{n}] {r.id}: {_STATE_WORDS[res['state']]} in "
+                 f"{res['time']:.1f} s ({res['n_eval']} evaluations, front "
+                 f"{res['front_size']}{'' if res['feasible'] else ', infeasible'})")
+    else:
+        exc = fut.exception()
+        failed[r.id] = f"{type(exc).__name__}: {exc}"
+        echo(f"[{done:>{w}}/{n}] {r.id}: FAILED ({failed[r.id]})")
+    return done
+
+
+def campaign_records(runs) -> tuple[list, dict]:
+    """The :func:`motplan.stats.run_record` of every (complete) run, and the objective
+    names and directions of their result files."""
+    from .stats import run_record
+    records, meta = [], {}
+    for r in runs:
+        res = json.loads((Path(r.folder) / "result.json").read_text())
+        meta = {"objectives": res["objectives"], "maximize": res["maximize"],
+                "units": res.get("objective_units")}
+        records.append(run_record(res, r.scenario, r.variant, r.seed))
+    return records, meta
+
+
+def write_statistics(campaign: Campaign, runs, out_dir) -> list:
+    """``statistics.json``, ``statistics.md`` and the figures; returns their paths."""
+    from .runner import write_bytes_atomic, write_json_atomic
+    from .stats import campaign_statistics, statistics_markdown, write_figures
+    out_dir = Path(out_dir)
+    records, meta = campaign_records(runs)
+    stats = campaign_statistics(records, meta["objectives"], meta["maximize"])
+    stats = {"campaign": campaign.name, "seeds": list(campaign.seeds),
+             "refine": campaign.refine, **stats}
+    write_json_atomic(out_dir / "statistics.json", stats)
+    md = statistics_markdown(stats, f"Campaign {campaign.name}", _intro(campaign, len(runs)))
+    write_bytes_atomic(out_dir / "statistics.md", md.encode())
+    figs = write_figures(stats, records, out_dir / "figures", campaign.attainment,
+                         meta["units"])
+    return [out_dir / "statistics.md", out_dir / "statistics.json", *figs]
+
+
+def _seed_text(seeds) -> str:
+    s = list(seeds)
+    if s == list(range(s[0], s[0] + len(s))) and len(s) > 2:
+        return f"seeds {s[0]}..{s[-1]}"
+    return "seeds " + ", ".join(map(str, s))
+
+
+def _intro(c: Campaign, n_runs: int) -> str:
+    lines = []
+    if c.description:
+        lines += [c.description, ""]
+    lines += [f"{n_runs} runs: {len(c.scenarios)} scenario(s) x {len(c.variants)} variants x "
+              f"{len(c.seeds)} seeds ({_seed_text(c.seeds)}); refinement "
+              f"{'on' if c.refine else 'off'}.", "",
+              "| variant | algorithm | parameters (scenario's unless given) |", "|---|---|---|"]
+    for v in c.variants:
+        sc = next(iter(c.scenarios.values()))
+        p = variant_raw(sc.raw, v, c.refine)["algorithms"][v.algorithm]
+        shown = ", ".join(f"{k}={p[k]}" for k in ALGORITHM_PARAMS[v.algorithm] if p.get(k) is not None)
+        lines.append(f"| {v.name} | {v.algorithm} | {shown} |")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------- command line
+def add_parser(subparsers):
+    """Register ``motplan campaign`` on the CLI's sub-parsers."""
+    p = subparsers.add_parser(
+        "campaign", help="many runs (scenarios x algorithm variants x seeds) on Dask, with "
+        "statistics",
+        description="Run every (scenario, variant, seed) of a campaign spec as an ordinary run "
+        "folder under the campaign folder, on a Dask LocalCluster (one worker per core) or an "
+        "existing Dask cluster, then write statistics.md, statistics.json and figures/ "
+        "(median and IQR of hypervolume, IGD, SSM, RNI, picked objectives, evaluations and "
+        "times; Mann-Whitney U tests and Vargha-Delaney A12 between variants). Running the "
+        "same command again resumes: finished runs are kept, unfinished ones continue from "
+        "their checkpoints.",
+        epilog="Spec keys: name, description, scenarios, seeds | n_seeds, refine, [[variants]] "
+        "(name, algorithm, parameter overrides), [dask] (workers, threads_per_worker, retries), "
+        "[statistics] (attainment); see examples/campaign_paper.toml.")
+    p.add_argument("spec", help="campaign spec (TOML)")
+    p.add_argument("--out", help="campaign folder (default: campaigns/<name>); an existing "
+                   "campaign folder is resumed")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="address of an existing Dask scheduler (e.g. tcp://host:8786); its "
+                   "workers must see the campaign folder at the same path")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="LocalCluster worker processes (default: the spec's dask.workers, "
+                   "else the cores)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=cmd_campaign)
+    return p
+
+
+class _Stopped(Exception):
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def cmd_campaign(args) -> int:
+    """``motplan campaign``: 0 when every run finished and the statistics were written,
+    1 when a run failed, 2 on bad input, 128 + signal when interrupted."""
+    import signal
+    if args.workers is not None and args.workers < 1:
+        raise UserError(None, "--workers", f"must be >= 1, got {args.workers}")
+    campaign = load_campaign(args.spec)
+    out = Path(args.out) if args.out else Path("campaigns") / re.sub(r"[^A-Za-z0-9_.-]", "-",
+                                                                     campaign.name)
+    echo = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+
+    def stop(signum, frame):
+        raise _Stopped(signum)
+
+    old = signal.signal(signal.SIGTERM, stop)
+    try:
+        res = execute_campaign(campaign, out, scheduler=args.scheduler, workers=args.workers,
+                               echo=echo)
+    except (KeyboardInterrupt, _Stopped) as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"motplan: campaign interrupted; run the same command again to resume "
+              f"(finished runs are kept, unfinished ones continue from their checkpoints): "
+              f"motplan campaign {args.spec} --out {out}", file=sys.stderr)
+        return 128 + int(signum)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    if res["failed"]:
+        for rid, msg in res["failed"].items():
+            print(f"motplan: run {rid} failed: {msg}", file=sys.stderr)
+        print(f"motplan: {len(res['failed'])} of {len(res['runs'])} runs failed; no statistics "
+              "written (fix the cause and run the same command again)", file=sys.stderr)
+        return 1
+    print((out / "statistics.md").read_text())
+    print(f"campaign folder: {out}  ({len(res['runs'])} runs, {res['time']:.1f} s)")
+    for f in res["files"][2:]:
+        print(f"figure: {f}")
+    return 0

@@ -1,0 +1,127 @@
+"""Campaign statistics on hand-made inputs whose answers are known."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from motplan.stats import (a12_magnitude, attainment_surfaces, campaign_statistics,
+                           mann_whitney, median_iqr, run_record, statistics_markdown,
+                           union_front, vargha_delaney_a12, write_figures)
+
+
+def test_median_iqr_odd_and_even():
+    # numpy's linear interpolation (Hyndman & Fan type 7): position p (n - 1).
+    s = median_iqr([5, 1, 4, 2, 3])
+    assert s == {"median": 3.0, "q1": 2.0, "q3": 4.0, "iqr": 2.0, "n": 5}
+    s = median_iqr([4, 1, 3, 2, float("nan")])  # NaN ignored; q1 at 0.75 -> 1.75
+    assert (s["median"], s["q1"], s["q3"], s["iqr"], s["n"]) == (2.5, 1.75, 3.25, 1.5, 4)
+    assert median_iqr([])["n"] == 0 and math.isnan(median_iqr([])["median"])
+
+
+def test_mann_whitney_complete_separation():
+    # U of a counts pairs a_i > b_j: 0 when every a is below every b, m n = 9 reversed.
+    # Exact two-sided p: 2 of the C(6, 3) = 20 equally likely rank splits are this extreme.
+    r = mann_whitney([1, 2, 3], [4, 5, 6])
+    assert r["U"] == 0.0 and r["p"] == pytest.approx(0.1)
+    assert mann_whitney([4, 5, 6], [1, 2, 3])["U"] == 9.0
+
+
+def test_mann_whitney_and_a12_with_ties_by_hand():
+    a, b = [1, 2, 2, 5], [2, 3, 4]
+    # pairs a > b: 1 -> 0; each 2 -> 0.5 (tie with 2); 5 -> 3; U = 4 of m n = 12.
+    assert mann_whitney(a, b)["U"] == 4.0
+    assert mann_whitney(b, a)["U"] == 8.0  # U_a + U_b = m n
+    assert vargha_delaney_a12(a, b) == pytest.approx(4 / 12)
+    assert vargha_delaney_a12(b, a) == pytest.approx(8 / 12)
+
+
+def test_a12_extremes_and_magnitudes():
+    assert vargha_delaney_a12([4, 5], [1, 2, 3]) == 1.0
+    assert vargha_delaney_a12([1, 2, 3], [4, 5]) == 0.0
+    assert vargha_delaney_a12([7, 7], [7, 7, 7]) == 0.5
+    assert mann_whitney([7, 7], [7, 7, 7]) == {"U": 3.0, "p": 1.0}
+    assert mann_whitney([], [1.0]) == {"U": None, "p": None}
+    # Vargha & Delaney (2000) thresholds on |A12 - 0.5|: 0.06, 0.14, 0.21.
+    assert [a12_magnitude(x) for x in (0.5, 0.55, 0.4, 0.7, 0.2, 1.0)] == \
+        ["negligible", "negligible", "small", "medium", "large", "large"]
+
+
+def _rec(variant, seed, front, feasible=True, pick=None, rni=1.0):
+    front = np.asarray(front, float)
+    return {"scenario": "s", "variant": variant, "seed": seed, "algorithm": variant,
+            "feasible": feasible, "front": front if feasible else front[:0],
+            "pick": np.asarray(pick if pick is not None else front[0], float),
+            "final": np.asarray(pick if pick is not None else front[0], float), "refined": False,
+            "rni": rni, "n_eval": 100, "n_gen": 10, "time_ea": 1.0, "time_run": 1.5}
+
+
+def _two_variant_records(flip=1.0):
+    # A: the two corners of the unit square; B: its centre. f2 multiplied by `flip`.
+    A = [[0.0, 1.0 * flip], [1.0, 0.0]]
+    B = [[0.5, 0.5 * flip]]
+    return [_rec("A", s, A, rni=0.5) for s in (1, 2, 3)] + \
+           [_rec("B", s, B, rni=1.0) for s in (1, 2)] + [_rec("B", 3, B, feasible=False)]
+
+
+@pytest.mark.parametrize("maximize", [[False, False], [False, True]])
+def test_campaign_statistics_hand_computed(maximize):
+    flip = -1.0 if maximize[1] else 1.0  # a maximised f2 = -f2: the same problem
+    st = campaign_statistics(_two_variant_records(flip), ["f1", "f2"], maximize)
+    s = st["scenarios"]["s"]
+    # minimisation convention (a maximised f2 negated back): the unit square either way
+    assert s["normalisation"]["lo"] == [0.0, 0.0] and s["normalisation"]["hi"] == [1.0, 1.0]
+    assert s["union_front"]["size"] == 3  # (0,1), (1,0), (0.5,0.5): none dominates another
+    A, B = s["variants"]["A"]["metrics"], s["variants"]["B"]["metrics"]
+    # HV in [0, 1.1]^2: corners 1.1*0.1 + 0.1*1.1 - 0.1*0.1 = 0.21; centre 0.6^2 = 0.36.
+    assert A["hv"]["median"] == pytest.approx(0.21) and A["hv"]["iqr"] == pytest.approx(0.0)
+    assert B["hv"]["values"] == pytest.approx([0.36, 0.36, 0.0])  # infeasible: HV 0
+    assert B["hv"]["median"] == pytest.approx(0.36)
+    # IGD to the union: A misses the centre by sqrt(0.5); B misses both corners by sqrt(0.5).
+    assert A["igd"]["median"] == pytest.approx(math.sqrt(0.5) / 3)
+    assert B["igd"]["median"] == pytest.approx(2 * math.sqrt(0.5) / 3)
+    assert B["igd"]["n"] == 2 and B["igd"]["values"][2] is None  # infeasible run left out
+    assert s["variants"]["B"]["n_feasible"] == 2 and s["variants"]["B"]["n_runs"] == 3
+    assert A["rni"]["median"] == 0.5
+    cmp = {c["metric"]: c for c in s["comparisons"]}
+    # HV: A (0.21 x3) against B (0.36, 0.36, 0): pairs A > B: 3 (vs the 0) -> U = 3 of 9.
+    assert cmp["hv"]["U"] == 3.0 and cmp["hv"]["a12"] == pytest.approx(3 / 9)
+    # IGD: every A below every counted B: U = 0, A12 = 0.
+    assert cmp["igd"]["U"] == 0.0 and cmp["igd"]["a12"] == 0.0
+    json.dumps(st, allow_nan=False)  # JSON-clean: NaN written as null
+
+
+def test_union_front_drops_dominated_and_duplicates():
+    U = union_front([[[0, 1], [1, 1]], [[0, 1], [1, 0]]], [False, False])
+    assert sorted(map(tuple, U)) == [(0.0, 1.0), (1.0, 0.0)]
+
+
+def test_run_record_keeps_feasible_points_only():
+    res = {"objectives": ["f1", "f2"], "time_total": 3.0, "algorithms": {"mode": {
+        "front": {"f": [[1, 2], [2, 1]], "g": [[-1, -0.5], [0.2, -1]]}, "feasible": True,
+        "pick": {"f": [1, 2]}, "refined": {"f": [0.5, 1.5], "accepted": True},
+        "metrics": {"rni": 0.25}, "n_eval": 500, "n_gen": 5, "time_total": 2.0}}}
+    r = run_record(res, "s", "m", 4)
+    assert r["front"].tolist() == [[1.0, 2.0]] and r["final"].tolist() == [0.5, 1.5]
+    assert (r["algorithm"], r["seed"], r["n_eval"], r["time_ea"], r["time_run"]) == \
+        ("mode", 4, 500, 2.0, 3.0)
+
+
+def test_attainment_surfaces_levels():
+    # three runs in 2-D (moocore.eaf); the worst surface is attained by all three.
+    pts = np.array([[1, 3], [2, 2], [3, 1], [1.5, 3.5], [2.5, 2.5], [2, 4], [4, 1.5]])
+    sets = np.array([1, 1, 1, 2, 2, 3, 3])
+    s = attainment_surfaces(pts, sets)
+    assert s["best"][0] == pytest.approx(100 / 3) and s["worst"][0] == 100.0
+    assert s["best"][1].tolist() == [[1, 3], [2, 2], [3, 1]]
+    assert s["median"][0] == pytest.approx(200 / 3)
+
+
+def test_markdown_and_figures(tmp_path):
+    recs = _two_variant_records()
+    st = campaign_statistics(recs, ["f1", "f2"], [False, False])
+    md = statistics_markdown(st, "T", "intro")
+    assert "| A | A | 3 (3) | 0.21 (0)" in md and "| A vs B | HV |" in md
+    paths = write_figures(st, recs, tmp_path / "fig", pair=("f1", "f2"))
+    assert [p.name for p in paths] == ["hv_boxplot.png", "attainment_f1_f2.png"]
+    assert all(p.stat().st_size > 1000 for p in paths)
