@@ -4,8 +4,6 @@ import json
 import os
 import signal
 import stat
-from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,9 +11,8 @@ import pytest
 from motplan import cli
 from motplan.runner import CHECKPOINT, Interrupted, RunOptions, execute_run
 from motplan.scenario import load_scenario, scenario_from_dict
-from symbolic.codegen import CompilerError, compile_functions
+from symbolic.codegen import CompilerError
 from symbolic.problem import TrajectoryProblem
-from symbolic.task import TrajectorySpec
 
 SMALL = {"nsga2": {"pop_size": 16, "n_gen": 8}, "mode": {"pop_size": 16, "n_gen": 8}}
 

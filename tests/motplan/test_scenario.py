@@ -21,7 +21,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from motplan.errors import UserError, did_you_mean
-from motplan.scenario import (BUILTIN, _convert, load_scenario, scenario_from_dict, task_record,
+from motplan.scenario import (BUILTIN, _convert, load_scenario, scenario_from_dict,
                               tasks_equal)
 from symbolic.robot import puma560
 from symbolic.task import paper_task

@@ -1,11 +1,9 @@
 """Property test of bad scenario files through the CLI (in-process): every malformed or
 out-of-range file exits with code 2 and one line on stderr, no traceback, nothing
 written."""
-import math
 import re
 from importlib import resources
 
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

@@ -10,7 +10,7 @@ from symbolic import grasp, obstacles
 from symbolic.kinematics import link_frames, point_in_flange
 from symbolic.model import TrajectoryModel
 from symbolic.problem import TrajectoryProblem
-from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec, paper_task
+from symbolic.task import Gripper, Obstacle, TrajectorySpec, paper_task
 
 G = 9.81
 
