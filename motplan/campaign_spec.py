@@ -8,12 +8,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import UserError, did_you_mean
+from .errors import UserError, did_you_mean, read_toml
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
 
 PAPER = "paper"
 DEFAULT_N_SEEDS = 11
@@ -96,20 +92,7 @@ class Campaign:
 def load_campaign(path) -> Campaign:
     """Read and check a campaign spec file; raises :class:`UserError` naming the key."""
     source = str(path)
-    try:
-        text = Path(path).read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise UserError(source, None, "no such file") from None
-    except IsADirectoryError:
-        raise UserError(source, None, "is a directory, not a campaign spec") from None
-    except UnicodeDecodeError as exc:
-        raise UserError(source, None, f"not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise UserError(source, None, f"cannot read the file: {exc.strerror or exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise UserError(source, None, f"invalid TOML: {exc}") from None
+    data = read_toml(path, "campaign spec")
     return campaign_from_dict(data, source, Path(path).resolve().parent,
                               default_name=Path(path).stem)
 

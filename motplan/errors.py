@@ -2,6 +2,12 @@
 from __future__ import annotations
 
 import difflib
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
 
 
 class UserError(Exception):
@@ -38,3 +44,32 @@ def did_you_mean(word: str, choices) -> str:
         by_lower.setdefault(c.lower(), c)
     match = difflib.get_close_matches(str(word).lower(), list(by_lower), n=1)
     return f' (did you mean "{by_lower[match[0]]}"?)' if match else ""
+
+
+def read_toml(path, what: str) -> dict:
+    """Parse the TOML file ``path`` (a ``what``: "scenario file", "campaign spec"), or
+    raise :class:`UserError` naming it: missing, a directory, unreadable, not UTF-8, or
+    invalid TOML (with the parser's line and column)."""
+    source = str(path)
+    try:
+        blob = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise UserError(source, None, "no such file") from None
+    except IsADirectoryError:
+        raise UserError(source, None, f"is a directory, not a {what}") from None
+    except PermissionError:
+        raise UserError(source, None, "permission denied") from None
+    except OSError as exc:
+        raise UserError(source, None, f"cannot read the file: {exc.strerror or exc}") from None
+    return parse_toml(blob, source)
+
+
+def parse_toml(blob: bytes, source: str) -> dict:
+    try:
+        text = blob.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UserError(source, None, f"not UTF-8 text (byte {exc.start})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(source, None, f"invalid TOML: {exc}") from None

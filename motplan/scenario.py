@@ -51,12 +51,8 @@ from symbolic.codegen import DEFAULT_FLAGS
 from symbolic.robot import GRAVITY, Robot, puma560
 from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
 
-from .errors import UserError, did_you_mean
+from .errors import UserError, did_you_mean, parse_toml, read_toml
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
 
 BUILTIN = "<built-in paper task>"
 PRESETS = {"puma560": puma560}
@@ -123,28 +119,8 @@ def load_scenario(path: str | Path | None) -> Scenario:
     """Read and check a scenario file; ``None`` gives the built-in paper task."""
     if path is None:
         res = importlib.resources.files("motplan").joinpath("data/puma560_paper.toml")
-        source, blob = BUILTIN, res.read_bytes()
-    else:
-        source = str(path)
-        try:
-            blob = Path(path).read_bytes()
-        except FileNotFoundError:
-            raise UserError(source, None, "no such file") from None
-        except IsADirectoryError:
-            raise UserError(source, None, "is a directory, not a scenario file") from None
-        except PermissionError:
-            raise UserError(source, None, "permission denied") from None
-        except OSError as exc:
-            raise UserError(source, None, f"cannot read the file: {exc.strerror or exc}") from None
-    try:
-        text = blob.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise UserError(source, None, f"not UTF-8 text (byte {exc.start})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise UserError(source, None, f"invalid TOML: {exc}") from None
-    return scenario_from_dict(data, source)
+        return scenario_from_dict(parse_toml(res.read_bytes(), BUILTIN), BUILTIN)
+    return scenario_from_dict(read_toml(path, "scenario file"), str(path))
 
 
 def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
