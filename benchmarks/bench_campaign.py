@@ -105,7 +105,7 @@ def main(argv=None) -> int:
 
     t0 = time.perf_counter()
     out = execute_campaign(campaign, tmp / "campaign",
-                           echo=lambda line: print("  campaign " + line))
+                           echo=lambda line: print(f"  campaign +{time.perf_counter() - t0:5.1f} s " + line))
     t_camp = time.perf_counter() - t0
     assert not out["failed"], out["failed"]
     got = {r.id: json.loads((Path(r.folder) / "result.json").read_text()) for r in out["runs"]}
