@@ -74,7 +74,13 @@ def generate_source(functions: list, name: str, folder: Path, header: bool = Fal
 
 @dataclass
 class CompiledLibrary:
-    """Result of :func:`compile_functions`: the loaded Functions and where they came from."""
+    """Result of :func:`compile_functions`: the loaded Functions and where they came from.
+
+    ``compiled``: C code (False: CasADi's in-memory Functions, no compiler);
+    ``rebuilt``: this call ran the compiler (the cached library was missing, stale,
+    damaged or unloadable), False when a verified cached copy was loaded;
+    ``info``: the cache manifest (key, SHA-256, CasADi version, compiler, flags).
+    """
 
     functions: dict
     path: Path | None
