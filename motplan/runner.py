@@ -410,17 +410,10 @@ def refine_options(cfg: dict | None) -> RefineOptions:
 
 
 def task_record(task) -> dict:
-    g = task.gripper
-    return {"robot": task.robot.to_dict(), "start": task.start.tolist(), "goal": task.goal.tolist(),
-            "tool_offset": task.tool_offset.tolist(), "payload_mass": task.payload_mass,
-            "payload_com": task.payload_com.tolist(),
-            "payload_in_dynamics": bool(task.payload_in_dynamics),
-            "gripper": {"mu": list(g.mu), "psi": list(g.psi), "r_ab": list(g.r_ab),
-                        "f_min": g.f_min, "f_max": g.f_max},
-            "obstacles": [{"name": o.name, "center": o.center.tolist(),
-                           "semi_axes": o.semi_axes.tolist(), "velocity": o.velocity.tolist(),
-                           "spin": o.spin} for o in task.obstacles],
-            "collision_points": task.collision_points, "n_samples": task.trajectory.n_samples}
+    """The task as stored in result.json: :func:`motplan.scenario.task_record` (robot,
+    motion, payload, gripper, obstacles, trajectory settings) plus ``n_samples``."""
+    from .scenario import task_record as record
+    return {**record(task), "n_samples": int(task.trajectory.n_samples)}
 
 
 def write_bytes_atomic(path: Path, data: bytes) -> None:
