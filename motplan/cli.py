@@ -128,7 +128,7 @@ def cmd_run(args) -> int:
 
 def _load_result(run_dir) -> dict:
     """``result.json`` of a run folder, or a UserError saying what is wrong with it."""
-    from .export import load_result
+    from .export import check_result
     from .runner import FORMAT_VERSION
     run_dir = Path(run_dir)
     if not run_dir.exists():
@@ -152,7 +152,7 @@ def _load_result(run_dir) -> dict:
         raise UserError(str(path), "algorithms", "empty: the run was interrupted before any "
                         f"algorithm finished; resume it with `motplan run --resume {run_dir}`")
     try:
-        load_result(run_dir)  # the keys every reader needs
+        check_result(data, path)  # the keys every reader needs
     except ValueError as exc:
         raise UserError(None, None, str(exc)) from None
     return data

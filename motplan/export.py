@@ -63,6 +63,14 @@ def load_result(run_dir) -> dict:
         raise ValueError(f"{path}: not readable as JSON ({exc})") from None
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a JSON object at the top level")
+    check_result(data, path)
+    data["_path"] = str(path)
+    return data
+
+
+def check_result(data: dict, path) -> None:
+    """Raise ``ValueError`` (naming ``path`` and the key) unless ``data`` has the
+    ``format_version``, ``algorithms`` and ``task`` every reader needs."""
     version = data.get("format_version")
     if version != FORMAT_VERSION:
         raise ValueError(f"{path}: key 'format_version': expected {FORMAT_VERSION}, got {version!r}")
@@ -74,8 +82,6 @@ def load_result(run_dir) -> dict:
             raise ValueError(f"{path}: key 'algorithms.{name}': expected an object")
     if not isinstance(data.get("task"), dict):
         raise ValueError(f"{path}: key 'task': missing or not an object")
-    data["_path"] = str(path)
-    return data
 
 
 def load_samples(run_dir) -> dict | None:
