@@ -133,7 +133,7 @@ def _re_lower_bounds(problem, x0, nlp, margin):
         for k in range(n_pts):
             col = re[:, o * n_pts + k]
             lb.append(min(need, col[0], col[-1]))
-    return np.asarray(lb), re
+    return np.asarray(lb)
 
 
 def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -> Refinement:
@@ -149,7 +149,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     N = problem.task.trajectory.n_samples
     lbg, ubg = nlp.lbg.copy(), nlp.ubg.copy()
     if nlp.re_slice.stop > nlp.re_slice.start:
-        lb_rows, _ = _re_lower_bounds(problem, x0, nlp, opts.margin)
+        lb_rows = _re_lower_bounds(problem, x0, nlp, opts.margin)
         lbg[nlp.re_slice] = np.tile(lb_rows, N)
     lbx, ubx = problem.xl.copy(), problem.xu.copy()
     xs = np.clip(x0, lbx, ubx)
