@@ -34,7 +34,7 @@ def main():
         opts = stage.RefineOptions(compile=compiled)
         if compiled:  # build (or load from the cache) before timing
             stage.refine_pick(problem, x0, zmin, zmax, opts)
-        stage._SOLVERS.clear() if not compiled else None
+        stage.solvers(problem).clear() if not compiled else None
         t0 = time.perf_counter()
         ref = stage.refine_pick(problem, x0, zmin, zmax, opts)
         dt = time.perf_counter() - t0

@@ -70,8 +70,13 @@ def _force_rows(gripper, ly, lz, eps):
 
 
 def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
-              force_eps: float = 1e-3) -> RefineNLP:
-    """Build the refinement NLP for ``task`` with scalarisation ``method``."""
+              force_eps: float = 1e-3, threads: int = 1) -> RefineNLP:
+    """Build the refinement NLP for ``task`` with scalarisation ``method``.
+
+    ``threads > 1`` evaluates the per-sample function (and so its derivatives, most of
+    IPOPT's time) on that many threads (CasADi's ``"thread"`` map): the same numbers,
+    bit for bit, as the serial map, since every sample is computed alone and nothing is
+    summed inside the map (``tests/refine``)."""
     model = TrajectoryModel(task, smooth=friction_eps)
     robot, dyn, grip = task.robot, task.dynamics_robot, task.gripper
     N = model.n_samples
@@ -90,7 +95,8 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
     keep = ("tau", "load", "manip", "power_sq", "re")
     lean = ca.Function("nlp_sample", list(sym.values()), [full[k] for k in keep],
                        list(sym), list(keep), {"cse": True})
-    ph = lean.map(N)(q=q, qd=qd, qdd=qdd, t=t)
+    mapped = lean.map(N, "thread", int(threads)) if threads > 1 else lean.map(N)
+    ph = mapped(q=q, qd=qd, qdd=qdd, t=t)
     lim = robot.limits
     g, lbg, ubg = [], [], []
 

@@ -36,11 +36,15 @@ class RefineOptions:
     feas_tol: float = 1e-6
     ipopt: dict = field(default_factory=dict)
     compile: bool = False
+    threads: int = 1  # threads of the NLP's per-sample evaluations (same result; build_nlp)
 
     def __post_init__(self):
         if self.objective not in METHODS:
             raise ValueError(f"refine field 'objective': {self.objective!r} is not one of "
                              f"{', '.join(METHODS)}")
+        if isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1:
+            raise ValueError(f"refine field 'threads': expected an integer >= 1, got "
+                             f"{self.threads!r}")
 
 
 @dataclass
@@ -71,7 +75,6 @@ class Refinement:
         return d
 
 
-_SOLVERS: dict = {}
 NLP_FLAGS = ("-O1", "-fPIC", "-shared")
 NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
@@ -98,11 +101,20 @@ def compiled_nlp_library(nlp, solver, cache_dir=None):
     return lib
 
 
-def _solver(task, opts: RefineOptions):
-    key = (id(task), opts.objective, opts.friction_eps, opts.max_iter, opts.compile,
+def solvers(problem) -> dict:
+    """The refinement solvers built for ``problem`` (by options), kept on the problem so
+    that they live as long as it does: about 27 MB each (measured), which a module-level
+    cache kept for every problem of a long campaign worker."""
+    return problem.__dict__.setdefault("_refine_solvers", {})
+
+
+def _solver(problem, opts: RefineOptions):
+    task = problem.task
+    key = (opts.objective, opts.friction_eps, opts.max_iter, opts.compile, opts.threads,
            tuple(sorted((k, repr(v)) for k, v in opts.ipopt.items())))
-    if key not in _SOLVERS:
-        nlp = build_nlp(task, opts.objective, opts.friction_eps)
+    cache = solvers(problem)
+    if key not in cache:
+        nlp = build_nlp(task, opts.objective, opts.friction_eps, threads=opts.threads)
         # tol 1e-6 on a scalarised objective of order 0.1-1; the constraints are
         # normalised, and the exact model decides feasibility afterwards.
         ipopt = {"print_level": 0, "sb": "yes", "max_iter": int(opts.max_iter), "tol": 1e-6,
@@ -115,8 +127,8 @@ def _solver(task, opts: RefineOptions):
             from symbolic.codegen import find_compiler
             if find_compiler() is not None:
                 solver = ca.nlpsol("refine", "ipopt", str(compiled_nlp_library(nlp, solver)), sopts)
-        _SOLVERS[key] = (nlp, solver, task)  # keep task alive so id() stays unique
-    return _SOLVERS[key][:2]
+        cache[key] = (nlp, solver)
+    return cache[key]
 
 
 def _re_lower_bounds(problem, x0, nlp, margin):
@@ -145,7 +157,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     f0, g0 = problem.evaluate_one(x0)
     kw = dict(weights=opts.weights, reference=opts.reference)
     s0 = float(scalarize(f0, zmin, zmax, MAXIMIZE, opts.objective, **kw))
-    nlp, solver = _solver(problem.task, opts)
+    nlp, solver = _solver(problem, opts)
     N = problem.task.trajectory.n_samples
     lbg, ubg = nlp.lbg.copy(), nlp.ubg.copy()
     if nlp.re_slice.stop > nlp.re_slice.start:

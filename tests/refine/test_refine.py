@@ -41,6 +41,16 @@ def test_refined_paper_pick_is_feasible_and_not_worse(paper_problem, paper_pick)
     # deterministic: the same input gives the same refined trajectory
     again = refine_pick(paper_problem, x0, zmin, zmax)
     np.testing.assert_array_equal(again.x, ref.x)
+    # and so does the threaded NLP (samples on 2 threads), bit for bit, iterate by iterate
+    threaded = refine_pick(paper_problem, x0, zmin, zmax, RefineOptions(threads=2))
+    np.testing.assert_array_equal(threaded.x_ipopt, ref.x_ipopt)
+    assert threaded.iterations == ref.iterations
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_refine_threads_must_be_a_positive_integer(bad):
+    with pytest.raises(ValueError, match="threads"):
+        RefineOptions(threads=bad)
 
 
 def _bang_bang_task():
@@ -117,3 +127,20 @@ def test_dominance_and_table():
     assert rows[1]["relation"].startswith("dominates")
     assert rows[1]["mu_avg"] > rows[0]["mu_avg"]
     assert "| nsga2 | refined |" in markdown_table(rows)
+
+
+def test_solvers_live_as_long_as_their_problem(paper_problem):
+    """A solver is about 27 MB: the cache must not outlive the problem (a module-level
+    cache keyed by task grew a campaign worker by that much per run, measured)."""
+    import gc
+    import weakref
+
+    from refine.stage import _solver
+    p = TrajectoryProblem(paper_problem.task)
+    nlp, solver = _solver(p, RefineOptions())
+    assert _solver(p, RefineOptions()) == (nlp, solver)  # built once per problem and options
+    assert _solver(p, RefineOptions(threads=2))[0] is not nlp
+    gone = weakref.ref(nlp)
+    del p, nlp, solver
+    gc.collect()
+    assert gone() is None
