@@ -36,7 +36,9 @@ HV_MARGIN = 0.1  # reference point: 10% beyond the union's nadir, normalised
 
 @dataclass
 class RunOptions:
-    """What to run: algorithms, refinement, seed; ``progress(alg, info)`` per generation."""
+    """What to run: algorithms, refinement, seed; ``progress(alg, info)`` per generation;
+    ``refine_threads``: threads of each refinement's NLP evaluations (the same result
+    with any number; :func:`refine.nlp.build_nlp`)."""
 
     algorithms: tuple = ("nsga2", "mode")
     refine: bool = True
@@ -45,6 +47,7 @@ class RunOptions:
     parallel_refine: bool = True
     straight_fraction: float = 0.1
     plots: bool = True  # recorded in checkpoints so that a resumed run draws (or not) alike
+    refine_threads: int = 1
 
 
 def initial_population(problem, n: int, rng: np.random.Generator, straight_fraction: float):
@@ -312,7 +315,7 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
         base = {"raw": scenario.raw, "source": scenario.source,
                 "options": {"algorithms": list(opts.algorithms), "refine": opts.refine,
                             "seed": opts.seed, "straight_fraction": opts.straight_fraction,
-                            "plots": opts.plots}}
+                            "plots": opts.plots, "refine_threads": opts.refine_threads}}
         ckpt = _Checkpointer(out_dir, base, checkpoint_every)
     runs, stopped = _run_algorithms(problem, scenario, opts, ckpt, resumed or {}, signals)
     finished = {n: v for n, v in runs.items() if n != stopped}
@@ -326,13 +329,15 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
             and (scenario.refine or {}).get("enabled", True):
         if hasattr(opts.progress, "stage"):
             opts.progress.stage(f"refining the picks of {', '.join(picks)} with IPOPT ...")
-        refs = refine_all(problem, picks, refine_options(scenario.refine), opts.parallel_refine)
+        refs = refine_all(problem, picks, refine_options(scenario.refine, opts.refine_threads),
+                          opts.parallel_refine)
         for name, ref in refs.items():
             zmin, zmax = picks[name][1:]
             out_algs[name]["refined"] = {
                 "status": ref.status, "accepted": bool(ref.accepted), "reason": ref.reason,
                 **_solution(problem, ref.x, ref.f, ref.g, zmin, zmax),
                 "iterations": ref.iterations, "time": ref.time, "method": ref.method,
+                "threads": opts.refine_threads,
                 "objective_before": ref.objective_before, "objective_after": ref.objective_after}
             samples.update({f"{name}_refined_{k}": v for k, v in problem.sample(ref.x).items()})
     result["algorithms"] = out_algs
@@ -398,7 +403,8 @@ def load_checkpoint(out_dir, problem) -> dict:
     return loads((Path(out_dir) / CHECKPOINT).read_bytes(), problem)
 
 
-def refine_options(cfg: dict | None) -> RefineOptions:
+def refine_options(cfg: dict | None, threads: int = 1) -> RefineOptions:
+    """The :class:`RefineOptions` of a scenario's ``refine`` table, on ``threads``."""
     cfg = dict(cfg or {})
     keep = {k: cfg[k] for k in ("objective", "weights", "reference", "max_iter",
                                 "friction_eps", "margin", "feas_tol", "compile", "ipopt")
@@ -406,7 +412,7 @@ def refine_options(cfg: dict | None) -> RefineOptions:
     for k in ("weights", "reference"):
         if k in keep:
             keep[k] = tuple(keep[k])
-    return RefineOptions(**keep)
+    return RefineOptions(**keep, threads=threads)
 
 
 def task_record(task) -> dict:

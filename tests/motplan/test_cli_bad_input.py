@@ -144,10 +144,11 @@ def test_bad_command_line_is_exit_2_without_traceback(cli, tmp_path, args, fragm
     assert list(tmp_path.iterdir()) == []
 
 
-def test_negative_seed_is_bad_input(cli, cli_small_toml, tmp_path):
+@pytest.mark.parametrize("flag, value", [("--seed", "-1"), ("--refine-threads", "0")])
+def test_out_of_range_number_is_bad_input(cli, cli_small_toml, tmp_path, flag, value):
     out = tmp_path / "out"
-    proc = cli.run("run", cli_small_toml, "--seed", "-1", "--out", out, "--no-plots")
-    cli.assert_user_error(proc, "--seed")
+    proc = cli.run("run", cli_small_toml, flag, value, "--out", out, "--no-plots")
+    cli.assert_user_error(proc, flag)
     assert not out.exists()
 
 
