@@ -23,6 +23,9 @@ Spec (TOML; every key optional; scenario paths are relative to the spec file)::
     threads_per_worker = 1
     retries = 3                       # per run: Dask retries on an exception, and the
                                       # scheduler's allowed-failures for lost workers
+    tail_threads = 2                  # refinement threads of the last runs handed out
+                                      # (default: the worker threads on a LocalCluster,
+                                      # 1 with --scheduler); see tail_threads()
     [statistics]
     attainment = ["z1_time", "z2_energy"]   # the objective pair of the attainment plot
 
@@ -43,7 +46,9 @@ different run (the spec or a scenario file changed) is an error rather than sile
 reused. All runs form one Dask task group, queued on the scheduler and handed out
 longest first (population x generations) as workers free up. When this command stops
 (Ctrl-C, SIGTERM), its tasks are cancelled and each executing run stops at its next
-generation, leaving its checkpoint (:class:`RunAbandoned`).
+generation, leaving its checkpoint (:class:`RunAbandoned`). The last runs handed out
+(as many as the cluster has worker threads) refine on several threads, to use the cores
+that the finished workers leave idle (:func:`tail_threads`; same results).
 
 By default a ``LocalCluster`` runs on this machine (one single-threaded worker process
 per core; workers inherit the environment, ``MOTPLAN_CACHE`` included, and the compiled
@@ -67,6 +72,7 @@ import sys
 import threading
 import time
 import uuid
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -93,28 +99,34 @@ def run_state(folder) -> str:
     return "new"
 
 
-def execute_campaign_run(run: RunSpec) -> dict:
+def execute_campaign_run(run: RunSpec, refine_threads: int = 1) -> dict:
     """Run (or resume, or return) one campaign run in its folder; the Dask task.
+
+    ``refine_threads``: threads of the refinement's NLP evaluations (the same result
+    with any number; see :func:`tail_threads`).
 
     The worker builds its own problem (the compiled library comes from the on-disk
     cache, ``MOTPLAN_CACHE``). Returns a short summary: ``id, state`` (what the folder
     held when the task started: ``new``, ``checkpoint`` or ``complete``), ``pid, host,
-    time`` [s] of this task, ``n_eval, n_gen, feasible, front_size``.
+    time`` [s] of this task, ``started, finished`` (the worker's clock, seconds since the
+    epoch), ``n_eval, n_gen, feasible, front_size``.
     """
     import socket
 
     from .runner import RunOptions, execute_run
     from .scenario import scenario_from_dict
-    t0 = time.perf_counter()
+    t0, started = time.perf_counter(), time.time()
     state = run_state(run.folder)
     sc = scenario_from_dict(run.raw, run.source)
     opts = RunOptions(algorithms=(run.algorithm,), refine=run.refine, seed=run.seed,
-                      progress=_stop_when_abandoned())
+                      progress=_stop_when_abandoned(), refine_threads=refine_threads)
     result = execute_run(sc, run.folder, opts, resume=True, plots=False)
     rec = result["algorithms"][run.algorithm]
     return {"id": run.id, "state": state, "pid": os.getpid(), "host": socket.gethostname(),
-            "time": time.perf_counter() - t0, "n_eval": rec["n_eval"], "n_gen": rec["n_gen"],
-            "feasible": rec["feasible"], "front_size": len(rec["front"]["f"])}
+            "time": time.perf_counter() - t0, "started": started, "finished": time.time(),
+            "n_eval": rec["n_eval"], "n_gen": rec["n_gen"],
+            "feasible": rec["feasible"], "front_size": len(rec["front"]["f"]),
+            "refine_threads": refine_threads}
 
 
 class RunAbandoned(Exception):
@@ -171,6 +183,31 @@ def check_run_folder(run: RunSpec) -> None:
 
 
 # ---------------------------------------------------------------------- the campaign
+def cluster_config(retries: int) -> dict:
+    """Dask settings of the LocalCluster.
+
+    A lost worker's runs are rescheduled up to ``retries`` times; each worker holds only
+    the run it executes (the others wait, longest first, on the scheduler). The rest
+    keeps the workers' housekeeping out of the runs' way; each item was measured on the
+    2-core machine, a run of the paper task taking 8.5 s (``benchmarks/bench_campaign.py``
+    and its notes): no statistical profiler (it feeds only the dashboard; about 10% of a
+    run with refinement); the event-loop tick, memory and system monitors at 1-2 s instead
+    of 20/100/500 ms (each wakes the worker's event loop, which then takes the GIL from
+    the run); and no ``MALLOC_TRIM_THRESHOLD_=65536`` in the workers' environment (it
+    makes glibc return freed memory at once: about 5% slower runs, measured in a plain
+    process too). Together: runs in a worker 5% slower than in a plain process by
+    default, the same with these settings."""
+    return {"distributed.scheduler.allowed-failures": retries,
+            "distributed.scheduler.worker-saturation": 1.0,
+            "distributed.worker.profile.enabled": False,
+            "distributed.admin.tick.interval": "1s",
+            "distributed.worker.memory.monitor-interval": "1s",
+            "distributed.admin.system-monitor.interval": "2s",
+            "distributed.admin.system-monitor.gil.enabled": False,
+            "distributed.nanny.pre-spawn-environ": {
+                "OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}}
+
+
 @contextmanager
 def dask_client(campaign: Campaign, client=None, scheduler=None, workers=None):
     """``(client, local)``: the given client, one connected to ``scheduler``, or a new
@@ -192,13 +229,7 @@ def dask_client(campaign: Campaign, client=None, scheduler=None, workers=None):
             c.close()
         return
     env = {k: os.environ[k] for k in ("MOTPLAN_CACHE", "CC") if k in os.environ}
-    # a lost worker's runs are rescheduled up to `retries` times; each worker holds only
-    # the run it executes (the others wait, longest first, on the scheduler); no
-    # statistical profiler in the workers (it feeds the dashboard only, and costs about
-    # 10% of a run with refinement, measured)
-    with dask.config.set({"distributed.scheduler.allowed-failures": campaign.retries,
-                          "distributed.scheduler.worker-saturation": 1.0,
-                          "distributed.worker.profile.enabled": False}):
+    with dask.config.set(cluster_config(campaign.retries)):
         cluster = LocalCluster(n_workers=workers or campaign.workers,
                                threads_per_worker=campaign.threads_per_worker, processes=True,
                                dashboard_address=":0", silence_logs=logging.CRITICAL, env=env)
@@ -274,19 +305,36 @@ def execute_campaign(campaign: Campaign, out_dir, *, client=None, scheduler=None
             todo.append(r)
     if todo:
         todo.sort(key=lambda r: -r.cost)  # longest first
-        # the report's imports (scipy.stats, matplotlib: about 1 s) while the runs execute
-        threading.Thread(target=_import_report_modules, daemon=True).start()
-        with dask_client(campaign, client, scheduler, workers) as (cl, _):
-            if not scheduler:  # compile each scenario's library once, before the workers
-                from .runner import build_problem
-                for sc in campaign.scenarios.values():
-                    build_problem(sc)
-            done, _ = _submit_and_wait(cl, todo, campaign.retries, outcomes, failed, done, n, echo)
-    files = []
-    if not failed:
-        files = write_statistics(campaign, runs, out_dir)
+        if not scheduler:  # compile each scenario's library once, before the workers start
+            from .runner import build_problem
+            for sc in campaign.scenarios.values():
+                build_problem(sc)
+    with ThreadPoolExecutor(1) as ex:
+        stats = None
+        if todo:
+            with dask_client(campaign, client, scheduler, workers) as (cl, local):
+                slots, threads = tail_threads(cl, local, campaign.tail_threads)
+                done, _ = _submit_and_wait(cl, todo, campaign.retries, outcomes, failed, done,
+                                           n, echo, slots, threads)
+                if not failed:  # while the cluster closes (about 0.2 s)
+                    stats = ex.submit(write_statistics, campaign, runs, out_dir)
+        elif not failed:
+            stats = ex.submit(write_statistics, campaign, runs, out_dir)
+        files = [] if stats is None else stats.result()
     return {"runs": runs, "outcomes": outcomes, "failed": failed, "files": files,
             "time": time.perf_counter() - t0}
+
+
+class _Once:
+    """Calls ``target`` in a daemon thread, the first time it is called."""
+
+    def __init__(self, target):
+        self.target, self.started = target, False
+
+    def __call__(self):
+        if not self.started:
+            self.started = True
+            threading.Thread(target=self.target, daemon=True).start()
 
 
 def _import_report_modules():
@@ -297,23 +345,54 @@ def _import_report_modules():
     import scipy.stats  # noqa: F401
 
 
-def _submit_and_wait(cl, todo, retries, outcomes, failed, done, n, echo):
+def tail_threads(cl, local: bool, given: int | None) -> tuple[int, int]:
+    """``(slots, threads)``: the cluster's worker threads, and the refinement threads of
+    the last ``slots`` runs in the queue (``given``, else ``slots`` on a cluster started
+    here, else 1).
+
+    Once the last runs have started, nothing is left to queue, and every worker that
+    finishes leaves its core idle until the campaign ends; a run whose refinement spreads
+    its samples over several threads takes those cores back (the refinement is most of a
+    refined run). Measured on the 2-core machine: a refinement of the paper task 1.46x
+    faster on 2 threads with the other core free, 1-2% slower with both cores busy (the
+    threads then share them); the same numbers either way (:func:`refine.nlp.build_nlp`).
+    On an existing cluster the workers may be on other machines, whose cores a run here
+    cannot use: 1 unless the spec says (``[dask] tail_threads``)."""
+    try:
+        slots = sum(cl.nthreads().values())
+    except Exception:  # noqa: BLE001 — no information: no tail threads
+        slots = 1
+    threads = given if given is not None else (slots if local else 1)
+    return max(slots, 1), max(int(threads), 1)
+
+
+def _submit_and_wait(cl, todo, retries, outcomes, failed, done, n, echo, slots=1, threads=1):
     from dask.distributed import as_completed
     token = uuid.uuid4().hex[:8]
     runs, futures = {}, []
     for rank, r in enumerate(todo):
         # one key prefix for all runs: one task group, which Dask queues on the scheduler
         # and hands out in priority order as workers free up (it ends with the run id)
-        fut = cl.submit(execute_campaign_run, r, key=f"motplan-campaign-{token}-{r.id}",
+        tail = rank >= len(todo) - slots
+        fut = cl.submit(execute_campaign_run, r, threads if tail else 1,
+                        key=f"motplan-campaign-{token}-{r.id}",
                         retries=retries, pure=False, priority=len(todo) - rank)
         runs[fut.key] = r
         futures.append(fut)
     w = len(str(n))
     pending = as_completed(futures)
+    # the report's imports (scipy.stats, matplotlib: about 1 s of CPU) once fewer runs are
+    # left than worker threads, on a core that is idle by then: started with the cluster,
+    # they slowed its start from 0.45 s to 1.5 s, and with the runs, the runs (measured)
+    importer = _Once(_import_report_modules)
+    if len(todo) < slots:
+        importer()
     try:
-        for fut in pending:
+        for k, fut in enumerate(pending, 1):
             done = _report(fut, runs[fut.key], outcomes, failed, done, n, w, echo)
             fut.release()
+            if len(todo) - k < slots:
+                importer()
     except BaseException:  # interrupted: queued runs must not start while the cluster closes
         try:
             cl.cancel([f for f in futures if not f.done()])

@@ -20,7 +20,7 @@ ALGORITHM_PARAMS = {
               "eliminate_duplicates"),
     "mode": ("pop_size", "n_gen", "CR", "F", "stop_when_all_rank1"),
 }
-DASK_KEYS = ("workers", "threads_per_worker", "retries")
+DASK_KEYS = ("workers", "threads_per_worker", "retries", "tail_threads")
 STATISTICS_KEYS = ("attainment",)
 RUNS = "runs"
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
@@ -68,6 +68,7 @@ class Campaign:
     retries: int
     attainment: tuple
     raw: dict
+    tail_threads: int | None = None  # None: the cluster's worker threads if local, else 1
 
     def runs(self, out_dir) -> list:
         """Every (scenario, variant, seed) as a :class:`RunSpec` under ``out_dir/runs``."""
@@ -117,6 +118,8 @@ def campaign_from_dict(data: dict, source: str = "<dict>", base_dir=None,
     workers = _int(d, "workers", source, default_workers(), 1, "dask.")
     threads = _int(d, "threads_per_worker", source, 1, 1, "dask.")
     retries = _int(d, "retries", source, 3, 0, "dask.")
+    tail_threads = None if d.get("tail_threads") is None else _int(d, "tail_threads", source,
+                                                                    None, 1, "dask.")
     st = data.get("statistics", {})
     if not isinstance(st, dict):
         raise UserError(source, "statistics", f"expected a table, got {_what(st)}")
@@ -130,10 +133,11 @@ def campaign_from_dict(data: dict, source: str = "<dict>", base_dir=None,
            "scenarios": {k: s.source for k, s in scenarios.items()},
            "seeds": list(seeds), "refine": refine,
            "variants": [{"name": v.name, "algorithm": v.algorithm, **v.params} for v in variants],
-           "dask": {"workers": workers, "threads_per_worker": threads, "retries": retries},
+           "dask": {"workers": workers, "threads_per_worker": threads, "retries": retries,
+                    "tail_threads": tail_threads},
            "statistics": {"attainment": list(attainment)}}
     return Campaign(name, description, source, scenarios, variants, seeds, refine, workers,
-                    threads, retries, attainment, raw)
+                    threads, retries, attainment, raw, tail_threads)
 
 
 def default_workers() -> int:

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from motplan.campaign import (add_parser, campaign_from_dict, cmd_campaign, dask_client,
-                              execute_campaign, load_campaign, run_state)
+                              execute_campaign, load_campaign, run_state, tail_threads)
 from motplan.errors import UserError
 from motplan.runner import Interrupted, RunOptions, execute_run
 from motplan.scenario import load_scenario, scenario_from_dict
@@ -70,6 +70,7 @@ def test_spec_defaults():
         [("nsga2", "nsga2", {}), ("mode", "mode", {})]
     assert c.seeds == tuple(range(1, 12)) and c.refine is False
     assert (c.threads_per_worker, c.retries, c.attainment) == (1, 3, ("z1_time", "z2_energy"))
+    assert c.tail_threads is None  # decided by the cluster: tail_threads()
     assert c.workers == len(os.sched_getaffinity(0))
     runs = c.runs("/tmp/x")
     assert len(runs) == 22 and runs[0].id == "puma560_paper__nsga2__seed1"
@@ -94,6 +95,8 @@ def test_spec_defaults():
     ({"scenarios": ["paper", "paper"]}, "scenarios[1]", "already listed"),
     ({"dask": {"worker": 2}}, "dask.worker", 'did you mean "workers"'),
     ({"dask": {"retries": -1}}, "dask.retries", ">= 0"),
+    ({"dask": {"tail_threads": 0}}, "dask.tail_threads", ">= 1"),
+    ({"dask": {"tail_threads": 1.5}}, "dask.tail_threads", "expected an integer"),
     ({"refine": "yes"}, "refine", "true or false"),
     ({"statistics": {"attainment": ["z1_time", "z9"]}}, "statistics.attainment[1]",
      "unknown objective"),
@@ -165,11 +168,15 @@ def _alone(alg: str, params: dict, seed: int, folder) -> dict:
 
 
 def test_campaign_equals_runs_alone(client, tmp_path):
-    c = campaign_from_dict(SMALL, "<test>")
+    c = campaign_from_dict({**SMALL, "dask": {**SMALL["dask"], "tail_threads": 3}}, "<test>")
     lines = []
     res = execute_campaign(c, tmp_path / "camp", client=client, echo=lines.append)
     assert not res["failed"] and len(lines) == 6
     assert {o["state"] for o in res["outcomes"].values()} == {"new"}
+    # the last two runs handed out (as many as the workers; costliest first, then in
+    # spec order) refine on the spec's tail_threads, the others on one
+    queue = sorted(c.runs(tmp_path / "camp"), key=lambda r: -r.cost)
+    assert [res["outcomes"][r.id]["refine_threads"] for r in queue] == [1, 1, 1, 1, 3, 3]
     # the runs were spread over both workers
     assert len({o["pid"] for o in res["outcomes"].values()}) == 2
     got = results(tmp_path / "camp")
@@ -188,6 +195,15 @@ def test_campaign_equals_runs_alone(client, tmp_path):
     assert "| nsga2 vs mode | HV |" in md
     for f in ("hv_boxplot.png", "attainment_z1_z2.png"):
         assert (tmp_path / "camp" / "figures" / f).stat().st_size > 1000
+
+
+def test_tail_threads_default_to_the_local_cores():
+    class Stub:  # what tail_threads asks of a dask Client
+        def nthreads(self):
+            return {"tcp://a": 1, "tcp://b": 1, "tcp://c": 2}
+    assert tail_threads(Stub(), True, None) == (4, 4)  # a cluster started here
+    assert tail_threads(Stub(), False, None) == (4, 1)  # --scheduler: maybe other machines
+    assert tail_threads(Stub(), False, 2) == (4, 2)  # the spec's [dask] tail_threads
 
 
 def test_resume_reruns_nothing_finished(client, tmp_path):
