@@ -1,6 +1,6 @@
 """Campaign benchmark: 8 runs one after another against the same 8 runs as a campaign.
 
-Run: ``/work/venv/bin/python benchmarks/bench_campaign.py`` (about 3 minutes on 2 cores).
+Run: ``python benchmarks/bench_campaign.py --repeat 3`` (about 5 minutes on 2 cores).
 
 The 8 runs are the paper task (built in) x {NSGA-II 100 x 100, MODE 500 x 100, the
 paper's budgets} x seeds 1..4, each with the IPOPT refinement of its pick (what
@@ -14,10 +14,18 @@ paper's budgets} x seeds 1..4, each with the IPOPT refinement of its pick (what
    folder on a new ``LocalCluster`` (``--workers``, default one per core), timed from
    before the cluster starts to the statistics written.
 
+With ``--repeat K`` the two alternate K times, and each campaign is compared with the
+sequential runs just before it: this machine's speed drifts by up to 10% over minutes,
+so one pair is not a measurement; quote the median and the range.
+
 Both write their run folders under a temporary directory; every run's evolutionary
 front and pick are checked to be identical between the two, and the refined solutions
 to agree to 1e-9 (relative; see ``_refined_diff``). Target (issue): campaign /
-sequential <= 0.6 on the 2-core machine. Run it on an otherwise idle machine.
+sequential <= 0.6 on the 2-core machine. Run it on an otherwise idle machine. Each
+campaign's timeline shows where its time went: the start (cluster, worker imports), the
+idle tail (after the last run was handed out, a finished worker has nothing left to do;
+``--tail-threads 1`` turns off the refinement threads that take its core back) and the
+statistics at the end.
 """
 from __future__ import annotations
 
@@ -77,7 +85,7 @@ def _timeline(outcomes: dict, wall0: float, t_camp: float, t_runs_seq: float) ->
           "plus each task building its problem)")
 
 
-def _sequential(runs, folder: Path) -> tuple[float, dict, dict]:
+def _sequential(runs, folder: Path, threads: int = 1) -> tuple[float, dict, dict]:
     """The runs one after another in this process: (seconds, results, per-run seconds)."""
     from motplan.runner import RunOptions, execute_run
     from motplan.scenario import scenario_from_dict
@@ -87,7 +95,8 @@ def _sequential(runs, folder: Path) -> tuple[float, dict, dict]:
         t = time.perf_counter()
         sc = scenario_from_dict(r.raw, r.source)
         res = execute_run(sc, folder / r.id, RunOptions(algorithms=(r.algorithm,),
-                                                        refine=r.refine, seed=r.seed),
+                                                        refine=r.refine, seed=r.seed,
+                                                        refine_threads=threads),
                           resume=True, plots=False)
         seq[r.id] = res
         seq_times[r.id] = time.perf_counter() - t
@@ -116,6 +125,11 @@ def main(argv=None) -> int:
                     help="alternate sequential and campaign this many times (default 1); the "
                     "machine's speed drifts by 10%% over minutes, so each campaign is compared "
                     "with the sequential runs just before it")
+    ap.add_argument("--tail-threads", type=int, default=None,
+                    help="the campaign's [dask] tail_threads (default: the spec's default)")
+    ap.add_argument("--sequential-threads", type=int, default=1,
+                    help="refinement threads of the sequential runs (default 1, as `motplan "
+                    "run`; 2 gives each run the core the campaign's tail runs take back)")
     ap.add_argument("--cli-baseline", action="store_true",
                     help="also time the 8 runs as 8 `motplan run` commands (new processes)")
     args = ap.parse_args(argv)
@@ -130,7 +144,9 @@ def main(argv=None) -> int:
             "variants": [{"name": "nsga2", "algorithm": "nsga2"},
                          {"name": "mode", "algorithm": "mode"}]}
     if args.workers:
-        spec["dask"] = {"workers": args.workers}
+        spec.setdefault("dask", {})["workers"] = args.workers
+    if args.tail_threads:
+        spec.setdefault("dask", {})["tail_threads"] = args.tail_threads
     campaign = campaign_from_dict(spec, "<bench>")
     tmp = Path(tempfile.mkdtemp(prefix="bench-campaign-"))
     runs = campaign.runs(tmp / "campaign-1")
@@ -141,7 +157,8 @@ def main(argv=None) -> int:
           f"{os.cpu_count()} cores")
     ratios, cli_ratios, ok = [], [], True
     for k in range(1, args.repeat + 1):
-        t_seq, seq, seq_times = _sequential(runs, tmp / f"sequential-{k}")
+        t_seq, seq, seq_times = _sequential(runs, tmp / f"sequential-{k}",
+                                            args.sequential_threads)
         t_cli = _cli_sequential(runs, tmp / f"cli-{k}") if args.cli_baseline else None
         t0, wall0 = time.perf_counter(), time.time()
         out = execute_campaign(campaign, tmp / f"campaign-{k}", echo=lambda line: print(
