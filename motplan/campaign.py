@@ -489,8 +489,8 @@ def add_parser(subparsers):
         "same command again resumes: finished runs are kept, unfinished ones continue from "
         "their checkpoints.",
         epilog="Spec keys: name, description, scenarios, seeds | n_seeds, refine, [[variants]] "
-        "(name, algorithm, parameter overrides), [dask] (workers, threads_per_worker, retries), "
-        "[statistics] (attainment); see examples/campaign_paper.toml.")
+        "(name, algorithm, parameter overrides), [dask] (workers, threads_per_worker, retries, "
+        "tail_threads), [statistics] (attainment); see examples/campaign_paper.toml.")
     p.add_argument("spec", help="campaign spec (TOML)")
     p.add_argument("--out", help="campaign folder (default: campaigns/<name>); an existing "
                    "campaign folder is resumed")
