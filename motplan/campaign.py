@@ -195,8 +195,8 @@ def cluster_config(retries: int) -> dict:
     of 20/100/500 ms (each wakes the worker's event loop, which then takes the GIL from
     the run); and no ``MALLOC_TRIM_THRESHOLD_=65536`` in the workers' environment (it
     makes glibc return freed memory at once: about 5% slower runs, measured in a plain
-    process too). Together: runs in a worker 5% slower than in a plain process by
-    default, the same with these settings."""
+    process too). Measured together, 8 runs on 2 workers against 2 plain processes
+    running the same runs: 3-5% more run time with Dask's defaults, none with these."""
     return {"distributed.scheduler.allowed-failures": retries,
             "distributed.scheduler.worker-saturation": 1.0,
             "distributed.worker.profile.enabled": False,
@@ -353,9 +353,11 @@ def tail_threads(cl, local: bool, given: int | None) -> tuple[int, int]:
     Once the last runs have started, nothing is left to queue, and every worker that
     finishes leaves its core idle until the campaign ends; a run whose refinement spreads
     its samples over several threads takes those cores back (the refinement is most of a
-    refined run). Measured on the 2-core machine: a refinement of the paper task 1.46x
-    faster on 2 threads with the other core free, 1-2% slower with both cores busy (the
-    threads then share them); the same numbers either way (:func:`refine.nlp.build_nlp`).
+    refined run). Measured on the 2-core machine: a refinement of a paper-task pick
+    1.2-1.5x faster on 2 threads with the other core free, 1-2% slower with both cores
+    busy (the threads then share them), the same numbers either way
+    (:func:`refine.nlp.build_nlp`); in ``benchmarks/bench_campaign.py`` the idle tail went
+    from 6.0-6.4 to 4.1-5.3 worker-seconds (of 30-35 s), a small gain.
     On an existing cluster the workers may be on other machines, whose cores a run here
     cannot use: 1 unless the spec says (``[dask] tail_threads``)."""
     try:
