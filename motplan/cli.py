@@ -250,7 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "0 disables)")
     p.add_argument("--refine-threads", type=int, metavar="N",
                    help="threads of each refinement's NLP evaluations (default 1; the same "
-                   "result with any N; 2 refines about 1.4x faster when a core is free)")
+                   "result with any N; measured on 2 cores: a one-algorithm run about 1.3x "
+                   "faster with 2)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("codegen", help="write generated C, header and compiled library",
                        description="Write the scenario's compiled model as C sources, a header "
