@@ -8,7 +8,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import UserError, did_you_mean, read_toml
+from .errors import UserError, did_you_mean, kind_of, read_toml
 
 
 PAPER = "paper"
@@ -110,10 +110,10 @@ def campaign_from_dict(data: dict, source: str = "<dict>", base_dir=None,
     variants = _variants(data, source)
     refine = data.get("refine", False)
     if not isinstance(refine, bool):
-        raise UserError(source, "refine", f"expected true or false, got {_what(refine)}")
+        raise UserError(source, "refine", f"expected true or false, got {kind_of(refine)}")
     d = data.get("dask", {})
     if not isinstance(d, dict):
-        raise UserError(source, "dask", f"expected a table, got {_what(d)}")
+        raise UserError(source, "dask", f"expected a table, got {kind_of(d)}")
     _keys(d, "dask", DASK_KEYS, source)
     workers = _int(d, "workers", source, default_workers(), 1, "dask.")
     threads = _int(d, "threads_per_worker", source, 1, 1, "dask.")
@@ -122,7 +122,7 @@ def campaign_from_dict(data: dict, source: str = "<dict>", base_dir=None,
                                                                     None, 1, "dask.")
     st = data.get("statistics", {})
     if not isinstance(st, dict):
-        raise UserError(source, "statistics", f"expected a table, got {_what(st)}")
+        raise UserError(source, "statistics", f"expected a table, got {kind_of(st)}")
     _keys(st, "statistics", STATISTICS_KEYS, source)
     attainment = _attainment(st, source)
     # every (scenario, variant) must make a valid scenario: check now, naming the spec key
@@ -159,22 +159,6 @@ def variant_raw(raw: dict, variant: Variant, refine: bool) -> dict:
     return raw
 
 
-def _what(v) -> str:
-    if isinstance(v, bool):
-        return "a boolean"
-    if isinstance(v, int):
-        return "an integer"
-    if isinstance(v, float):
-        return "a number"
-    if isinstance(v, str):
-        return f'a string ("{v[:30]}")' if v else "an empty string"
-    if isinstance(v, list):
-        return f"an array of {len(v)}"
-    if isinstance(v, dict):
-        return "a table"
-    return f"a {type(v).__name__}"
-
-
 def _keys(data, prefix, allowed, source):
     for k in data:
         if k not in allowed:
@@ -185,14 +169,14 @@ def _keys(data, prefix, allowed, source):
 def _text(data, key, source, default, allow_empty=False, prefix=""):
     v = data.get(key, default)
     if not isinstance(v, str) or not (v.strip() or allow_empty):
-        raise UserError(source, prefix + key, f"expected a non-empty string, got {_what(v)}")
+        raise UserError(source, prefix + key, f"expected a non-empty string, got {kind_of(v)}")
     return v
 
 
 def _int(data, key, source, default, ge, prefix=""):
     v = data.get(key, default)
     if not isinstance(v, int) or isinstance(v, bool):
-        raise UserError(source, prefix + key, f"expected an integer, got {_what(v)}")
+        raise UserError(source, prefix + key, f"expected an integer, got {kind_of(v)}")
     if v < ge:
         raise UserError(source, prefix + key, f"must be >= {ge}, got {v}")
     return v
@@ -205,12 +189,12 @@ def _scenarios(data, source, base_dir) -> dict:
         items = [items]
     if not isinstance(items, list) or not items:
         raise UserError(source, "scenarios", "expected a non-empty array of scenario files "
-                        f'(or "{PAPER}"), got {_what(items)}')
+                        f'(or "{PAPER}"), got {kind_of(items)}')
     out, where = {}, {}
     for i, item in enumerate(items):
         key = f"scenarios[{i}]"
         if not isinstance(item, str) or not item.strip():
-            raise UserError(source, key, f"expected a scenario file name, got {_what(item)}")
+            raise UserError(source, key, f"expected a scenario file name, got {kind_of(item)}")
         if item == PAPER:
             sc = load_scenario(None)
         else:
@@ -232,10 +216,10 @@ def _seeds(data, source) -> tuple:
     if "seeds" in data:
         s = data["seeds"]
         if not isinstance(s, list) or not s:
-            raise UserError(source, "seeds", f"expected a non-empty array of integers, got {_what(s)}")
+            raise UserError(source, "seeds", f"expected a non-empty array of integers, got {kind_of(s)}")
         for i, v in enumerate(s):
             if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                raise UserError(source, f"seeds[{i}]", f"expected an integer >= 0, got {_what(v)}")
+                raise UserError(source, f"seeds[{i}]", f"expected an integer >= 0, got {kind_of(v)}")
             if v in s[:i]:
                 raise UserError(source, f"seeds[{i}]", f"seed {v} is listed twice")
         return tuple(s)
@@ -249,12 +233,12 @@ def _variants(data, source) -> tuple:
         return (Variant("nsga2", "nsga2", {}), Variant("mode", "mode", {}))
     if not isinstance(items, list) or not items:
         raise UserError(source, "variants", "expected a non-empty array of tables "
-                        f"([[variants]]), got {_what(items)}")
+                        f"([[variants]]), got {kind_of(items)}")
     out, names = [], {}
     for i, d in enumerate(items):
         key = f"variants[{i}]"
         if not isinstance(d, dict):
-            raise UserError(source, key, f"expected a table, got {_what(d)}")
+            raise UserError(source, key, f"expected a table, got {kind_of(d)}")
         if "algorithm" not in d:
             raise UserError(source, f"{key}.algorithm", 'required key is missing ("nsga2" or "mode")')
         alg = d["algorithm"]
@@ -280,7 +264,7 @@ def _attainment(st, source) -> tuple:
     pair = st.get("attainment", ["z1_time", "z2_energy"])
     if not (isinstance(pair, list) and len(pair) == 2):
         raise UserError(source, "statistics.attainment",
-                        f"expected two objective names, got {_what(pair)}")
+                        f"expected two objective names, got {kind_of(pair)}")
     for i, p in enumerate(pair):
         if p not in OBJECTIVES:
             hint = did_you_mean(p, OBJECTIVES) if isinstance(p, str) else ""

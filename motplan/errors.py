@@ -2,12 +2,34 @@
 from __future__ import annotations
 
 import difflib
+import numbers
 from pathlib import Path
+
+import numpy as np
 
 try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
+
+
+def kind_of(v) -> str:
+    """What a parsed input value is, for error messages ("an integer", "a table", ...)."""
+    if v is None:
+        return "nothing (null)"
+    if isinstance(v, (bool, np.bool_)):
+        return "a boolean"
+    if isinstance(v, numbers.Integral):
+        return "an integer"
+    if isinstance(v, numbers.Real):
+        return "a number"
+    if isinstance(v, str):
+        return f'a string ("{v[:30]}")' if v else "an empty string"
+    if isinstance(v, (list, tuple)):
+        return f"an array of {len(v)}"
+    if isinstance(v, dict):
+        return "a table"
+    return f"a {type(v).__name__}"
 
 
 class UserError(Exception):

@@ -51,7 +51,7 @@ from symbolic.codegen import DEFAULT_FLAGS
 from symbolic.robot import GRAVITY, Robot, puma560
 from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
 
-from .errors import UserError, did_you_mean, parse_toml, read_toml
+from .errors import UserError, did_you_mean, kind_of, parse_toml, read_toml
 
 
 BUILTIN = "<built-in paper task>"
@@ -167,24 +167,6 @@ def _plain(v):
 
 
 # ---------------------------------------------------------------------- reading tables
-def _what(v) -> str:
-    if v is None:
-        return "nothing (null)"
-    if isinstance(v, (bool, np.bool_)):
-        return "a boolean"
-    if isinstance(v, numbers.Integral):
-        return "an integer"
-    if isinstance(v, numbers.Real):
-        return "a number"
-    if isinstance(v, str):
-        return f'a string ("{v[:30]}")' if v else "an empty string"
-    if isinstance(v, (list, tuple)):
-        return f"an array of {len(v)}"
-    if isinstance(v, dict):
-        return "a table"
-    return f"a {type(v).__name__}"
-
-
 def _is_number(v) -> bool:
     return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
 
@@ -195,7 +177,7 @@ class _Table:
 
     def __init__(self, data, key: str, file: str, allowed, angles=()):
         if not isinstance(data, dict):
-            raise UserError(file, key or None, f"expected a table, got {_what(data)}")
+            raise UserError(file, key or None, f"expected a table, got {kind_of(data)}")
         self.data, self.key, self.file = data, key, file
         self.angles = set(angles)
         names = list(dict.fromkeys([*allowed, *angles, *(a + "_deg" for a in angles)]))
@@ -251,7 +233,7 @@ class _Table:
             return default
         v, key, _ = got
         if not (isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_))):
-            raise UserError(self.file, key, f"expected an integer, got {_what(v)}")
+            raise UserError(self.file, key, f"expected an integer, got {kind_of(v)}")
         v = int(v)
         if ge is not None and v < ge:
             raise UserError(self.file, key, f"must be >= {ge}, got {v}")
@@ -263,7 +245,7 @@ class _Table:
             return default
         v, key, _ = got
         if not isinstance(v, (bool, np.bool_)):
-            raise UserError(self.file, key, f"expected true or false, got {_what(v)}")
+            raise UserError(self.file, key, f"expected true or false, got {kind_of(v)}")
         return bool(v)
 
     def text(self, k, default=_REQUIRED, choices=None, allow_empty=False) -> str:
@@ -272,7 +254,7 @@ class _Table:
             return default
         v, key, _ = got
         if not isinstance(v, str) or not (v.strip() or allow_empty):
-            raise UserError(self.file, key, f"expected a non-empty string, got {_what(v)}")
+            raise UserError(self.file, key, f"expected a non-empty string, got {kind_of(v)}")
         if choices is not None and v not in choices:
             opts = ", ".join(f'"{c}"' for c in choices)
             raise UserError(self.file, key, f'unknown value "{v}"{did_you_mean(v, choices)}; '
@@ -292,7 +274,7 @@ class _Table:
 
 def _scalar(v, key, file) -> float:
     if not _is_number(v):
-        raise UserError(file, key, f"expected a number, got {_what(v)}")
+        raise UserError(file, key, f"expected a number, got {kind_of(v)}")
     x = float(v)
     if not math.isfinite(x):
         raise UserError(file, key, f"must be finite, got {x}")
@@ -306,7 +288,7 @@ def _array(v, shape, key, file) -> np.ndarray:
     if isinstance(v, np.ndarray):
         v = v.tolist()
     if not isinstance(v, (list, tuple)):
-        raise UserError(file, key, f"expected an array of {_count(shape)}, got {_what(v)}")
+        raise UserError(file, key, f"expected an array of {_count(shape)}, got {kind_of(v)}")
     n = shape[0]
     if (n is None and not v) or (n is not None and len(v) != n):
         raise UserError(file, key, f"expected an array of {_count(shape)}, got {len(v)} "
@@ -469,7 +451,7 @@ class _Builder:
     def obstacles(self, data):
         if isinstance(data, dict) or not isinstance(data, (list, tuple)):
             raise UserError(self.file, "obstacles",
-                            f"expected an array of tables ([[obstacles]]), got {_what(data)}")
+                            f"expected an array of tables ([[obstacles]]), got {kind_of(data)}")
         out, raw, names = [], [], set()
         for i, d in enumerate(data):
             t = _Table(d, f"obstacles[{i}]", self.file,
@@ -568,11 +550,11 @@ class _Builder:
         run = t._get("run", ["nsga2", "mode"])
         names = ["nsga2", "mode"] if run is None else run[0]
         if not isinstance(names, (list, tuple)) or not names:
-            raise t.error("run", f"expected a non-empty array of algorithm names, got {_what(names)}")
+            raise t.error("run", f"expected a non-empty array of algorithm names, got {kind_of(names)}")
         for i, n in enumerate(names):
             key = f"{t.sub('run')}[{i}]"
             if not isinstance(n, str):
-                raise UserError(self.file, key, f"expected an algorithm name, got {_what(n)}")
+                raise UserError(self.file, key, f"expected an algorithm name, got {kind_of(n)}")
             if n not in ALGORITHMS:
                 raise UserError(self.file, key, f'unknown algorithm "{n}"{did_you_mean(n, ALGORITHMS)}; '
                                                 'expected "nsga2" or "mode"')
@@ -618,12 +600,12 @@ class _Builder:
     def ipopt(self, t: _Table) -> dict:
         opts = t.data.get("ipopt", {})
         if not isinstance(opts, dict):
-            raise t.error("ipopt", f"expected a table of IPOPT options, got {_what(opts)}")
+            raise t.error("ipopt", f"expected a table of IPOPT options, got {kind_of(opts)}")
         for k, v in opts.items():
             ok = isinstance(v, str) or (_is_number(v) and math.isfinite(float(v)))
             if not ok:
                 raise UserError(self.file, f"{t.sub('ipopt')}.{k}",
-                                f"an IPOPT option must be a string or a finite number, got {_what(v)}")
+                                f"an IPOPT option must be a string or a finite number, got {kind_of(v)}")
         return {k: (v if isinstance(v, str) else int(v) if isinstance(v, numbers.Integral) else float(v))
                 for k, v in opts.items()}
 
@@ -631,11 +613,11 @@ class _Builder:
         flags = t._get("flags", list(DEFAULT_FLAGS))
         flags = list(DEFAULT_FLAGS) if flags is None else flags[0]
         if not isinstance(flags, (list, tuple)):
-            raise t.error("flags", f"expected an array of strings, got {_what(flags)}")
+            raise t.error("flags", f"expected an array of strings, got {kind_of(flags)}")
         for i, f in enumerate(flags):
             if not isinstance(f, str) or not f.strip():
                 raise UserError(self.file, f"{t.sub('flags')}[{i}]",
-                                f"expected a non-empty string, got {_what(f)}")
+                                f"expected a non-empty string, got {kind_of(f)}")
         flags = list(flags) + [f for f in ("-fPIC", "-shared") if f not in flags]
         compiler = t.text("compiler", os.environ.get("CC") or "gcc")
         return {"flags": tuple(flags), "compiler": compiler}
