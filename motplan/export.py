@@ -18,10 +18,9 @@ the key and the reason.
 """
 from __future__ import annotations
 
+import io
 import json
 import math
-import os
-import uuid
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -238,21 +237,6 @@ def controller_times(duration: float, rate: float) -> np.ndarray:
     return t
 
 
-def write_atomic(path: Path, write) -> None:
-    """Call ``write(file)`` on a temporary file beside ``path``, then rename it into place
-    (``os.replace``), so a reader never sees a half-written file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        with open(tmp, "x", encoding="utf-8", newline="") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
 @dataclass(frozen=True)
 class Exported:
     """What :func:`export_trajectory` wrote."""
@@ -293,8 +277,11 @@ def export_trajectory(run_dir, out_path=None, algorithm: str | None = None,
     data[:, 7:] = np.where(np.abs(data[:, 7:]) < REST_EPS, 0.0, data[:, 7:])
     out = Path(out_path) if out_path is not None else \
         Path(run_dir) / f"trajectory_{sel.algorithm}_{sel.which}.csv"
-    write_atomic(out, lambda fh: np.savetxt(fh, data, fmt="%.17g", delimiter=",",
-                                            header=",".join(CSV_COLUMNS), comments=""))
+    from .runner import write_bytes_atomic
+    buf = io.StringIO()
+    np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(CSV_COLUMNS), comments="")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_bytes_atomic(out, buf.getvalue().encode())
     return Exported(out, sel.algorithm, sel.which, T, len(t), sel.note)
 
 

@@ -19,9 +19,9 @@ between the optimisation's samples is visible; the samples themselves are dots.
 """
 from __future__ import annotations
 
+import io
 import os
 import re
-import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -154,13 +154,13 @@ def _objective_labels(const=None) -> list:
 
 
 def _save(fig, path: Path) -> Path:
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.png")
+    from .runner import write_bytes_atomic
+    buf = io.BytesIO()
     try:
-        fig.savefig(tmp, dpi=DPI, format="png")
-        os.replace(tmp, path)
+        fig.savefig(buf, dpi=DPI, format="png")
     finally:
         plt.close(fig)
-        tmp.unlink(missing_ok=True)
+    write_bytes_atomic(path, buf.getvalue())
     return path
 
 
