@@ -58,14 +58,17 @@ def crowding_distance(F, front=None):
     nq = uniq.size
 
     dq = np.zeros(nq)
+    # every objective's order sorts by front label first: the fronts' boundaries in it
+    # are the same for all objectives
+    l = np.sort(lq)
+    start = np.ones(nq, dtype=bool)
+    start[1:] = l[1:] != l[:-1]
+    end = np.ones(nq, dtype=bool)
+    end[:-1] = l[1:] != l[:-1]
+    seg = np.cumsum(start) - 1
     for k in range(m):
         o = np.lexsort((Fq[:, k], lq))
-        f, l = Fq[o, k], lq[o]
-        start = np.ones(nq, dtype=bool)
-        start[1:] = l[1:] != l[:-1]
-        end = np.ones(nq, dtype=bool)
-        end[:-1] = l[1:] != l[:-1]
-        seg = np.cumsum(start) - 1
+        f = Fq[o, k]
         fmin = f[start][seg]
         fmax = f[end][seg]
         span = fmax - fmin

@@ -92,11 +92,10 @@ class NSGA2(Algorithm):
         # (no crossover with p = 0.4, no mutation with p ~ 1/e): mate a quarter more
         C = self._mate(state, N + -(-N // 4))
         n_ref = state.X.shape[0]
-        for _ in range(10):
+        for _ in range(10):  # after 10 rounds the last top-up is kept unchecked
             keep = ~duplicate_rows(np.concatenate([state.X, C]), n_ref=n_ref)[n_ref:]
             C = C[keep]
             if C.shape[0] >= N:
                 break
             C = np.concatenate([C, self._mate(state, N - C.shape[0])])
-        return C[:N] if C.shape[0] >= N else np.concatenate(
-            [C, self._mate(state, N - C.shape[0])])
+        return C[:N]  # each round ends with at least N rows
