@@ -157,10 +157,10 @@ def first_front(state: State):
     idx : ndarray of int
     feasible : bool
     """
-    from .sorting import constrained_rank
-
-    rank = constrained_rank(state.F, state.cv, n_stop=1)
-    idx = np.flatnonzero(rank == 0)
+    # survival fills whole fronts in rank order (or only part of the first), so the
+    # survivors of rank 0 are exactly their own first front: no sort again (it cost
+    # 1.75 ms per generation of 500, once for the callback's front and once for history)
+    idx = np.flatnonzero(state.rank == 0)
     return idx, bool(np.all(state.cv[idx] <= 0.0)) and idx.size > 0
 
 

@@ -161,3 +161,25 @@ def test_problem_validation():
 
     with pytest.raises(ValueError, match="F of shape"):
         minimize(WrongShape(1, n_var=3), small(), n_gen=1)
+
+
+@pytest.mark.parametrize("alg", [NSGA2(pop_size=30, n_gen=40),
+                                 MODE(pop_size=30, n_gen=40, stop_when_all_rank1=False)])
+def test_first_front_is_the_rank_zero_survivors(alg):
+    """first_front() reads the survivors' rank instead of sorting them again: at every
+    generation (infeasible ones included, BNH starts with violations) it must equal a
+    fresh constraint-domination sort of the population."""
+    from evolution.result import first_front
+    from evolution.sorting import constrained_rank
+    seen = []
+
+    def check(info):
+        st = info.state
+        fresh = np.flatnonzero(constrained_rank(st.F, st.cv) == 0)
+        np.testing.assert_array_equal(first_front(st)[0], fresh)
+        seen.append(bool(np.all(st.cv[fresh] <= 0)))
+        return False
+    # x1 = 0, x2 > 0 violates BNH's first constraint: the run starts with no feasible point
+    X0 = np.column_stack([np.zeros(30), np.linspace(0.5, 3.0, 30)])
+    minimize(BNH(), alg, seed=3, callback=check, initial_X=X0)
+    assert len(seen) == 41 and not seen[0] and seen[-1]  # generation 0 to 40
