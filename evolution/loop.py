@@ -19,7 +19,8 @@ def _info(state: State, time_gen: float) -> GenerationInfo:
         time_eval=state.time_eval, time_gen=time_gen, state=state)
 
 
-def _history_entry(state: State) -> HistoryEntry:
+def history_entry(state: State) -> HistoryEntry:
+    """The :class:`HistoryEntry` of ``state``: its feasible first front (a copy)."""
     idx, feas = first_front(state)
     F = state.F_user[idx] if feas else np.zeros((0, state.info.n_obj))
     return HistoryEntry(state.n_gen, state.n_eval, F.copy(), state.time_total)
@@ -88,7 +89,7 @@ def minimize(problem, algorithm, n_gen=None, n_eval=None, max_time=None, seed=No
 
     def record(tg):
         if hist is not None:
-            hist.append(_history_entry(state))
+            hist.append(history_entry(state))
         return _wants_stop(callback, _info(state, tg))
 
     reason = None

@@ -20,14 +20,14 @@ import numpy as np
 
 import evolution
 from evolution import MODE, NSGA2, fuzzy_pick, minimize
+from evolution.loop import history_entry
 from refine.stage import RefineOptions, refine_pick
-from symbolic.codegen import DEFAULT_FLAGS
 from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 
 from . import __version__
+from .export import FORMAT_VERSION
 
-FORMAT_VERSION = 1
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 ALGORITHMS = {"nsga2": NSGA2, "mode": MODE}
@@ -125,9 +125,8 @@ def _refine_in_child(job, opts):
 
 
 def build_problem(scenario) -> TrajectoryProblem:
-    cg = scenario.codegen or {}
-    return TrajectoryProblem(scenario.task, flags=tuple(cg.get("flags") or DEFAULT_FLAGS),
-                             cc=cg.get("compiler"))
+    """The scenario's compiled problem (:meth:`motplan.scenario.Scenario.problem`)."""
+    return scenario.problem()
 
 
 class Interrupted(Exception):
@@ -194,11 +193,6 @@ class _Checkpointer:
         self.last_cost = self.last_write - t0
 
 
-def _history_entry(info):
-    from evolution.result import HistoryEntry
-    return HistoryEntry(info.n_gen, info.n_eval, np.array(info.front_F, copy=True), info.time_total)
-
-
 def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals):
     """Run (or continue) each algorithm; returns ``{name: (alg, result, history)}``."""
     done = dict(resumed.get("results", {}))
@@ -219,7 +213,7 @@ def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals):
             X0 = initial_population(problem, alg.pop_size, rng, opts.straight_fraction)
 
         def callback(info, name=name, hist=hist):
-            hist.append(_history_entry(info))
+            hist.append(history_entry(info.state))
             if opts.progress is not None:
                 opts.progress(name, info)
             if signals.caught is not None:
