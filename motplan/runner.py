@@ -75,12 +75,11 @@ def _binding(g, k=5) -> list:
 
 def _hv_bounds(fronts):
     """Normalisation of the six objectives (minimisation convention) over the union."""
-    sign = np.where(np.asarray(MAXIMIZE), -1.0, 1.0)
-    allF = np.vstack([f * sign for f in fronts if len(f)]) if any(len(f) for f in fronts) else None
-    if allF is None:
+    fronts = [f for f in fronts if len(f)]
+    if not fronts:
         return None
-    lo, hi = allF.min(0), allF.max(0)
-    return sign, lo, np.where(hi > lo, hi - lo, 1.0)
+    lo, hi = evolution.normalization_bounds(*fronts, maximize=MAXIMIZE)
+    return np.where(np.asarray(MAXIMIZE), -1.0, 1.0), lo, np.where(hi > lo, hi - lo, 1.0)
 
 
 def _hv(F, bounds):
