@@ -117,8 +117,9 @@ def compile_source(src: Path, name: str, cache_dir: Path | None = None,
         raise CompilerError(f"no C compiler '{cc or os.environ.get('CC') or 'gcc'}' found")
     cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     cache_dir.mkdir(parents=True, exist_ok=True)
+    compiler_id = _compiler_id(compiler)
     h = hashlib.sha256(Path(src).read_bytes())
-    h.update(f"|casadi {ca.__version__}|{_compiler_id(compiler)}|{' '.join(flags)}".encode())
+    h.update(f"|casadi {ca.__version__}|{compiler_id}|{' '.join(flags)}".encode())
     key = h.hexdigest()[:20]
     lib = cache_dir / f"{name}_{key}.so"
     manifest = lib.with_suffix(".json")
@@ -136,7 +137,7 @@ def compile_source(src: Path, name: str, cache_dir: Path | None = None,
         _compile(compiler, Path(src), tmp_lib, tuple(flags))
         os.replace(tmp_lib, lib)
         meta = {"key": key, "sha256": _sha256(lib), "casadi": ca.__version__,
-                "compiler": _compiler_id(compiler), "flags": list(flags), "source": Path(src).name}
+                "compiler": compiler_id, "flags": list(flags), "source": Path(src).name}
         tmp_manifest = Path(tmp) / manifest.name
         tmp_manifest.write_text(json.dumps(meta, indent=1))
         os.replace(tmp_manifest, manifest)
@@ -175,8 +176,9 @@ def compile_functions(functions: list, name: str, cache_dir: Path | None = None,
         return CompiledLibrary({f.name(): f for f in functions}, None, False)
     cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     cache_dir.mkdir(parents=True, exist_ok=True)
+    loaded = {}  # a cached library, as the check loaded it
     with tempfile.TemporaryDirectory(dir=cache_dir, prefix=".gen-") as tmp:
         src = generate_source(functions, name, Path(tmp))
         lib, rebuilt, meta = compile_source(src, name, cache_dir, flags, cc,
-                                            loader=lambda path: _load(path, names))
-    return CompiledLibrary(_load(lib, names), lib, True, rebuilt, meta)
+                                            loader=lambda path: loaded.update(_load(path, names)))
+    return CompiledLibrary(_load(lib, names) if rebuilt else loaded, lib, True, rebuilt, meta)
