@@ -38,8 +38,9 @@ The campaign folder (``--out``, default ``campaigns/<name>``)::
 
 Each run is one Dask task, :func:`execute_campaign_run`, which calls
 :func:`motplan.runner.execute_run` with ``resume=True``: a finished run is returned
-from its ``result.json``, an unfinished one continues from its ``checkpoint.pkl`` bit
-for bit, so an interrupted campaign, or one whose worker died, loses nothing: run the
+from its ``result.json``, an unfinished one continues from its ``checkpoint.npz`` bit
+for bit (data only, never unpickled: :mod:`evolution.checkpoint`), so an interrupted
+campaign, or one whose worker died, loses nothing: run the
 same command again (or let Dask re-run the lost task: ``retries``). Runs whose folder
 already holds a complete result are not even submitted. A run folder that holds a
 different run (the spec or a scenario file changed) is an error rather than silently
@@ -87,9 +88,9 @@ from .campaign_spec import (ALGORITHM_PARAMS, RUNS, Campaign, RunSpec,  # noqa: 
 def run_state(folder) -> str:
     """``"complete"`` (result.json complete, no checkpoint), ``"checkpoint"`` (an
     unfinished run to resume) or ``"new"``."""
-    from .runner import CHECKPOINT
+    from .runner import has_checkpoint
     folder = Path(folder)
-    if (folder / CHECKPOINT).exists():
+    if has_checkpoint(folder):
         return "checkpoint"
     try:
         if json.loads((folder / "result.json").read_text()).get("complete"):
@@ -161,14 +162,15 @@ def _canon(x):
 
 def check_run_folder(run: RunSpec) -> None:
     """Raise :class:`UserError` if ``run.folder`` holds a different run than ``run``."""
-    from .runner import CHECKPOINT, read_checkpoint
+    from .runner import CheckpointUnreadable, has_checkpoint, read_checkpoint
     folder = Path(run.folder)
-    if (folder / CHECKPOINT).exists():
-        try:
+    if has_checkpoint(folder):
+        try:  # data only (evolution.checkpoint): a pickle is refused, never read
             held = read_checkpoint(folder)["raw"]
-        except Exception as exc:  # noqa: BLE001 — a corrupt checkpoint is bad input
-            raise UserError(str(folder / CHECKPOINT), None, f"unreadable checkpoint: {exc}; "
-                            "delete the run folder to start that run again") from None
+        except CheckpointUnreadable as exc:
+            reason = exc.reason if exc.obsolete else \
+                f"{exc.reason}; delete the run folder to start that run again"
+            raise UserError(str(exc.path), None, reason) from None
     elif (folder / "result.json").exists():
         try:
             held = json.loads((folder / "result.json").read_text())["scenario"]

@@ -10,7 +10,8 @@
 
 Exit codes: 0 success; 1 a check failed (verify found a violation) or the
 environment failed (e.g. the C compiler); 2 bad input (one line on stderr naming the
-file, the key and the reason; nothing written).
+file, the key and the reason; nothing written; a damaged or obsolete checkpoint is bad
+input too).
 """
 from __future__ import annotations
 
@@ -72,23 +73,24 @@ def _default_out(name: str, seed: int) -> Path:
 
 
 def cmd_run(args) -> int:
-    from .runner import CHECKPOINT, Interrupted, RunOptions, execute_run, read_checkpoint
+    from .runner import (CheckpointUnreadable, Interrupted, RunOptions, execute_run,
+                         has_checkpoint, read_checkpoint)
     from .scenario import load_scenario, scenario_from_dict
     ck = {}
     if args.resume:
         run_dir = Path(args.resume)
         if args.scenario:
             raise UserError(args.scenario, None, "give either a scenario or --resume RUN_DIR")
-        if not (run_dir / CHECKPOINT).exists():
+        if not has_checkpoint(run_dir):
             if (run_dir / "result.json").exists():
                 _load_result(run_dir)
                 print(f"{run_dir}: the run is already complete")
                 return 0
             raise UserError(str(run_dir), None, "no checkpoint to resume from")
-        try:
+        try:  # data only (evolution.checkpoint): a pickle is refused, never read
             ck = read_checkpoint(run_dir)
-        except Exception as exc:  # noqa: BLE001 — a corrupt checkpoint is bad input
-            raise UserError(str(run_dir / CHECKPOINT), None, f"unreadable checkpoint: {exc}") from None
+        except CheckpointUnreadable as exc:
+            raise UserError(str(exc.path), None, exc.reason) from None
         sc = scenario_from_dict(ck["raw"], ck["source"])
         o = ck["options"]
         algs, seed, do_refine, out = tuple(o["algorithms"]), o["seed"], o["refine"], run_dir
@@ -117,6 +119,8 @@ def cmd_run(args) -> int:
     try:
         result = execute_run(sc, out, opts, resume=bool(args.resume), plots=not args.no_plots,
                              checkpoint_every=args.checkpoint_every)
+    except CheckpointUnreadable as exc:  # e.g. written for another problem
+        raise UserError(str(exc.path), None, exc.reason) from None
     except Interrupted as exc:
         prog.done()
         print(f"motplan: {exc}", file=sys.stderr)

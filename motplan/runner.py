@@ -164,13 +164,24 @@ class _Signals:
         return False
 
 
-CHECKPOINT = "checkpoint.pkl"
+CHECKPOINT = "checkpoint.npz"
+LEGACY_CHECKPOINT = "checkpoint.pkl"  # format 1, a pickle: refused, never read
+
+
+class CheckpointUnreadable(ValueError):
+    """A run folder's checkpoint that is not read, or cannot be: ``path`` and ``reason``
+    (the CLI reports it as bad input, exit code 2)."""
+
+    def __init__(self, path, reason: str, obsolete: bool = False):
+        super().__init__(f"{path}: {reason}")
+        self.path, self.reason, self.obsolete = Path(path), reason, obsolete
 
 
 class _Checkpointer:
-    """Writes ``checkpoint.pkl`` atomically, every ``every`` generations, or (default)
-    whenever 50 times the last write's duration has passed since the previous one, so
-    that checkpoints cost at most about 2% of the run."""
+    """Writes ``checkpoint.npz`` atomically (:mod:`evolution.checkpoint`: arrays and JSON,
+    no pickle), every ``every`` generations, or (default) whenever 50 times the last
+    write's duration has passed since the previous one, so that checkpoints cost at most
+    about 2% of the run."""
 
     def __init__(self, folder: Path, base: dict, every: int | None):
         self.path = Path(folder) / CHECKPOINT
@@ -292,7 +303,7 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
                  signals=None):
     """Run the hybrid optimisation; returns ``(result dict, samples dict)``.
 
-    With ``out_dir``, checkpoints go to ``out_dir/checkpoint.pkl``; ``resumed`` is a
+    With ``out_dir``, checkpoints go to ``out_dir/checkpoint.npz``; ``resumed`` is a
     loaded checkpoint to continue from. If ``signals.caught`` becomes set, the run
     stops at the end of the current generation and :class:`Interrupted` is raised
     after a checkpoint and a partial ``result.json`` (``"complete": false``).
@@ -357,13 +368,14 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
 def execute_run(scenario, out_dir, options: RunOptions | None = None, resume: bool = False,
                 plots: bool = True, checkpoint_every: int | None = None, problem=None) -> dict:
     """Run a scenario into ``out_dir`` with checkpoints; with ``resume``, continue from
-    ``out_dir/checkpoint.pkl`` (a run whose result.json is complete is returned as is).
-    Raises :class:`Interrupted` on SIGINT/SIGTERM (exit code 130/143)."""
+    ``out_dir/checkpoint.npz`` (a run whose result.json is complete is returned as is;
+    :class:`CheckpointUnreadable` for a damaged or obsolete checkpoint, which is never
+    unpickled). Raises :class:`Interrupted` on SIGINT/SIGTERM (exit code 130/143)."""
     out_dir = Path(out_dir)
     resumed = {}
     if resume:
         done = out_dir / "result.json"
-        if (out_dir / CHECKPOINT).exists():
+        if has_checkpoint(out_dir):
             problem = problem or build_problem(scenario)
             resumed = load_checkpoint(out_dir, problem)
         elif done.exists():
@@ -385,15 +397,77 @@ def execute_run(scenario, out_dir, options: RunOptions | None = None, resume: bo
     return result
 
 
+def has_checkpoint(out_dir) -> bool:
+    """Whether ``out_dir`` holds a checkpoint (of this format, or an obsolete one that
+    :func:`read_checkpoint` refuses)."""
+    out_dir = Path(out_dir)
+    return any(os.path.lexists(out_dir / n) for n in (CHECKPOINT, LEGACY_CHECKPOINT))
+
+
 def read_checkpoint(out_dir) -> dict:
-    """The raw checkpoint payload (scenario, options) without attaching a problem."""
-    from evolution.checkpoint import loads
-    return loads((Path(out_dir) / CHECKPOINT).read_bytes(), None)
+    """The checkpoint payload (scenario echo ``raw, source``, ``options``, finished
+    ``results``, the ``current`` algorithm's ``state`` and ``history``) without a problem
+    attached; :class:`CheckpointUnreadable` if there is none, it is obsolete (a pickle:
+    never read), damaged, or not a motplan run's."""
+    return load_checkpoint(out_dir, None)
 
 
 def load_checkpoint(out_dir, problem) -> dict:
-    from evolution.checkpoint import loads
-    return loads((Path(out_dir) / CHECKPOINT).read_bytes(), problem)
+    """:func:`read_checkpoint` with ``problem`` attached to the engine states."""
+    from evolution.checkpoint import CheckpointError, loads
+    out_dir = Path(out_dir)
+    if os.path.lexists(out_dir / LEGACY_CHECKPOINT):
+        raise CheckpointUnreadable(out_dir / LEGACY_CHECKPOINT, (
+            "obsolete, unsafe checkpoint format (a pickle, which could run code when read): "
+            "not read; delete the run folder to start the run again"), obsolete=True)
+    path = out_dir / CHECKPOINT
+    try:
+        payload = loads(path.read_bytes(), problem)
+        _check_run_payload(payload)
+    except FileNotFoundError:
+        raise CheckpointUnreadable(path, "no checkpoint") from None
+    except (OSError, CheckpointError) as exc:
+        raise CheckpointUnreadable(path, f"unreadable checkpoint: {exc}") from None
+    return payload
+
+
+def _check_run_payload(p: dict) -> None:
+    """The run's own part of a checkpoint: the keys :func:`run_scenario` wrote, of the
+    types it wrote (the engine's records are checked by :mod:`evolution.checkpoint`)."""
+    from evolution.checkpoint import CheckpointError
+    from evolution.result import HistoryEntry, Result
+    from evolution.state import State
+
+    def bad(key, what):
+        raise CheckpointError(f"{key}: expected {what}")
+
+    o = p.get("options")
+    if not isinstance(p.get("raw"), dict):
+        bad("raw", "the scenario table")
+    if not isinstance(p.get("source"), str):
+        bad("source", "a string")
+    if not isinstance(o, dict):
+        bad("options", "a table")
+    algs = o.get("algorithms")
+    if not isinstance(algs, list) or \
+            not all(isinstance(a, str) and a in ALGORITHMS for a in algs):
+        bad("options.algorithms", f"a list of {', '.join(ALGORITHMS)}")
+    for k, kind in (("seed", int), ("refine", bool), ("plots", bool),
+                    ("refine_threads", int), ("straight_fraction", (int, float))):
+        if not isinstance(o.get(k), kind):
+            bad(f"options.{k}", getattr(kind, "__name__", "a number"))
+    res = p.get("results")
+    if not isinstance(res, dict) or not all(
+            n in algs and isinstance(v, tuple) and len(v) == 2 and isinstance(v[0], Result)
+            and isinstance(v[1], list) for n, v in res.items()):
+        bad("results", "(Result, history) per finished algorithm")
+    if p.get("current") is not None and (p["current"] not in algs
+                                         or not isinstance(p.get("state"), State)):
+        bad("current", "an algorithm of the run, with its state")
+    hist = p.get("history")
+    if not isinstance(hist, list) or not all(isinstance(h, HistoryEntry) for h in hist) or \
+            not all(isinstance(h, HistoryEntry) for _, hs in res.values() for h in hs):
+        bad("history", "a list of history entries")
 
 
 def refine_options(cfg: dict | None, threads: int = 1) -> RefineOptions:

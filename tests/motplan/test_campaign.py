@@ -15,7 +15,7 @@ import pytest
 from motplan.campaign import (add_parser, campaign_from_dict, cmd_campaign, dask_client,
                               execute_campaign, load_campaign, run_state, tail_threads)
 from motplan.errors import UserError
-from motplan.runner import Interrupted, RunOptions, execute_run
+from motplan.runner import CHECKPOINT, Interrupted, RunOptions, execute_run
 from motplan.scenario import load_scenario, scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -267,7 +267,7 @@ def test_killed_worker_loses_nothing(long_reference, tmp_path):
         def killer():  # kill the worker running the first run seen mid-way (checkpointed)
             deadline = time.monotonic() + 60
             while time.monotonic() < deadline and not killed:
-                for ck in (out / "runs").glob("*/checkpoint.pkl"):
+                for ck in (out / "runs").glob(f"*/{CHECKPOINT}"):
                     for addr, keys in cl.processing().items():
                         if any(str(k).endswith("-" + ck.parent.name) for k in keys):
                             pid = cl.run(os.getpid, workers=[addr])[addr]
@@ -308,7 +308,7 @@ def test_terminated_campaign_resumes(long_reference, tmp_path):
                     'stop_when_all_rank1 = false\n')
     out = tmp_path / "camp"
     p = _cli(spec, out)
-    while not list((out / "runs").glob("*/checkpoint.pkl")):  # a run is under way
+    while not list((out / "runs").glob(f"*/{CHECKPOINT}")):  # a run is under way
         assert p.poll() is None, p.communicate()
         time.sleep(0.02)
     p.send_signal(signal.SIGTERM)

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from motplan.runner import CHECKPOINT
 from motplan.scenario import load_scenario
 from symbolic.model import CONSTRAINTS, OBJECTIVES
 from symbolic.trajectory import Parameterisation, motion_from_record
@@ -387,14 +388,14 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(cli, long_toml, lon
     p = cli.popen("run", long_toml, *LONG_ARGS, "--checkpoint-every", 1, "--out", out)
     try:
         # SIGINT right after the first checkpoint; SIGKILL a few generations later
-        _wait_for_checkpoint(p, out / "checkpoint.pkl", 1 if sig == signal.SIGINT else 5)
+        _wait_for_checkpoint(p, out / CHECKPOINT, 1 if sig == signal.SIGINT else 5)
         p.send_signal(sig)
         stdout, stderr = p.communicate(timeout=60)
     finally:
         if p.poll() is None:
             p.kill()
             p.wait()
-    assert (out / "checkpoint.pkl").is_file()
+    assert (out / CHECKPOINT).is_file()
     if sig == signal.SIGINT:
         assert p.returncode == 130, (stdout, stderr)
         assert stdout == "" and "Traceback" not in stderr
@@ -418,7 +419,7 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(cli, long_toml, lon
     assert done["complete"] is True and "interrupted" not in done
     assert list(done["algorithms"]) == ["mode"] and done["algorithms"]["mode"]["refined"] is None
     _same_outcome(done, long_reference)
-    assert not (out / "checkpoint.pkl").exists()
+    assert not (out / CHECKPOINT).exists()
     assert {"result.json", "samples.npz", "summary.md"} <= {f.name for f in out.iterdir()}
     if sig == signal.SIGINT:  # (SIGKILL may leave a temporary file of a write it cut short)
         assert not [f.name for f in out.iterdir() if f.name.startswith(".")]

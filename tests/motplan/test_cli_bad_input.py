@@ -11,6 +11,8 @@ import shutil
 
 import pytest
 
+from motplan.runner import CHECKPOINT
+
 # ---------------------------------------------------------------------- scenario files
 # id -> (scenario: changes to the small scenario, or TOML text; fragments of the message)
 START = [0.1745, 0.1745, 0.80, 0.0873, 0.1745, 0.1047]
@@ -229,10 +231,10 @@ def test_bad_folder_to_resume(cli, cli_run, tmp_path, kind):
 def test_corrupt_checkpoint_to_resume(cli, tmp_path):
     run_dir = tmp_path / "run"
     run_dir.mkdir()
-    (run_dir / "checkpoint.pkl").write_bytes(b"\x80\x05 certainly not a checkpoint")
+    (run_dir / CHECKPOINT).write_bytes(b"\x80\x05 certainly not a checkpoint")
     before = cli.tree(tmp_path)
     cli.assert_user_error(cli.run("run", "--resume", run_dir),
-                          f"{run_dir / 'checkpoint.pkl'}: unreadable checkpoint")
+                          f"{run_dir / CHECKPOINT}: unreadable checkpoint")
     assert cli.tree(tmp_path) == before
 
 

@@ -47,7 +47,7 @@ def test_csv_grid_and_agreement_with_samples(run, tmp_path):
             assert data[0, 0] == 0.0 and data[-1, 0] == T
             np.testing.assert_allclose(np.diff(data[:, 0]), 1e-3, rtol=0, atol=1e-12)
             # fake_run's sample times T u_k lie on the 1 kHz grid
-            with np.load(run / "samples.npz") as z:
+            with np.load(run / "samples.npz", allow_pickle=False) as z:
                 ts = z[f"{alg}_{which}_t"]
                 rows = np.rint(ts * 1000).astype(int)
                 np.testing.assert_allclose(data[rows, 0], ts, rtol=0, atol=1e-12)
@@ -138,7 +138,7 @@ def test_whole_arm_collision_points_cross_check(tmp_path):
     rep = verify_run(folder, factor=1)
     assert rep["max_g_discrepancy"] < 1e-8
     assert rep["solutions"][0]["crosscheck"]["max_rel_f_diff"] < 1e-8  # z3 over all points
-    with np.load(folder / "samples.npz") as z:
+    with np.load(folder / "samples.npz", allow_pickle=False) as z:
         assert z["nsga2_pick_re"].shape[1] > 3
 
 
