@@ -9,9 +9,9 @@
     motplan campaign SPEC         many runs (scenarios x algorithms x seeds) on Dask, with statistics
 
 Exit codes: 0 success; 1 a check failed (verify found a violation) or the
-environment failed (e.g. the C compiler); 2 bad input (one line on stderr naming the
-file, the key and the reason; nothing written; a damaged or obsolete checkpoint is bad
-input too).
+environment failed (the C compiler, or a compile cache that other users could write:
+one line naming it); 2 bad input (one line on stderr naming the file, the key and the
+reason; nothing written; a damaged or obsolete checkpoint is bad input too).
 """
 from __future__ import annotations
 
@@ -318,8 +318,8 @@ def main(argv=None) -> int:
         print("motplan: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # noqa: BLE001 — environment failures: one line, exit 1
-        from symbolic.codegen import CompilerError
-        if isinstance(exc, CompilerError):
+        from symbolic.codegen import CompilerError, UnsafeCacheError
+        if isinstance(exc, (CompilerError, UnsafeCacheError)):
             print(f"motplan: error: {exc}", file=sys.stderr)
             return 1
         raise

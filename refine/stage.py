@@ -89,12 +89,11 @@ def compiled_nlp_library(nlp, solver, cache_dir=None):
     import tempfile
     from pathlib import Path
 
-    from symbolic.codegen import compile_source, default_cache_dir, generate_source
+    from symbolic.codegen import compile_source, ensure_cache_dir, generate_source
     oracle = ca.Function("nlp", [nlp.nlp["x"], nlp.nlp["p"]], [nlp.nlp["f"], nlp.nlp["g"]],
                          ["x", "p"], ["f", "g"])
     funcs = [oracle] + [solver.get_function(k) for k in NLP_FUNCTIONS]
-    cache = Path(cache_dir) if cache_dir else default_cache_dir()
-    cache.mkdir(parents=True, exist_ok=True)
+    cache = ensure_cache_dir(cache_dir or None)  # 0700, refused if others can write it
     with tempfile.TemporaryDirectory(dir=cache, prefix=".nlp-") as tmp:
         src = generate_source(funcs, "refine_nlp", Path(tmp))
         lib, _, _ = compile_source(src, "refine_nlp", cache, NLP_FLAGS)

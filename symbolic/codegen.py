@@ -2,11 +2,20 @@
 
 The cache key is the SHA-256 of the generated C source together with the CasADi
 version, the compiler's version line and the flags (STYLE 7): a library is reused
-only if all of them match. Beside each library a ``.json`` manifest records the key
-and the library's own SHA-256; a library that is missing, truncated, corrupted,
-built for another key, or that fails to load is rebuilt, never trusted. Nothing here
-changes the working directory; builds go to a temporary folder and are renamed into
-place atomically.
+only if all of them match. Beside each library a ``.json`` manifest records the key,
+the SHA-256 of the C source it was built from and the library's own SHA-256; a
+library is loaded only after both hashes match (the source's against the C just
+generated, the library's against its bytes), and one that is missing, truncated,
+corrupted, built from other code or for another key, or that fails to load is rebuilt,
+never trusted. Nothing here changes the working directory; builds go to a temporary
+folder and are renamed into place atomically.
+
+Loading a library runs its code, so the cache is treated the way ssh treats its key
+files (:func:`ensure_cache_dir`, :func:`check_private`): the folder is created with
+mode 0700, and a cache folder, library or manifest that is writable by group or
+others, or owned by another user, is refused with :class:`UnsafeCacheError` naming
+it (nothing is loaded or built there). Libraries and manifests are written 0600/0700
+whatever the umask.
 
 With no C compiler, :func:`compile_functions` returns the in-memory Functions after
 one warning.
@@ -31,6 +40,35 @@ _warned_no_cc = False
 
 class CompilerError(RuntimeError):
     """The C compiler failed; the message names the compiler and quotes its output."""
+
+
+class UnsafeCacheError(RuntimeError):
+    """A cache folder or file that another user could have written: not used. The
+    message names it and says how to fix it (one line)."""
+
+
+def check_private(path: Path, what: str) -> None:
+    """Raise :class:`UnsafeCacheError` unless ``path`` is owned by this process's
+    effective user and not writable by group or others (its mode has no 0o022 bit)."""
+    st = os.stat(path)
+    uid = os.geteuid()
+    if st.st_uid != uid:
+        raise UnsafeCacheError(f"{path}: {what} owned by another user (uid {st.st_uid}, "
+                               f"this process runs as {uid}): refused, nothing is loaded "
+                               "from it; set MOTPLAN_CACHE to a folder of your own")
+    if st.st_mode & 0o022:
+        raise UnsafeCacheError(f"{path}: {what} writable by group or others (mode "
+                               f"{st.st_mode & 0o7777:04o}): refused, nothing is loaded from "
+                               f"it; fix with `chmod go-w {path}`")
+
+
+def ensure_cache_dir(path: Path | None = None) -> Path:
+    """The compile cache folder (default :func:`default_cache_dir`), created with mode
+    0700 if missing, after :func:`check_private`."""
+    path = Path(path) if path is not None else default_cache_dir()
+    path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    check_private(path, "compile cache folder")
+    return path
 
 
 def default_cache_dir() -> Path:
@@ -110,36 +148,54 @@ def compile_source(src: Path, name: str, cache_dir: Path | None = None,
                    loader=None) -> tuple[Path, bool, dict]:
     """Compile C file ``src`` into the cache (keyed by its content, the CasADi version,
     the compiler and the flags) unless a verified copy is there; returns
-    ``(library path, rebuilt, manifest)``. ``loader(path)`` is tried on a cached copy;
-    if it raises, the library is rebuilt."""
+    ``(library path, rebuilt, manifest)``. A cached copy is verified by its manifest
+    (the key, ``source_sha256`` against ``src``, ``sha256`` against the library's bytes)
+    and by :func:`check_private`; ``loader(path)`` is then tried on it, and if it raises,
+    the library is rebuilt.
+
+    Raises
+    ------
+    CompilerError
+        No compiler, or it failed.
+    UnsafeCacheError
+        The cache folder, or the cached library or its manifest, is writable by others
+        or owned by another user.
+    """
     compiler = find_compiler(cc)
     if compiler is None:
         raise CompilerError(f"no C compiler '{cc or os.environ.get('CC') or 'gcc'}' found")
-    cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    cache_dir.mkdir(parents=True, exist_ok=True)
+    cache_dir = ensure_cache_dir(cache_dir)
     compiler_id = _compiler_id(compiler)
-    h = hashlib.sha256(Path(src).read_bytes())
+    source = Path(src).read_bytes()
+    source_sha = hashlib.sha256(source).hexdigest()
+    h = hashlib.sha256(source)
     h.update(f"|casadi {ca.__version__}|{compiler_id}|{' '.join(flags)}".encode())
     key = h.hexdigest()[:20]
     lib = cache_dir / f"{name}_{key}.so"
     manifest = lib.with_suffix(".json")
     if lib.exists() and manifest.exists():
+        check_private(lib, "cached library")
+        check_private(manifest, "cached library's manifest")
         try:
             meta = json.loads(manifest.read_text())
-            if meta.get("key") == key and meta.get("sha256") == _sha256(lib):
+            if meta.get("key") == key and meta.get("source_sha256") == source_sha \
+                    and meta.get("sha256") == _sha256(lib):
                 if loader is not None:
                     loader(lib)
                 return lib, False, meta
-        except (OSError, ValueError, RuntimeError):
+        except (OSError, ValueError, RuntimeError, AttributeError):
             pass  # fall through: rebuild
     with tempfile.TemporaryDirectory(dir=cache_dir, prefix=".build-") as tmp:
         tmp_lib = Path(tmp) / lib.name
         _compile(compiler, Path(src), tmp_lib, tuple(flags))
+        os.chmod(tmp_lib, 0o700)  # whatever the umask: check_private must accept it
         os.replace(tmp_lib, lib)
-        meta = {"key": key, "sha256": _sha256(lib), "casadi": ca.__version__,
-                "compiler": compiler_id, "flags": list(flags), "source": Path(src).name}
+        meta = {"key": key, "source_sha256": source_sha, "sha256": _sha256(lib),
+                "casadi": ca.__version__, "compiler": compiler_id, "flags": list(flags),
+                "source": Path(src).name}
         tmp_manifest = Path(tmp) / manifest.name
         tmp_manifest.write_text(json.dumps(meta, indent=1))
+        os.chmod(tmp_manifest, 0o600)
         os.replace(tmp_manifest, manifest)
     return lib, True, meta
 
@@ -169,13 +225,17 @@ def compile_functions(functions: list, name: str, cache_dir: Path | None = None,
         Compiler flags (part of the cache key).
     cc : str, optional
         Compiler (default ``$CC`` or ``gcc``).
+
+    Raises
+    ------
+    CompilerError, UnsafeCacheError
+        See :func:`compile_source`.
     """
     names = [f.name() for f in functions]
     if find_compiler(cc) is None:
         _warn_no_compiler(cc)
         return CompiledLibrary({f.name(): f for f in functions}, None, False)
-    cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    cache_dir.mkdir(parents=True, exist_ok=True)
+    cache_dir = ensure_cache_dir(cache_dir)
     loaded = {}  # a cached library, as the check loaded it
     with tempfile.TemporaryDirectory(dir=cache_dir, prefix=".gen-") as tmp:
         src = generate_source(functions, name, Path(tmp))
