@@ -279,7 +279,7 @@ def execute_campaign(campaign: Campaign, out_dir, *, client=None, scheduler=None
         ``time`` [s].
     """
     from . import __version__
-    from .runner import write_json_atomic
+    from .runfolder import write_json_atomic
     t0 = time.perf_counter()
     out_dir = Path(out_dir).resolve()
     _prepare_folder(out_dir, campaign)
@@ -439,7 +439,7 @@ def campaign_records(runs) -> tuple[list, dict]:
 
 def write_statistics(campaign: Campaign, runs, out_dir) -> list:
     """``statistics.json``, ``statistics.md`` and the figures; returns their paths."""
-    from .runner import write_bytes_atomic, write_json_atomic
+    from .runfolder import write_bytes_atomic, write_json_atomic
     from .stats import campaign_statistics, statistics_markdown, write_figures
     out_dir = Path(out_dir)
     records, meta = campaign_records(runs)

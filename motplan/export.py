@@ -29,6 +29,8 @@ import numpy as np
 
 from symbolic.trajectory import motion_from_record
 
+from .runfolder import write_bytes_atomic
+
 RESULT_FILE = "result.json"
 SAMPLES_FILE = "samples.npz"
 FORMAT_VERSION = 1
@@ -277,7 +279,6 @@ def export_trajectory(run_dir, out_path=None, algorithm: str | None = None,
     data[:, 7:] = np.where(np.abs(data[:, 7:]) < REST_EPS, 0.0, data[:, 7:])
     out = Path(out_path) if out_path is not None else \
         Path(run_dir) / f"trajectory_{sel.algorithm}_{sel.which}.csv"
-    from .runner import write_bytes_atomic
     buf = io.StringIO()
     np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(CSV_COLUMNS), comments="")
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -38,6 +38,7 @@ from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
 from symbolic.numeric import link_frames_np  # noqa: E402
 
 from .export import check_record, load_result, solutions  # noqa: E402
+from .runfolder import write_bytes_atomic  # noqa: E402
 from .verify import physics_np, task_from_result  # noqa: E402
 
 FIG_DIR = "figures"
@@ -154,7 +155,6 @@ def _objective_labels(const=None) -> list:
 
 
 def _save(fig, path: Path) -> Path:
-    from .runner import write_bytes_atomic
     buf = io.BytesIO()
     try:
         fig.savefig(buf, dpi=DPI, format="png")

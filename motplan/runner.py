@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,9 +26,8 @@ from symbolic.problem import TrajectoryProblem
 
 from . import __version__
 from .export import FORMAT_VERSION
+from .runfolder import write_bytes_atomic, write_json_atomic
 
-_UMASK = os.umask(0)
-os.umask(_UMASK)
 ALGORITHMS = {"nsga2": NSGA2, "mode": MODE}
 HV_MARGIN = 0.1  # reference point: 10% beyond the union's nadir, normalised
 
@@ -413,25 +411,6 @@ def task_record(task) -> dict:
     motion, payload, gripper, obstacles, trajectory settings) plus ``n_samples``."""
     from .scenario import task_record as record
     return {**record(task), "n_samples": int(task.trajectory.n_samples)}
-
-
-def write_bytes_atomic(path: Path, data: bytes) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_UMASK)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def write_json_atomic(path: Path, data) -> None:
-    write_bytes_atomic(path, json.dumps(data, indent=1).encode())
 
 
 def write_run(out_dir: Path, result: dict, samples: dict, extra_writers=()) -> Path:
