@@ -130,7 +130,7 @@ def cmd_run(args) -> int:
 
 def _load_result(run_dir) -> dict:
     """``result.json`` of a run folder, or a UserError saying what is wrong with it."""
-    from .export import FORMAT_VERSION, check_result
+    from .runfolder import FORMAT_VERSION, check_result
     run_dir = Path(run_dir)
     if not run_dir.exists():
         raise UserError(str(run_dir), None, "no such run folder")

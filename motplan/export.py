@@ -19,7 +19,6 @@ the key and the reason.
 from __future__ import annotations
 
 import io
-import json
 import math
 import warnings
 from dataclasses import dataclass
@@ -29,11 +28,8 @@ import numpy as np
 
 from symbolic.trajectory import motion_from_record
 
-from .runfolder import write_bytes_atomic
+from .runfolder import RESULT_FILE, check_record, load_result, write_bytes_atomic
 
-RESULT_FILE = "result.json"
-SAMPLES_FILE = "samples.npz"
-FORMAT_VERSION = 1
 WHICH = ("refined", "pick", "best")
 REST_EPS = 1e-12  # rad/s, rad/s^2: smaller velocities/accelerations are written as 0
 CSV_COLUMNS = (["t"] + [f"q{j}" for j in range(1, 7)] + [f"qd{j}" for j in range(1, 7)]
@@ -43,96 +39,6 @@ CSV_COLUMNS = (["t"] + [f"q{j}" for j in range(1, 7)] + [f"qd{j}" for j in range
 class ExportNote(UserWarning):
     """Issued by :func:`export_csv` when it exports something other than what was asked
     (the pick instead of a missing or rejected refinement) or an infeasible solution."""
-
-
-# ---------------------------------------------------------------------- run folder
-def load_result(run_dir) -> dict:
-    """``result.json`` of a run folder, checked for the keys every reader needs.
-
-    Raises
-    ------
-    ValueError
-        The file is missing, is not JSON, has another ``format_version`` or no
-        ``algorithms`` table.
-    """
-    path = Path(run_dir) / RESULT_FILE
-    if not path.is_file():
-        raise ValueError(f"{path}: file not found (is '{run_dir}' a motplan run folder?)")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path}: not readable as JSON ({exc})") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: expected a JSON object at the top level")
-    check_result(data, path)
-    data["_path"] = str(path)
-    return data
-
-
-def check_result(data: dict, path) -> None:
-    """Raise ``ValueError`` (naming ``path`` and the key) unless ``data`` has the
-    ``format_version``, ``algorithms`` and ``task`` every reader needs."""
-    version = data.get("format_version")
-    if version != FORMAT_VERSION:
-        raise ValueError(f"{path}: key 'format_version': expected {FORMAT_VERSION}, got {version!r}")
-    algs = data.get("algorithms")
-    if not isinstance(algs, dict) or not algs:
-        raise ValueError(f"{path}: key 'algorithms': missing or empty")
-    for name, entry in algs.items():
-        if not isinstance(entry, dict):
-            raise ValueError(f"{path}: key 'algorithms.{name}': expected an object")
-    if not isinstance(data.get("task"), dict):
-        raise ValueError(f"{path}: key 'task': missing or not an object")
-
-
-def load_samples(run_dir) -> dict | None:
-    """The arrays of ``samples.npz`` (``{alg}_{which}_{field}``), or None if absent/corrupt."""
-    path = Path(run_dir) / SAMPLES_FILE
-    if not path.is_file():
-        return None
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            return {k: z[k] for k in z.files}
-    except (OSError, ValueError):
-        return None
-
-
-def check_record(rec, where: str) -> dict:
-    """Validate a DESIGN section-3 trajectory record; ``where`` names it in errors."""
-    if not isinstance(rec, dict):
-        raise ValueError(f"{where}: expected a trajectory record (object)")
-    for k in ("duration", "degree", "knots", "weights", "control_points"):
-        if k not in rec:
-            raise ValueError(f"{where}.{k}: missing")
-    try:
-        T = float(rec["duration"])
-        p = int(rec["degree"])
-        knots = np.asarray(rec["knots"], float)
-        w = np.asarray(rec["weights"], float)
-        V = np.asarray(rec["control_points"], float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: not numeric ({exc})") from None
-    if not (math.isfinite(T) and T > 0):
-        raise ValueError(f"{where}.duration: must be finite and > 0, got {T}")
-    if V.ndim != 2 or V.shape[1] != 6 or not np.all(np.isfinite(V)):
-        raise ValueError(f"{where}.control_points: expected finite shape (n_ctrl, 6), got {V.shape}")
-    if knots.ndim != 1 or knots.size != V.shape[0] + p + 1:
-        raise ValueError(f"{where}.knots: expected n_ctrl + degree + 1 = {V.shape[0] + p + 1} "
-                         f"values, got {knots.size}")
-    if w.shape != (V.shape[0],) or np.any(w <= 0):
-        raise ValueError(f"{where}.weights: expected {V.shape[0]} positive values")
-    return rec
-
-
-def solutions(result: dict) -> list[tuple[str, str, dict]]:
-    """Every reported solution with a trajectory: ``(algorithm, "pick"|"refined", entry)``."""
-    out = []
-    for alg, entry in result["algorithms"].items():
-        for which in ("pick", "refined"):
-            sol = entry.get(which)
-            if isinstance(sol, dict) and isinstance(sol.get("trajectory"), dict):
-                out.append((alg, which, sol))
-    return out
 
 
 # ---------------------------------------------------------------------- selection

@@ -37,8 +37,7 @@ from matplotlib.ticker import MaxNLocator  # noqa: E402
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
 from symbolic.numeric import link_frames_np  # noqa: E402
 
-from .export import check_record, load_result, solutions  # noqa: E402
-from .runfolder import write_bytes_atomic  # noqa: E402
+from .runfolder import check_record, load_result, solutions, write_bytes_atomic  # noqa: E402
 from .verify import physics_np, task_from_result  # noqa: E402
 
 FIG_DIR = "figures"
@@ -465,7 +464,7 @@ def make_figures(run_dir, workers: int | None = None) -> list[Path]:
     Raises
     ------
     ValueError
-        ``result.json`` is missing or corrupt (see :func:`motplan.export.load_result`).
+        ``result.json`` is missing or corrupt (see :func:`motplan.runfolder.load_result`).
     """
     global _FORK_RUN
     run = _Run(run_dir)

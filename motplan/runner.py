@@ -25,8 +25,7 @@ from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 
 from . import __version__
-from .export import FORMAT_VERSION
-from .runfolder import write_bytes_atomic, write_json_atomic
+from .runfolder import FORMAT_VERSION, write_bytes_atomic, write_json_atomic
 
 ALGORITHMS = {"nsga2": NSGA2, "mode": MODE}
 HV_MARGIN = 0.1  # reference point: 10% beyond the union's nadir, normalised

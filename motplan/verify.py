@@ -41,7 +41,7 @@ from symbolic.robot import Robot
 from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
 from symbolic.trajectory import motion_from_record
 
-from .export import check_record, load_result, solutions
+from .runfolder import check_record, load_result, solutions
 
 TOL = 1e-9
 CROSSCHECK_TOL = 1e-8

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from fake_run import make_run, small_task
 
-from motplan.export import (CSV_COLUMNS, ExportNote, export_csv, export_trajectory, load_result,
-                            select_solution)
+from motplan.export import CSV_COLUMNS, ExportNote, export_csv, export_trajectory, select_solution
+from motplan.runfolder import load_result
 from motplan.verify import format_report, verify_run
 from symbolic.model import CONSTRAINTS
 from symbolic.trajectory import Parameterisation
