@@ -37,8 +37,9 @@ from matplotlib.ticker import MaxNLocator  # noqa: E402
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
 from symbolic.numeric import link_frames_np  # noqa: E402
 
-from .runfolder import check_record, load_result, solutions, write_bytes_atomic  # noqa: E402
-from .verify import physics_np, task_from_result  # noqa: E402
+from .runfolder import (check_record, load_result, solutions, task_from_result,  # noqa: E402
+                        write_bytes_atomic)
+from .verify import physics_np  # noqa: E402
 
 FIG_DIR = "figures"
 DPI = 120

@@ -19,9 +19,13 @@ import json
 import math
 import os
 import tempfile
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
+
+from symbolic.robot import Robot
+from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
 
 RESULT_FILE = "result.json"
 SAMPLES_FILE = "samples.npz"
@@ -143,3 +147,46 @@ def solutions(result: dict) -> list[tuple[str, str, dict]]:
             if isinstance(sol, dict) and isinstance(sol.get("trajectory"), dict):
                 out.append((alg, which, sol))
     return out
+
+
+def _scenario_value(result: dict, section: str, key: str, default):
+    sc = result.get("scenario")
+    if isinstance(sc, dict) and isinstance(sc.get(section), dict) and key in sc[section]:
+        return sc[section][key]
+    return default
+
+
+def task_from_result(result: dict) -> Task:
+    """Rebuild the :class:`~symbolic.task.Task` from ``result.json``'s ``task`` entry.
+
+    ``n_samples`` is read from ``task`` (or ``task.trajectory``), ``payload_in_dynamics``
+    from ``task`` or ``scenario.task`` (default true), the integration rule from
+    ``task.trajectory`` or ``scenario.trajectory`` (default trapezoid). The knots,
+    weights and duration come from each solution's own trajectory record.
+    """
+    where = result.get("_path", "result.json")
+    d = result["task"]
+    try:
+        names = {f.name for f in fields(Robot)} - {"extra"}
+        robot = Robot(**{k: v for k, v in d["robot"].items() if k in names})
+        g = d.get("gripper", {})
+        gripper = Gripper(**{k: tuple(v) if isinstance(v, list) else v for k, v in g.items()
+                             if k in ("mu", "psi", "r_ab", "f_min", "f_max")})
+        obs = tuple(Obstacle(o["name"], o["center"], o["semi_axes"], o.get("velocity", (0, 0, 0)),
+                             o.get("spin", 0.0)) for o in d.get("obstacles", []))
+        pid = d.get("payload_in_dynamics", _scenario_value(result, "task", "payload_in_dynamics", True))
+        tr = d.get("trajectory") if isinstance(d.get("trajectory"), dict) else {}
+        integ = tr.get("integration", d.get("integration",
+                       _scenario_value(result, "trajectory", "integration", "trapezoid")))
+        n = d["n_samples"] if "n_samples" in d or not tr else tr["n_samples"]
+        spec = TrajectorySpec(n_samples=int(n), integration=integ)
+        return Task(robot=robot, start=d["start"], goal=d["goal"],
+                    payload_mass=float(d.get("payload_mass", 1.0)),
+                    payload_com=d.get("payload_com", (0.0, 0.0, 0.1)),
+                    payload_in_dynamics=bool(pid), tool_offset=d.get("tool_offset", (0.0, 0.0, 0.1)),
+                    gripper=gripper, obstacles=obs, trajectory=spec,
+                    collision_points=d.get("collision_points", "tool"))
+    except KeyError as exc:
+        raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: key 'task': {exc}") from None
