@@ -14,7 +14,7 @@
 - ``convergence.png``: hypervolume against function evaluations.
 
 Curves are re-evaluated from each solution's DESIGN section-3 record with the numpy
-reference path (:func:`motplan.verify.physics_np`) on a fine time grid, so what happens
+reference path (:func:`symbolic.numeric.physics_np`) on a fine time grid, so what happens
 between the optimisation's samples is visible; the samples themselves are dots.
 """
 from __future__ import annotations
@@ -35,11 +35,10 @@ from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
-from symbolic.numeric import link_frames_np  # noqa: E402
+from symbolic.numeric import link_frames_np, physics_np  # noqa: E402
 
 from .runfolder import (check_record, load_result, solutions, task_from_result,  # noqa: E402
                         write_bytes_atomic)
-from .verify import physics_np  # noqa: E402
 
 FIG_DIR = "figures"
 DPI = 120

@@ -11,14 +11,25 @@ Shapes: every function takes joint arrays of shape ``(..., 6)`` -- ``(N, 6)`` fo
 samples or ``(6,)`` for one -- and returns arrays with the same leading shape, e.g.
 ``fk_np`` maps ``(N, 6) -> (N, 4, 4)`` and ``(6,) -> (4, 4)``. The samples are
 processed together with ``einsum``/``cross``; only the six joints are looped over.
+
+A task's trajectory, from its DESIGN section-3 record, in the same numpy terms:
+:func:`physics_np` (per-sample motion, torques, grasp forces, tool path, obstacle
+eccentricities and clearances), :func:`constraint_values` (the 32 normalised
+constraints), :func:`objectives_np` (z1..z6 by :func:`quadrature`) and
+:func:`min_eccentricity_np`; ``motplan verify`` and the figures use them.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from . import grasp, obstacles
+from .model import QUANTITIES
 from .robot import N_JOINTS, Robot
+from .task import Task
+from .trajectory import motion_from_record
 
 _SNAP = 1e-12
+QD_REST = 1e-12  # rad/s: joint speeds below this are rounding noise of a motion at rest
 _Z = np.array([0.0, 0.0, 1.0])
 
 
@@ -220,3 +231,90 @@ def rnea_np(robot: Robot, Q, QD, QDD, friction: bool = True, gravity: bool = Tru
     if friction:
         tau = tau + robot.fc * np.sign(qd) + robot.fd * qd
     return tau.reshape(lead + (N_JOINTS,))
+
+
+# ---------------------------------------------------------------------- a task's trajectory
+def physics_np(task: Task, rec: dict, t) -> dict:
+    """Per-sample arrays of the trajectory ``rec`` at times ``t`` (M,) [s], numpy only.
+
+    Same keys and shapes as :meth:`symbolic.problem.TrajectoryProblem.sample`: ``t``
+    (M,); ``q``, ``qd``, ``qdd``, ``jerk``, ``tau`` (M, 6); ``forces`` (M, 2) [N];
+    ``load`` (M, 3) [N]; ``grasp_torque``, ``manip``, ``power_sq`` (M,); ``tool`` (M, 3)
+    [m]; ``re``, ``clearance`` (M, n_obstacles * n_points), obstacle-major.
+    """
+    m = motion_from_record(rec, np.asarray(t, float))
+    # At rest (both ends) the NURBS velocity is zero up to rounding (1e-16 rad/s); snap it,
+    # or Coulomb friction f_c sign(qd) would add +-f_c there at random.
+    m["qd"] = np.where(np.abs(m["qd"]) < QD_REST, 0.0, m["qd"])
+    q, qd, qdd = m["q"], m["qd"], m["qdd"]
+    robot, dyn = task.robot, task.dynamics_robot
+    tau = rnea_np(dyn, q, qd, qdd)
+    kin = link_kinematics_np(dyn, q, qd, qdd)
+    spec = grasp.object_specific_force(kin["omega"][:, 5], kin["omegad"][:, 5], kin["acc"][:, 5],
+                                       task.payload_com, np.cross)
+    load = task.payload_mass * spec
+    f1, f2 = grasp.finger_forces(task.gripper, load.T)
+    d_g = float(np.hypot(task.payload_com[0] - task.tool_offset[0],
+                         task.payload_com[2] - task.tool_offset[2]))
+    frames = link_frames_np(robot, q)
+    pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3]
+           for i, off in obstacles.collision_offsets(robot, task.tool_offset, task.collision_points)]
+    re, cl = [], []
+    for obs in task.obstacles:
+        for p in pts:
+            e = obstacles.eccentricity(obs, p.T, m["t"])
+            re.append(e)
+            cl.append(obstacles.clearance(obs, e))
+    n = len(m["t"])
+    stack = (lambda v: np.stack(v, axis=1)) if re else (lambda v: np.zeros((n, 0)))
+    m.update(tau=tau, forces=np.stack([f1, f2], axis=1), load=load,
+             grasp_torque=grasp.grasp_torque(task.gripper, f1, f2, load.T, d_g),
+             manip=manipulability_np(robot, q), tool=pts[0],
+             power_sq=np.sum((tau * qd) ** 2, axis=1), re=stack(re), clearance=stack(cl))
+    return m
+
+
+def constraint_values(task: Task, ph: dict) -> np.ndarray:
+    """Normalised constraint values at every sample, (M, 32) (DESIGN section 4):
+    ``|y_j| / y_j^max - 1`` for q, qd, qdd, jerk, tau, then ``|F_k - c| / h - 1``."""
+    lim = task.robot.limits
+    grip = task.gripper
+    c, h = (grip.f_min + grip.f_max) / 2, (grip.f_max - grip.f_min) / 2
+    parts = [np.abs(ph[k]) / lim[k] - 1.0 for k in QUANTITIES]
+    parts.append(np.abs(ph["forces"] - c) / h - 1.0)
+    return np.concatenate(parts, axis=1)
+
+
+def min_eccentricity_np(task: Task, ph: dict) -> np.ndarray:
+    """Per obstacle, the smallest eccentricity over the collision points, (M, n_obs)."""
+    n_obs = len(task.obstacles)
+    if n_obs == 0:
+        return np.zeros((len(ph["t"]), 0))
+    return ph["re"].reshape(len(ph["t"]), n_obs, -1).min(axis=2)
+
+
+def quadrature(n: int, rule: str) -> tuple[np.ndarray, str]:
+    """Weights on [0, 1] for ``n`` uniform samples, and the rule used (Simpson needs an
+    odd ``n``; otherwise the trapezoid rule is used and named)."""
+    du = 1.0 / (n - 1)
+    if rule == "simpson" and n % 2 == 1:
+        w = np.ones(n)
+        w[1:-1:2], w[2:-1:2] = 4.0, 2.0
+        return w * du / 3.0, "simpson"
+    w = np.full(n, du)
+    w[[0, -1]] = du / 2
+    return w, "trapezoid"
+
+
+def objectives_np(task: Task, ph: dict, duration: float, rule: str, re_min=None) -> np.ndarray:
+    """z1..z6 (DESIGN section 4) from uniform samples ``ph`` over [0, T].
+
+    ``re_min`` (n_obs,) overrides the per-obstacle minimum eccentricity (e.g. a zoomed one).
+    """
+    w, _ = quadrature(len(ph["t"]), rule)
+    integ = lambda y: duration * float(w @ y)  # noqa: E731
+    if re_min is None:
+        re_min = min_eccentricity_np(task, ph).min(axis=0) if task.obstacles else np.zeros(0)
+    z3 = float(np.sum(obstacles.penalty_numpy(re_min))) if len(re_min) else 0.0
+    return np.array([duration, integ(ph["power_sq"]), z3, integ(np.sum(ph["jerk"] ** 2, axis=1)),
+                     integ(np.sum(ph["qdd"] ** 2, axis=1)), float(np.mean(ph["manip"]))])
