@@ -15,7 +15,6 @@ file, the key and the reason; nothing written).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -129,34 +128,13 @@ def cmd_run(args) -> int:
 
 
 def _load_result(run_dir) -> dict:
-    """``result.json`` of a run folder, or a UserError saying what is wrong with it."""
-    from .runfolder import FORMAT_VERSION, check_result
-    run_dir = Path(run_dir)
-    if not run_dir.exists():
-        raise UserError(str(run_dir), None, "no such run folder")
-    if not run_dir.is_dir():
-        raise UserError(str(run_dir), None, "is not a folder (expected a motplan run folder)")
-    path = run_dir / "result.json"
+    """``result.json`` of a run folder (:func:`motplan.runfolder.load_result`), or a
+    UserError saying what is wrong with it."""
+    from .runfolder import RunFolderError, load_result
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise UserError(str(path), None, "missing: not a motplan run folder") from None
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise UserError(str(path), None, f"unreadable: {exc}") from None
-    if not isinstance(data, dict):
-        raise UserError(str(path), None, "expected a JSON object at the top level")
-    ver = data.get("format_version")
-    if ver != FORMAT_VERSION:
-        raise UserError(str(path), "format_version",
-                        f"{ver!r} is not supported (this motplan reads version {FORMAT_VERSION})")
-    if data.get("complete") is False and not data.get("algorithms"):
-        raise UserError(str(path), "algorithms", "empty: the run was interrupted before any "
-                        f"algorithm finished; resume it with `motplan run --resume {run_dir}`")
-    try:
-        check_result(data, path)  # the keys every reader needs
-    except ValueError as exc:
-        raise UserError(None, None, str(exc)) from None
-    return data
+        return load_result(run_dir)
+    except RunFolderError as exc:
+        raise UserError(exc.file, exc.key, exc.reason) from None
 
 
 def cmd_compare(args) -> int:

@@ -59,43 +59,64 @@ def write_json_atomic(path: Path, data) -> None:
 
 
 # ---------------------------------------------------------------------- reading
+class RunFolderError(ValueError):
+    """A run folder that cannot be read: ``file`` (the path at fault), ``key`` (the
+    dotted key inside ``result.json``, or None) and ``reason``; ``str()`` is the one
+    line ``"{file}: {key}: {reason}"`` (the CLI prints it as is, exit code 2)."""
+
+    def __init__(self, file, key: str | None, reason: str):
+        self.file, self.key, self.reason = str(file), key, reason
+        super().__init__(": ".join(p for p in (self.file, key, reason) if p))
+
+
 def load_result(run_dir) -> dict:
-    """``result.json`` of a run folder, checked for the keys every reader needs.
+    """``result.json`` of a run folder, checked for the keys every reader needs
+    (:func:`check_result`); ``"_path"`` is added, the file's path.
 
     Raises
     ------
-    ValueError
-        The file is missing, is not JSON, has another ``format_version`` or no
-        ``algorithms`` table.
+    RunFolderError
+        The folder or the file is missing, the file is not JSON (or not an object), has
+        another ``format_version``, or lacks what :func:`check_result` checks.
     """
-    path = Path(run_dir) / RESULT_FILE
-    if not path.is_file():
-        raise ValueError(f"{path}: file not found (is '{run_dir}' a motplan run folder?)")
+    run_dir = Path(run_dir)
+    if not run_dir.exists():
+        raise RunFolderError(run_dir, None, "no such run folder")
+    if not run_dir.is_dir():
+        raise RunFolderError(run_dir, None, "is not a folder (expected a motplan run folder)")
+    path = run_dir / RESULT_FILE
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path}: not readable as JSON ({exc})") from None
+    except FileNotFoundError:
+        raise RunFolderError(path, None, "missing: not a motplan run folder") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise RunFolderError(path, None, f"unreadable: {exc}") from None
     if not isinstance(data, dict):
-        raise ValueError(f"{path}: expected a JSON object at the top level")
+        raise RunFolderError(path, None, "expected a JSON object at the top level")
     check_result(data, path)
     data["_path"] = str(path)
     return data
 
 
 def check_result(data: dict, path) -> None:
-    """Raise ``ValueError`` (naming ``path`` and the key) unless ``data`` has the
-    ``format_version``, ``algorithms`` and ``task`` every reader needs."""
+    """Raise :class:`RunFolderError` (naming ``path`` and the key) unless ``data`` has
+    this ``format_version`` and the ``algorithms`` and ``task`` every reader needs."""
     version = data.get("format_version")
     if version != FORMAT_VERSION:
-        raise ValueError(f"{path}: key 'format_version': expected {FORMAT_VERSION}, got {version!r}")
+        raise RunFolderError(path, "format_version", f"{version!r} is not supported "
+                             f"(this motplan reads version {FORMAT_VERSION})")
     algs = data.get("algorithms")
+    if data.get("complete") is False and not algs:
+        raise RunFolderError(path, "algorithms", "empty: the run was interrupted before any "
+                             "algorithm finished; resume it with "
+                             f"`motplan run --resume {Path(path).parent}`")
     if not isinstance(algs, dict) or not algs:
-        raise ValueError(f"{path}: key 'algorithms': missing or empty")
+        raise RunFolderError(path, "algorithms", "missing or empty")
     for name, entry in algs.items():
         if not isinstance(entry, dict):
-            raise ValueError(f"{path}: key 'algorithms.{name}': expected an object")
+            raise RunFolderError(path, f"algorithms.{name}", "expected an object")
     if not isinstance(data.get("task"), dict):
-        raise ValueError(f"{path}: key 'task': missing or not an object")
+        raise RunFolderError(path, "task", "missing or not an object")
 
 
 def load_samples(run_dir) -> dict | None:

@@ -100,13 +100,15 @@ def test_bad_input_is_a_clear_value_error(run, tmp_path):
         export_csv(run, tmp_path / "x.csv", algorithm="cmaes")
     with pytest.raises(ValueError, match="which"):
         export_csv(run, tmp_path / "x.csv", which="worst")
-    with pytest.raises(ValueError, match="result.json: file not found"):
+    with pytest.raises(ValueError, match="nowhere: no such run folder"):
         export_csv(tmp_path / "nowhere")
     (tmp_path / "bad").mkdir()
-    (tmp_path / "bad" / "result.json").write_text('{"format_version": 1, "algorithms": ')
-    with pytest.raises(ValueError, match="not readable as JSON"):
+    with pytest.raises(ValueError, match="result.json: missing: not a motplan run folder"):
         export_csv(tmp_path / "bad")
-    with pytest.raises(ValueError, match="not readable as JSON"):
+    (tmp_path / "bad" / "result.json").write_text('{"format_version": 1, "algorithms": ')
+    with pytest.raises(ValueError, match="result.json: unreadable: "):
+        export_csv(tmp_path / "bad")
+    with pytest.raises(ValueError, match="result.json: unreadable: "):
         verify_run(tmp_path / "bad")
     assert not (tmp_path / "x.csv").exists()
 
