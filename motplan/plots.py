@@ -14,7 +14,7 @@
 - ``convergence.png``: hypervolume against function evaluations.
 
 Curves are re-evaluated from each solution's DESIGN section-3 record with the numpy
-reference path (:func:`motplan.verify.physics_np`) on a fine time grid, so what happens
+reference path (:func:`symbolic.numeric.physics_np`) on a fine time grid, so what happens
 between the optimisation's samples is visible; the samples themselves are dots.
 """
 from __future__ import annotations
@@ -35,10 +35,10 @@ from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
-from symbolic.numeric import link_frames_np  # noqa: E402
+from symbolic.numeric import link_frames_np, physics_np  # noqa: E402
 
-from .export import check_record, load_result, solutions  # noqa: E402
-from .verify import physics_np, task_from_result  # noqa: E402
+from .runfolder import (check_record, load_result, solutions, task_from_result,  # noqa: E402
+                        write_bytes_atomic)
 
 FIG_DIR = "figures"
 DPI = 120
@@ -154,7 +154,6 @@ def _objective_labels(const=None) -> list:
 
 
 def _save(fig, path: Path) -> Path:
-    from .runner import write_bytes_atomic
     buf = io.BytesIO()
     try:
         fig.savefig(buf, dpi=DPI, format="png")
@@ -465,7 +464,7 @@ def make_figures(run_dir, workers: int | None = None) -> list[Path]:
     Raises
     ------
     ValueError
-        ``result.json`` is missing or corrupt (see :func:`motplan.export.load_result`).
+        ``result.json`` is missing or corrupt (see :func:`motplan.runfolder.load_result`).
     """
     global _FORK_RUN
     run = _Run(run_dir)

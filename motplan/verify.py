@@ -3,7 +3,7 @@
 The optimisation sees a trajectory only at its ``n_samples`` sample times; a limit
 can be broken between them. :func:`verify_run` re-evaluates every reported pick and
 refinement from its DESIGN section-3 record with code that shares nothing with the
-compiled CasADi model except the formulas' data:
+compiled CasADi model except the formulas' data (:func:`symbolic.numeric.physics_np`):
 
 - joint motion: :func:`symbolic.trajectory.motion_from_record` (numpy NURBS);
 - torques: :func:`symbolic.numeric.rnea_np` on the robot carrying the payload (when the
@@ -30,161 +30,25 @@ numpy path must reproduce the reported constraint values to :data:`CROSSCHECK_TO
 from __future__ import annotations
 
 import math
-from dataclasses import fields
-
 import numpy as np
 
-from symbolic import grasp, obstacles
 from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVES, QUANTITIES
-from symbolic.numeric import link_frames_np, link_kinematics_np, manipulability_np, rnea_np
-from symbolic.robot import Robot
-from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
-from symbolic.trajectory import motion_from_record
+from symbolic.numeric import (constraint_values, min_eccentricity_np, objectives_np, physics_np,
+                              quadrature)
+from symbolic.task import Task
 
-from .export import check_record, load_result, solutions
+from .runfolder import check_record, load_result, solutions, task_from_result
 
 TOL = 1e-9
 CROSSCHECK_TOL = 1e-8
 ZOOM_ROUNDS = 2
 ZOOM_POINTS = 21
-QD_REST = 1e-12  # rad/s: joint speeds below this are rounding noise of a motion at rest
-
-
-# ---------------------------------------------------------------------- task
-def _scenario_value(result: dict, section: str, key: str, default):
-    sc = result.get("scenario")
-    if isinstance(sc, dict) and isinstance(sc.get(section), dict) and key in sc[section]:
-        return sc[section][key]
-    return default
-
-
-def task_from_result(result: dict) -> Task:
-    """Rebuild the :class:`~symbolic.task.Task` from ``result.json``'s ``task`` entry.
-
-    ``n_samples`` is read from ``task`` (or ``task.trajectory``), ``payload_in_dynamics``
-    from ``task`` or ``scenario.task`` (default true), the integration rule from
-    ``task.trajectory`` or ``scenario.trajectory`` (default trapezoid). The knots,
-    weights and duration come from each solution's own trajectory record.
-    """
-    where = result.get("_path", "result.json")
-    d = result["task"]
-    try:
-        names = {f.name for f in fields(Robot)} - {"extra"}
-        robot = Robot(**{k: v for k, v in d["robot"].items() if k in names})
-        g = d.get("gripper", {})
-        gripper = Gripper(**{k: tuple(v) if isinstance(v, list) else v for k, v in g.items()
-                             if k in ("mu", "psi", "r_ab", "f_min", "f_max")})
-        obs = tuple(Obstacle(o["name"], o["center"], o["semi_axes"], o.get("velocity", (0, 0, 0)),
-                             o.get("spin", 0.0)) for o in d.get("obstacles", []))
-        pid = d.get("payload_in_dynamics", _scenario_value(result, "task", "payload_in_dynamics", True))
-        tr = d.get("trajectory") if isinstance(d.get("trajectory"), dict) else {}
-        integ = tr.get("integration", d.get("integration",
-                       _scenario_value(result, "trajectory", "integration", "trapezoid")))
-        n = d["n_samples"] if "n_samples" in d or not tr else tr["n_samples"]
-        spec = TrajectorySpec(n_samples=int(n), integration=integ)
-        return Task(robot=robot, start=d["start"], goal=d["goal"],
-                    payload_mass=float(d.get("payload_mass", 1.0)),
-                    payload_com=d.get("payload_com", (0.0, 0.0, 0.1)),
-                    payload_in_dynamics=bool(pid), tool_offset=d.get("tool_offset", (0.0, 0.0, 0.1)),
-                    gripper=gripper, obstacles=obs, trajectory=spec,
-                    collision_points=d.get("collision_points", "tool"))
-    except KeyError as exc:
-        raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: key 'task': {exc}") from None
-
-
-# ---------------------------------------------------------------------- numpy physics
-def physics_np(task: Task, rec: dict, t) -> dict:
-    """Per-sample arrays of the trajectory ``rec`` at times ``t`` (M,) [s], numpy only.
-
-    Same keys and shapes as :meth:`symbolic.problem.TrajectoryProblem.sample`: ``t``
-    (M,); ``q``, ``qd``, ``qdd``, ``jerk``, ``tau`` (M, 6); ``forces`` (M, 2) [N];
-    ``load`` (M, 3) [N]; ``grasp_torque``, ``manip``, ``power_sq`` (M,); ``tool`` (M, 3)
-    [m]; ``re``, ``clearance`` (M, n_obstacles * n_points), obstacle-major.
-    """
-    m = motion_from_record(rec, np.asarray(t, float))
-    # At rest (both ends) the NURBS velocity is zero up to rounding (1e-16 rad/s); snap it,
-    # or Coulomb friction f_c sign(qd) would add +-f_c there at random.
-    m["qd"] = np.where(np.abs(m["qd"]) < QD_REST, 0.0, m["qd"])
-    q, qd, qdd = m["q"], m["qd"], m["qdd"]
-    robot, dyn = task.robot, task.dynamics_robot
-    tau = rnea_np(dyn, q, qd, qdd)
-    kin = link_kinematics_np(dyn, q, qd, qdd)
-    spec = grasp.object_specific_force(kin["omega"][:, 5], kin["omegad"][:, 5], kin["acc"][:, 5],
-                                       task.payload_com, np.cross)
-    load = task.payload_mass * spec
-    f1, f2 = grasp.finger_forces(task.gripper, load.T)
-    d_g = float(np.hypot(task.payload_com[0] - task.tool_offset[0],
-                         task.payload_com[2] - task.tool_offset[2]))
-    frames = link_frames_np(robot, q)
-    pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3]
-           for i, off in obstacles.collision_offsets(robot, task.tool_offset, task.collision_points)]
-    re, cl = [], []
-    for obs in task.obstacles:
-        for p in pts:
-            e = obstacles.eccentricity(obs, p.T, m["t"])
-            re.append(e)
-            cl.append(obstacles.clearance(obs, e))
-    n = len(m["t"])
-    stack = (lambda v: np.stack(v, axis=1)) if re else (lambda v: np.zeros((n, 0)))
-    m.update(tau=tau, forces=np.stack([f1, f2], axis=1), load=load,
-             grasp_torque=grasp.grasp_torque(task.gripper, f1, f2, load.T, d_g),
-             manip=manipulability_np(robot, q), tool=pts[0],
-             power_sq=np.sum((tau * qd) ** 2, axis=1), re=stack(re), clearance=stack(cl))
-    return m
-
-
-def constraint_values(task: Task, ph: dict) -> np.ndarray:
-    """Normalised constraint values at every sample, (M, 32) (DESIGN section 4):
-    ``|y_j| / y_j^max - 1`` for q, qd, qdd, jerk, tau, then ``|F_k - c| / h - 1``."""
-    lim = task.robot.limits
-    grip = task.gripper
-    c, h = (grip.f_min + grip.f_max) / 2, (grip.f_max - grip.f_min) / 2
-    parts = [np.abs(ph[k]) / lim[k] - 1.0 for k in QUANTITIES]
-    parts.append(np.abs(ph["forces"] - c) / h - 1.0)
-    return np.concatenate(parts, axis=1)
-
-
-def _re_min(task: Task, ph: dict) -> np.ndarray:
-    """Per obstacle, the smallest eccentricity over the collision points, (M, n_obs)."""
-    n_obs = len(task.obstacles)
-    if n_obs == 0:
-        return np.zeros((len(ph["t"]), 0))
-    return ph["re"].reshape(len(ph["t"]), n_obs, -1).min(axis=2)
-
-
-def quadrature(n: int, rule: str) -> tuple[np.ndarray, str]:
-    """Weights on [0, 1] for ``n`` uniform samples, and the rule used (Simpson needs an
-    odd ``n``; otherwise the trapezoid rule is used and named)."""
-    du = 1.0 / (n - 1)
-    if rule == "simpson" and n % 2 == 1:
-        w = np.ones(n)
-        w[1:-1:2], w[2:-1:2] = 4.0, 2.0
-        return w * du / 3.0, "simpson"
-    w = np.full(n, du)
-    w[[0, -1]] = du / 2
-    return w, "trapezoid"
-
-
-def objectives_np(task: Task, ph: dict, duration: float, rule: str, re_min=None) -> np.ndarray:
-    """z1..z6 (DESIGN section 4) from uniform samples ``ph`` over [0, T].
-
-    ``re_min`` (n_obs,) overrides the per-obstacle minimum eccentricity (e.g. a zoomed one).
-    """
-    w, _ = quadrature(len(ph["t"]), rule)
-    integ = lambda y: duration * float(w @ y)  # noqa: E731
-    if re_min is None:
-        re_min = _re_min(task, ph).min(axis=0) if task.obstacles else np.zeros(0)
-    z3 = float(np.sum(obstacles.penalty_numpy(re_min))) if len(re_min) else 0.0
-    return np.array([duration, integ(ph["power_sq"]), z3, integ(np.sum(ph["jerk"] ** 2, axis=1)),
-                     integ(np.sum(ph["qdd"] ** 2, axis=1)), float(np.mean(ph["manip"]))])
 
 
 # ---------------------------------------------------------------------- zoom
 def _scores(task: Task, ph: dict) -> np.ndarray:
     """Columns to maximise: the 32 constraint values, then ``-min r_e`` per obstacle."""
-    return np.concatenate([constraint_values(task, ph), -_re_min(task, ph)], axis=1)
+    return np.concatenate([constraint_values(task, ph), -min_eccentricity_np(task, ph)], axis=1)
 
 
 def _zoom(task: Task, rec: dict, t: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

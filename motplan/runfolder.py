@@ -1,0 +1,213 @@
+"""The run-folder format: what every reader and writer of a run folder shares.
+
+A run folder (DESIGN section 9) holds ``result.json`` (:data:`RESULT_FILE`, in
+:data:`FORMAT_VERSION`), ``samples.npz`` (:data:`SAMPLES_FILE`), ``summary.md`` and
+``figures/``. This module is the bottom of :mod:`motplan`: it imports no other motplan
+module, and the runner, export, verify, plots, the campaign and the CLI use it.
+
+- writing: :func:`write_bytes_atomic`, :func:`write_json_atomic` (a temporary name in
+  the same folder, fsync, rename: a file is never half-written);
+- reading: :func:`load_result` (``result.json`` checked for what every reader needs,
+  :func:`check_result`), :func:`load_samples`;
+- its content: :func:`solutions` (every reported solution with a trajectory),
+  :func:`check_record` (a DESIGN section-3 trajectory record), :func:`task_from_result`
+  (the :class:`~symbolic.task.Task` the run planned for).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+
+from symbolic.robot import Robot
+from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
+
+RESULT_FILE = "result.json"
+SAMPLES_FILE = "samples.npz"
+FORMAT_VERSION = 1
+
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
+# ---------------------------------------------------------------------- writing
+def write_bytes_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a
+    rename, so that ``path`` holds either its old content or all of ``data``."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_UMASK)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json_atomic(path: Path, data) -> None:
+    """:func:`write_bytes_atomic` of ``data`` as indented JSON."""
+    write_bytes_atomic(path, json.dumps(data, indent=1).encode())
+
+
+# ---------------------------------------------------------------------- reading
+class RunFolderError(ValueError):
+    """A run folder that cannot be read: ``file`` (the path at fault), ``key`` (the
+    dotted key inside ``result.json``, or None) and ``reason``; ``str()`` is the one
+    line ``"{file}: {key}: {reason}"`` (the CLI prints it as is, exit code 2)."""
+
+    def __init__(self, file, key: str | None, reason: str):
+        self.file, self.key, self.reason = str(file), key, reason
+        super().__init__(": ".join(p for p in (self.file, key, reason) if p))
+
+
+def load_result(run_dir) -> dict:
+    """``result.json`` of a run folder, checked for the keys every reader needs
+    (:func:`check_result`); ``"_path"`` is added, the file's path.
+
+    Raises
+    ------
+    RunFolderError
+        The folder or the file is missing, the file is not JSON (or not an object), has
+        another ``format_version``, or lacks what :func:`check_result` checks.
+    """
+    run_dir = Path(run_dir)
+    if not run_dir.exists():
+        raise RunFolderError(run_dir, None, "no such run folder")
+    if not run_dir.is_dir():
+        raise RunFolderError(run_dir, None, "is not a folder (expected a motplan run folder)")
+    path = run_dir / RESULT_FILE
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise RunFolderError(path, None, "missing: not a motplan run folder") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise RunFolderError(path, None, f"unreadable: {exc}") from None
+    if not isinstance(data, dict):
+        raise RunFolderError(path, None, "expected a JSON object at the top level")
+    check_result(data, path)
+    data["_path"] = str(path)
+    return data
+
+
+def check_result(data: dict, path) -> None:
+    """Raise :class:`RunFolderError` (naming ``path`` and the key) unless ``data`` has
+    this ``format_version`` and the ``algorithms`` and ``task`` every reader needs."""
+    version = data.get("format_version")
+    if version != FORMAT_VERSION:
+        raise RunFolderError(path, "format_version", f"{version!r} is not supported "
+                             f"(this motplan reads version {FORMAT_VERSION})")
+    algs = data.get("algorithms")
+    if data.get("complete") is False and not algs:
+        raise RunFolderError(path, "algorithms", "empty: the run was interrupted before any "
+                             "algorithm finished; resume it with "
+                             f"`motplan run --resume {Path(path).parent}`")
+    if not isinstance(algs, dict) or not algs:
+        raise RunFolderError(path, "algorithms", "missing or empty")
+    for name, entry in algs.items():
+        if not isinstance(entry, dict):
+            raise RunFolderError(path, f"algorithms.{name}", "expected an object")
+    if not isinstance(data.get("task"), dict):
+        raise RunFolderError(path, "task", "missing or not an object")
+
+
+def load_samples(run_dir) -> dict | None:
+    """The arrays of ``samples.npz`` (``{alg}_{which}_{field}``), or None if absent/corrupt."""
+    path = Path(run_dir) / SAMPLES_FILE
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError):
+        return None
+
+
+# ---------------------------------------------------------------------- content
+def check_record(rec, where: str) -> dict:
+    """Validate a DESIGN section-3 trajectory record; ``where`` names it in errors."""
+    if not isinstance(rec, dict):
+        raise ValueError(f"{where}: expected a trajectory record (object)")
+    for k in ("duration", "degree", "knots", "weights", "control_points"):
+        if k not in rec:
+            raise ValueError(f"{where}.{k}: missing")
+    try:
+        T = float(rec["duration"])
+        p = int(rec["degree"])
+        knots = np.asarray(rec["knots"], float)
+        w = np.asarray(rec["weights"], float)
+        V = np.asarray(rec["control_points"], float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: not numeric ({exc})") from None
+    if not (math.isfinite(T) and T > 0):
+        raise ValueError(f"{where}.duration: must be finite and > 0, got {T}")
+    if V.ndim != 2 or V.shape[1] != 6 or not np.all(np.isfinite(V)):
+        raise ValueError(f"{where}.control_points: expected finite shape (n_ctrl, 6), got {V.shape}")
+    if knots.ndim != 1 or knots.size != V.shape[0] + p + 1:
+        raise ValueError(f"{where}.knots: expected n_ctrl + degree + 1 = {V.shape[0] + p + 1} "
+                         f"values, got {knots.size}")
+    if w.shape != (V.shape[0],) or np.any(w <= 0):
+        raise ValueError(f"{where}.weights: expected {V.shape[0]} positive values")
+    return rec
+
+
+def solutions(result: dict) -> list[tuple[str, str, dict]]:
+    """Every reported solution with a trajectory: ``(algorithm, "pick"|"refined", entry)``."""
+    out = []
+    for alg, entry in result["algorithms"].items():
+        for which in ("pick", "refined"):
+            sol = entry.get(which)
+            if isinstance(sol, dict) and isinstance(sol.get("trajectory"), dict):
+                out.append((alg, which, sol))
+    return out
+
+
+def _scenario_value(result: dict, section: str, key: str, default):
+    sc = result.get("scenario")
+    if isinstance(sc, dict) and isinstance(sc.get(section), dict) and key in sc[section]:
+        return sc[section][key]
+    return default
+
+
+def task_from_result(result: dict) -> Task:
+    """Rebuild the :class:`~symbolic.task.Task` from ``result.json``'s ``task`` entry.
+
+    ``n_samples`` is read from ``task`` (or ``task.trajectory``), ``payload_in_dynamics``
+    from ``task`` or ``scenario.task`` (default true), the integration rule from
+    ``task.trajectory`` or ``scenario.trajectory`` (default trapezoid). The knots,
+    weights and duration come from each solution's own trajectory record.
+    """
+    where = result.get("_path", "result.json")
+    d = result["task"]
+    try:
+        names = {f.name for f in fields(Robot)} - {"extra"}
+        robot = Robot(**{k: v for k, v in d["robot"].items() if k in names})
+        g = d.get("gripper", {})
+        gripper = Gripper(**{k: tuple(v) if isinstance(v, list) else v for k, v in g.items()
+                             if k in ("mu", "psi", "r_ab", "f_min", "f_max")})
+        obs = tuple(Obstacle(o["name"], o["center"], o["semi_axes"], o.get("velocity", (0, 0, 0)),
+                             o.get("spin", 0.0)) for o in d.get("obstacles", []))
+        pid = d.get("payload_in_dynamics", _scenario_value(result, "task", "payload_in_dynamics", True))
+        tr = d.get("trajectory") if isinstance(d.get("trajectory"), dict) else {}
+        integ = tr.get("integration", d.get("integration",
+                       _scenario_value(result, "trajectory", "integration", "trapezoid")))
+        n = d["n_samples"] if "n_samples" in d or not tr else tr["n_samples"]
+        spec = TrajectorySpec(n_samples=int(n), integration=integ)
+        return Task(robot=robot, start=d["start"], goal=d["goal"],
+                    payload_mass=float(d.get("payload_mass", 1.0)),
+                    payload_com=d.get("payload_com", (0.0, 0.0, 0.1)),
+                    payload_in_dynamics=bool(pid), tool_offset=d.get("tool_offset", (0.0, 0.0, 0.1)),
+                    gripper=gripper, obstacles=obs, trajectory=spec,
+                    collision_points=d.get("collision_points", "tool"))
+    except KeyError as exc:
+        raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: key 'task': {exc}") from None
