@@ -219,7 +219,7 @@ def clamped_uniform_knots(n_spans: int, degree: int = 3) -> np.ndarray:
     return np.concatenate([np.zeros(p), np.linspace(0.0, 1.0, n + 1), np.ones(p)])
 
 
-def bspline_basis(u, knots, degree: int, n_deriv: int = 3) -> np.ndarray:
+def bspline_basis(u, knots, degree: int, n_deriv: int = 3, span=None) -> np.ndarray:
     """B-spline basis ``N_{i,p}`` and its u-derivatives (eqs. 15, 16, 20).
 
     Parameters
@@ -234,11 +234,18 @@ def bspline_basis(u, knots, degree: int, n_deriv: int = 3) -> np.ndarray:
     n_deriv : int
         Highest derivative order returned (any order >= 0; above p it is zero).
 
+    span : int or array_like of int, shape (n_u,), optional
+        Index j of the knot span ``[t_j, t_{j+1})`` whose polynomial piece is evaluated
+        at each ``u`` (it must be a non-empty span, and ``u`` must lie in its closure).
+        This gives one-sided values at the knots: the span to the left of an interior
+        knot gives the limit from the left. Default: the span containing ``u``.
+
     Returns
     -------
     N : ndarray, shape (n_deriv + 1, n_u, n_ctrl)
         ``N[m, s, i] = d^m N_{i,p} / du^m (u[s])``. At an interior knot the value is
-        the limit from the right; at the last knot, the limit from the left.
+        the limit from the right (unless ``span`` says otherwise); at the last knot, the
+        limit from the left.
 
     Raises
     ------
@@ -248,13 +255,21 @@ def bspline_basis(u, knots, degree: int, n_deriv: int = 3) -> np.ndarray:
     t, p, _ = _check_knots(knots, degree)
     n_deriv = _int_arg("n_deriv", n_deriv, 0)
     x = _check_u(u, t)
-    span = np.minimum(np.searchsorted(t, x, side="right") - 1, _last_span(t))
+    if span is None:
+        span = np.minimum(np.searchsorted(t, x, side="right") - 1, _last_span(t))
+    else:
+        span = np.broadcast_to(np.asarray(span), x.shape)
+        if not np.issubdtype(span.dtype, np.integer) or np.any(span < 0) \
+                or np.any(span >= t.size - 1):
+            raise ValueError("span: expected integer knot-span indices")
+        if np.any(t[span + 1] <= t[span]) or np.any(x < t[span]) or np.any(x > t[span + 1]):
+            raise ValueError("span: each u must lie in the closure of its own non-empty span")
     n0 = [(span == j).astype(float) for j in range(t.size - 1)]
     cols = _bspline_recursion(x, n0, t, p, n_deriv, np.zeros_like(x))
     return np.stack([np.stack(c, axis=-1) for c in cols])
 
 
-def rational_basis(u, knots, weights, degree: int, n_deriv: int = 3) -> np.ndarray:
+def rational_basis(u, knots, weights, degree: int, n_deriv: int = 3, span=None) -> np.ndarray:
     """Rational basis ``R_i`` (eq. 14) and its u-derivatives (eqs. 18-19, Leibniz).
 
     Parameters
@@ -269,6 +284,9 @@ def rational_basis(u, knots, weights, degree: int, n_deriv: int = 3) -> np.ndarr
         Polynomial degree p >= 1.
     n_deriv : int
         Highest derivative order returned (>= 0).
+    span : int or array_like of int, shape (n_u,), optional
+        Knot span whose piece is evaluated at each ``u`` (one-sided values at the
+        knots), see :func:`bspline_basis`.
 
     Returns
     -------
@@ -278,7 +296,7 @@ def rational_basis(u, knots, weights, degree: int, n_deriv: int = 3) -> np.ndarr
     """
     t, p, n_ctrl = _check_knots(knots, degree)
     w = _check_weights(weights, n_ctrl, t.size, p)
-    A = bspline_basis(u, t, p, n_deriv) * w
+    A = bspline_basis(u, t, p, n_deriv, span) * w
     W = A.sum(axis=-1, keepdims=True)
     return np.stack(_quotient_rule(list(A), list(W)))
 

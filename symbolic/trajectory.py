@@ -80,25 +80,23 @@ class Parameterisation:
         free = self.start + np.outer(s, self.goal - self.start)
         return np.concatenate([[duration], free.ravel()])
 
-    def sample_u(self, n: int) -> np.ndarray:
-        return np.linspace(0.0, 1.0, n)
+    def basis(self, u, span=None, n_deriv: int = 3) -> np.ndarray:
+        """Rational basis and its first ``n_deriv`` derivatives at ``u``, shape
+        (n_deriv + 1, len(u), n_ctrl); ``span`` picks each node's knot span (one-sided
+        values at knots, :func:`symbolic.nurbs.rational_basis`)."""
+        return nurbs.rational_basis(np.asarray(u, float), self.knots, self.weights,
+                                    self.degree, n_deriv, span)
 
-    def basis(self, u) -> np.ndarray:
-        """Rational basis and its first three derivatives at ``u``: (4, len(u), n_ctrl)."""
-        return nurbs.rational_basis(np.asarray(u, float), self.knots, self.weights, self.degree, 3)
-
-    def motion(self, x, u) -> dict:
+    def motion(self, x, u, span=None) -> dict:
         """Joint motion of ``x`` at normalised times ``u`` (numpy).
 
-        Returns ``t`` (n,) [s] and ``q``, ``qd``, ``qdd``, ``jerk`` (n, 6) in rad, rad/s,
-        rad/s^2, rad/s^3.
+        Returns ``t`` (n,) [s] and ``q``, ``qd``, ``qdd``, ``jerk``, ``snap`` (n, 6) in
+        rad, rad/s, rad/s^2, rad/s^3, rad/s^4 (``span``: see :meth:`basis`).
         """
         T = float(x[0])
-        V = self.control_points(x)
-        B = self.basis(u)
-        P = np.einsum("dnc,cj->dnj", B, V)
+        P = np.einsum("dnc,cj->dnj", self.basis(u, span, 4), self.control_points(x))
         return {"t": T * np.asarray(u, float), "q": P[0], "qd": P[1] / T,
-                "qdd": P[2] / T ** 2, "jerk": P[3] / T ** 3}
+                "qdd": P[2] / T ** 2, "jerk": P[3] / T ** 3, "snap": P[4] / T ** 4}
 
     def to_record(self, x) -> dict:
         """The trajectory in the exchange format of DESIGN section 3."""
@@ -108,13 +106,17 @@ class Parameterisation:
                 "control_points": self.control_points(x).tolist()}
 
 
-def motion_from_record(rec: dict, t) -> dict:
-    """Rebuild a trajectory from its DESIGN section-3 record and sample it at times ``t`` [s]."""
+def motion_from_record(rec: dict, t, span=None) -> dict:
+    """Rebuild a trajectory from its DESIGN section-3 record and sample it at times ``t``
+    [s] (``span``: each time's knot span, for one-sided values at knots)."""
     T = float(rec["duration"])
     knots = np.asarray(rec["knots"], float)
     w = np.asarray(rec["weights"], float)
     V = np.asarray(rec["control_points"], float)
     u = np.clip(np.asarray(t, float) / T, 0.0, 1.0)
-    P = nurbs.nurbs_eval(u, knots, w, V, int(rec["degree"]), 3)
+    if span is not None:  # t / T may leave the span's closure by a rounding error
+        span = np.broadcast_to(np.asarray(span), u.shape)
+        u = np.clip(u, knots[span], knots[span + 1])
+    P = nurbs.rational_basis(u, knots, w, int(rec["degree"]), 4, span) @ V
     return {"t": np.asarray(t, float), "q": P[0], "qd": P[1] / T, "qdd": P[2] / T ** 2,
-            "jerk": P[3] / T ** 3}
+            "jerk": P[3] / T ** 3, "snap": P[4] / T ** 4}
