@@ -17,9 +17,25 @@ The in-plane balance of eq. (25) is the 2x2 linear system
 (c_k = cos psi_k, s_k = sin psi_k): the squeezing difference carries the load along
 y, friction carries the load along the contact line. We take ``|L_z|`` because
 friction opposes the tangential load whichever way it points (the paper writes one
-sign); the out-of-plane component ``L_x`` is not part of the planar model (eq. 25)
-and is ignored, as in the paper. At rest with the contact line vertical this gives
-``F1 = F2 = m g / (2 mu)``; accelerating upward by ``a``, ``m (g + a) / (2 mu)``.
+sign). At rest with the contact line vertical this gives ``F1 = F2 = m g / (2 mu)``;
+accelerating upward by ``a``, ``m (g + a) / (2 mu)``.
+
+The tangential load. The paper's grasp is planar (Fig. 5, the plane yz): the load
+component ``L_x`` along the third axis of the finger faces is dropped, so the friction
+demand is ``|L_z|``. On the paper's own task that makes the lower force bound
+degenerate: the start and goal hold the contact line on opposite sides of horizontal
+(``L_z`` is -4.02 N at the start and +6.92 N at the goal), so every motion passes
+``L_z = 0``, where eq. (25) gives ``F1 + F2 = 0``, i.e. one finger pulls unless
+``L_y`` vanishes at that very instant -- the motions meeting ``F_k >= 0`` form a set
+of measure zero (measured: every front member of a paper run, and every refined
+motion, goes below 0 by 1e-5 to 0.4 N at the crossing). Friction at the finger faces
+acts in their whole tangent plane (x and z for psi = 0), so by default the demand is
+the in-plane magnitude ``|L_t| = sqrt(L_x^2 + L_z^2)`` (``Gripper.planar = False``):
+the friction cone of the contacts, exact for psi = 0 and equal to the paper's model
+whenever ``L_x = 0``; for tilted contacts (psi != 0) ``L_x`` is added to the
+contact-line demand as if carried the same way (an approximation). ``planar = True``
+is the paper's model as written.
+
 Eq. (26)'s grasp torque ``N`` is reported, not constrained.
 """
 from __future__ import annotations
@@ -38,17 +54,30 @@ def grasp_matrix(gripper):
     return A, det
 
 
-def finger_forces(gripper, load, fabs=np.abs):
+def force_coefficients(gripper) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``((a1, b1), (a2, b2))`` with ``F_k = a_k L_y + b_k L_t`` (eq. 25 solved), ``L_t``
+    the tangential load the friction carries (module docstring)."""
+    A, det = grasp_matrix(gripper)
+    return (A[1, 1] / det, -A[0, 1] / det), (-A[1, 0] / det, A[0, 0] / det)
+
+
+def tangential_load(gripper, load, fabs=np.abs, sqrt=np.sqrt):
+    """The load friction must carry [N]: ``|L_z|`` (planar) or ``sqrt(L_x^2 + L_z^2)``."""
+    if gripper.planar:
+        return fabs(load[2])
+    return sqrt(load[0] * load[0] + load[2] * load[2])
+
+
+def finger_forces(gripper, load, fabs=np.abs, sqrt=np.sqrt):
     """Finger forces ``(F1, F2)`` [N] from the load ``L`` (3,) [N] in the gripper frame.
 
     Works on numpy arrays (``load`` shape (3, ...)) and on CasADi expressions (pass
-    ``fabs=casadi.fabs``, or a smooth absolute value for gradient-based solvers).
+    ``fabs=casadi.fabs, sqrt=casadi.sqrt``, or smooth versions for gradient-based
+    solvers).
     """
-    A, det = grasp_matrix(gripper)
-    ly, lz = load[1], fabs(load[2])
-    f1 = (A[1, 1] * ly - A[0, 1] * lz) / det
-    f2 = (A[0, 0] * lz - A[1, 0] * ly) / det
-    return f1, f2
+    (a1, b1), (a2, b2) = force_coefficients(gripper)
+    ly, lt = load[1], tangential_load(gripper, load, fabs, sqrt)
+    return a1 * ly + b1 * lt, a2 * ly + b2 * lt
 
 
 def grasp_torque(gripper, f1, f2, load, d_g: float):

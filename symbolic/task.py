@@ -66,6 +66,9 @@ class Gripper:
     Squeezing line = tool y axis, contact line = tool z axis. ``mu`` friction per
     finger, ``psi`` contact angles [rad], ``r_a``/``r_b`` distances of the contacts from
     the squeezing line [m] (eq. 26 only), ``f_min``/``f_max`` allowed finger force [N].
+    ``planar``: the paper's planar grasp (friction carries ``|L_z|`` only) instead of
+    the contacts' friction cone (``sqrt(L_x^2 + L_z^2)``, the default; see
+    :mod:`symbolic.grasp` for why).
     """
 
     mu: tuple = (0.5, 0.5)
@@ -73,6 +76,7 @@ class Gripper:
     r_ab: tuple = (0.0, 0.0)
     f_min: float = 0.0
     f_max: float = 60.0
+    planar: bool = False
 
     def __post_init__(self):
         if any(m <= 0 for m in self.mu):
@@ -83,37 +87,45 @@ class Gripper:
 
 @dataclass(frozen=True)
 class TrajectorySpec:
-    """Cubic NURBS parameterisation (DESIGN section 3).
+    """Cubic NURBS parameterisation and where it is evaluated (DESIGN sections 3-4).
 
     ``segments`` equal knot spans; ``weight_pattern`` repeated over the control points;
-    ``n_samples`` uniform in normalised time; ``t_bounds`` bounds on the duration T [s].
+    ``t_bounds`` bounds on the duration T [s]. Evaluation (:mod:`symbolic.grid`):
+    ``nodes`` Gauss-Lobatto nodes per span for the search (objective quadrature and
+    constraint bounds), ``check_nodes`` evenly spaced nodes per span for the
+    certification of reported motions.
     """
 
     segments: int = 8
     degree: int = 3
     weight_pattern: tuple = (1.0, 2.0, 2.0, 1.0)
-    n_samples: int = 100
     t_bounds: tuple = (3.0, 20.0)
-    integration: str = "trapezoid"
+    nodes: int = 6
+    check_nodes: int = 65
 
     def __post_init__(self):
         if self.degree != 3:
             raise ValueError("trajectory field 'degree': only cubic (3) trajectories are supported")
         if self.segments < 4:
             raise ValueError("trajectory field 'segments': must be >= 4")
-        if self.n_samples < 3:
-            raise ValueError("trajectory field 'n_samples': must be >= 3")
+        if self.nodes < 3:
+            raise ValueError("trajectory field 'nodes': must be >= 3")
+        if self.check_nodes < self.nodes:
+            raise ValueError("trajectory field 'check_nodes': must be >= nodes")
         if any(w <= 0 for w in self.weight_pattern) or not self.weight_pattern:
             raise ValueError("trajectory field 'weights': must be positive")
         lo, hi = self.t_bounds
         if not (0 < lo < hi):
             raise ValueError("trajectory field 't_bounds': need 0 < T_min < T_max")
-        if self.integration not in ("trapezoid", "simpson"):
-            raise ValueError("trajectory field 'integration': 'trapezoid' or 'simpson'")
 
     @property
     def n_ctrl(self) -> int:
         return self.segments + self.degree
+
+    @property
+    def n_samples(self) -> int:
+        """Points the search evaluates per trajectory (``segments * nodes``)."""
+        return self.segments * self.nodes
 
     def weights(self) -> np.ndarray:
         pat = np.asarray(self.weight_pattern, float)
