@@ -16,15 +16,20 @@ import casadi as ca
 import numpy as np
 
 from .kinematics import dh_rotation, twist_sin_cos
-from .robot import Robot
+from .robot import QD_REST, Robot
 
 _Z0 = ca.DM([0.0, 0.0, 1.0])
 
+def coulomb_sign(qd):
+    """``sign(qd)``, 0 at rest (``|qd| <= QD_REST``, :mod:`symbolic.robot`), SX."""
+    return ca.if_else(ca.fabs(qd) <= QD_REST, 0.0, ca.sign(qd))
+
 
 def friction_torque(robot: Robot, qd, smooth_eps: float | None = None):
-    """Eq. (12): ``f_c sign(qd) + f_d qd``; ``sign`` -> ``tanh(qd/eps)`` if ``smooth_eps``."""
+    """Eq. (12): ``f_c sign(qd) + f_d qd`` (sign as :func:`coulomb_sign`);
+    ``sign`` -> ``tanh(qd/eps)`` if ``smooth_eps`` (the refinement's NLP)."""
     fc, fd = ca.DM(robot.fc), ca.DM(robot.fd)
-    s = ca.sign(qd) if smooth_eps is None else ca.tanh(qd / smooth_eps)
+    s = coulomb_sign(qd) if smooth_eps is None else ca.tanh(qd / smooth_eps)
     return fc * s + fd * qd
 
 

@@ -17,6 +17,13 @@ import numpy as np
 N_JOINTS = 6
 GRAVITY = 9.81  # m/s^2, DESIGN section 2: along -z of the base frame
 
+# Coulomb friction at rest, one definition for every implementation (compiled model,
+# numpy references, the refinement's exact re-evaluation): a joint whose speed is at
+# most QD_REST is at rest and its Coulomb term f_c sign(qd) is 0. A NURBS at rest
+# evaluates to |qd| ~ 1e-17 rad/s in one implementation and exactly 0 in another;
+# without the dead band, sign() would add +-f_c there at random.
+QD_REST = 1e-9  # rad/s
+
 
 def _vec(name: str, value, n: int = N_JOINTS) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
