@@ -1,23 +1,35 @@
-"""The trajectory model: per-sample physics in SX, assembled over the samples in MX.
+"""The trajectory model: per-node physics in SX, assembled over a grid in MX.
 
 Layers (STYLE 6, DESIGN 8):
 
-- ``physics``: SX Function of one time sample ``(q, qd, qdd, t) ->`` torques, finger
+- ``physics``: SX Function of one instant ``(q, qd, qdd, t) ->`` torques, finger
   forces, manipulability, tool point, obstacle eccentricities and clearances;
-- ``reduce``: SX Function ``(Y, T) -> (f, g)``: the compact per-sample rows ``Y``
-  (normalised absolute values, integrands, eccentricity minima) reduced to the six
-  objectives and 32 normalised constraints (DESIGN section 4);
-- ``trajectory``: MX Function ``x -> (f, g)``: NURBS basis matrices (constants) times
-  the control points, ``physics`` mapped over the samples (a C loop), then ``reduce``;
-- ``evaluate``: ``trajectory`` mapped over a chunk of decision vectors (columns).
+- ``node``: SX Function ``(q, qd, qdd, jerk, snap, t) -> (v, d, i)``: the checked
+  quantities ``v`` (normalised, see below), their time derivatives ``d`` (forward-mode
+  AD along the motion) and the integrands ``i``;
+- ``reduce``: SX Function ``(V, D, I, T) -> (f, g, re_min)`` over the nodes of a
+  :class:`~symbolic.grid.Grid`: objectives by per-span Gauss-Lobatto quadrature, and
+  each constraint's bound over every interval between neighbouring nodes from the
+  Bezier control values of the cubic Hermite interpolant (:mod:`symbolic.grid`);
+- ``trajectory``: MX Function ``x -> (f, g)`` on the search grid (NURBS basis matrices
+  as constants, ``node`` mapped over the nodes, then ``reduce``); ``certify``: the same
+  bounds on the dense check grid, ``x -> (g, re_min)``;
+- ``evaluate`` / ``certify_batch``: those mapped over a chunk of decision vectors.
 
 Objectives (minimised unless noted): z1 = T [s]; z2 = int sum (tau_i qd_i)^2 dt
-[W^2 s]; z3 = obstacle penalty (eqs. 22/24); z4 = int sum jerk_i^2 dt [rad^2/s^5];
-z5 = int sum qdd_i^2 dt [rad^2/s^3]; z6 = mean |det J| over the samples (maximised).
-Constraints, each <= 0 when met: ``max_t |y_j| / y_j^max - 1`` for y in q, qd, qdd,
-jerk, tau (joint-major within each quantity: g[0:6] = q, g[6:12] = qd, ...), then
-``max_t |F_k - Fc| / Fh - 1`` for the two fingers, with ``Fc``/``Fh`` the centre and
-half-width of ``[Fg_min, Fg_max]``.
+[W^2 s]; z3 = obstacle penalty (eqs. 22/24) from each obstacle's smallest eccentricity
+(its lower bound over the intervals); z4 = int sum jerk_i^2 dt [rad^2/s^5]; z5 = int
+sum qdd_i^2 dt [rad^2/s^3]; z6 = time average of |det J| (maximised).
+
+Constraints, each <= 0 when met (joint-major within each quantity: g[0:6] = q,
+g[6:12] = qd, ...): for y in q, qd, qdd, jerk, tau, an upper bound of
+``max_t |y_j - mid_j| / half_j - 1`` over the whole motion (mid 0 and half the limit for
+the symmetric limits; the joint range's middle and half-width for q); then for the two
+fingers ``max_t |F_k - Fc| / Fh - 1``, with ``Fc``/``Fh`` the centre and half-width of
+``[Fg_min, Fg_max]``. The bound is over every instant, not only the nodes: a limit that
+is exceeded between two nodes shows in ``g``. Coulomb friction ``f_c sign(qd)`` jumps
+where a joint reverses, so the torque bound adds it from the joint speed's own bound
+(``max_t f_c sign(qd) = f_c sign(max_t qd)``, as sign is monotone).
 """
 from __future__ import annotations
 
@@ -28,7 +40,8 @@ import casadi as ca
 import numpy as np
 
 from . import grasp, obstacles
-from .dynamics import friction_torque, rnea_terms
+from .dynamics import coulomb_sign, rnea_terms
+from .grid import Grid, lobatto_grid, uniform_grid
 from .kinematics import geometric_jacobian_from_frames, link_frames, manipulability_expr
 from .task import Task
 from .trajectory import Parameterisation
@@ -38,17 +51,35 @@ OBJECTIVE_UNITS = ("s", "W^2 s", "-", "rad^2/s^5", "rad^2/s^3", "-")
 MAXIMIZE = (False, False, False, False, False, True)
 QUANTITIES = ("q", "qd", "qdd", "jerk", "tau")
 CONSTRAINTS = tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(6)) + ("F1", "F2")
+INTEGRANDS = ("power_sq", "jerk_sq", "qdd_sq", "manip")
 
 
 def _smooth_abs(eps):
     return lambda v: ca.sqrt(v * v + eps * eps)
 
 
+def _hermite_min(y0, y1, m0, m1):
+    """Minimum over s in [0, 1] of the cubic Hermite ``H`` with ``H(0) = y0``,
+    ``H(1) = y1``, ``H'(0) = m0``, ``H'(1) = m1`` (SX): the smaller end value or the value
+    at a stationary point (roots of ``H'`` by the numerically stable quadratic formula,
+    clipped into [0, 1], so every candidate is a value of ``H`` and the result is never
+    below its minimum)."""
+    a = 2 * y0 + m0 - 2 * y1 + m1
+    b = -3 * y0 - 2 * m0 + 3 * y1 - m1  # H = a s^3 + b s^2 + m0 s + y0
+    disc = ca.fmax(b * b - 3 * a * m0, 0.0)
+    q = -(b + ca.if_else(b >= 0, 1.0, -1.0) * ca.sqrt(disc))  # H' = 3a s^2 + 2b s + m0
+    r1 = ca.if_else(ca.fabs(a) > 1e-300, q / (3 * ca.if_else(a == 0, 1.0, a)), 0.5)
+    r2 = ca.if_else(ca.fabs(q) > 1e-300, m0 / ca.if_else(q == 0, 1.0, q), 0.5)
+    H = lambda s: ((a * s + b) * s + m0) * s + y0  # noqa: E731
+    c1, c2 = ca.fmin(ca.fmax(r1, 0.0), 1.0), ca.fmin(ca.fmax(r2, 0.0), 1.0)
+    return ca.fmin(ca.fmin(y0, y1), ca.fmin(H(c1), H(c2)))
+
+
 @dataclass
 class TrajectoryModel:
     """Symbolic model of one task. ``smooth`` (None or eps) switches on the refinement's
-    smoothing: Coulomb friction ``tanh(qd/eps)``, ``sqrt(L_z^2 + 1e-6)`` for |L_z| in the
-    grasp and ``sqrt(det^2 + 1e-12)`` for |det J|."""
+    smoothing: Coulomb friction ``tanh(qd/eps)``, a smooth absolute value in the grasp
+    and ``sqrt(det^2 + 1e-12)`` for |det J|."""
 
     task: Task
     smooth: float | None = None
@@ -57,13 +88,19 @@ class TrajectoryModel:
     def param(self) -> Parameterisation:
         return Parameterisation.from_task(self.task)
 
-    @property
-    def n_samples(self) -> int:
-        return self.task.trajectory.n_samples
+    @cached_property
+    def grid(self) -> Grid:
+        """The search's grid: Gauss-Lobatto nodes per knot span."""
+        return lobatto_grid(self.param.knots, self.task.trajectory.nodes)
 
     @cached_property
-    def u(self) -> np.ndarray:
-        return self.param.sample_u(self.n_samples)
+    def check_grid(self) -> Grid:
+        """The certification grid: evenly spaced nodes per knot span."""
+        return uniform_grid(self.param.knots, self.task.trajectory.check_nodes)
+
+    @property
+    def n_samples(self) -> int:
+        return self.grid.n_nodes
 
     @cached_property
     def points(self) -> list:
@@ -74,15 +111,20 @@ class TrajectoryModel:
     def n_obs(self) -> int:
         return len(self.task.obstacles)
 
-    # ------------------------------------------------------------------ per sample
     @cached_property
-    def physics(self) -> ca.Function:
+    def d_g(self) -> float:
+        """Distance of the object's centre from the squeezing line (eq. 26) [m]."""
+        pc, to = self.task.payload_com, self.task.tool_offset
+        return float(np.hypot(pc[0] - to[0], pc[2] - to[2]))
+
+    # ------------------------------------------------------------------ per instant
+    def _physics_terms(self, q, qd, qdd, t) -> dict:
         task, robot = self.task, self.task.robot
         dyn = task.dynamics_robot
-        q, qd, qdd = (ca.SX.sym(k, 6) for k in ("q", "qd", "qdd"))
-        t = ca.SX.sym("t")
         rn = rnea_terms(dyn, q, qd, qdd)
-        tau = rn["tau"] + ca.DM(dyn.motor_inertia) * qdd + friction_torque(dyn, qd, self.smooth)
+        tau_s = rn["tau"] + ca.DM(dyn.motor_inertia) * qdd + ca.DM(dyn.fd) * qd
+        coulomb = coulomb_sign(qd) if self.smooth is None else ca.tanh(qd / self.smooth)
+        tau = tau_s + ca.DM(dyn.fc) * coulomb  # eq. (12) friction in full
         frames = link_frames(robot, q)
         J = geometric_jacobian_from_frames(frames)
         w = manipulability_expr(J) if self.smooth is None else ca.sqrt(ca.det(J) ** 2 + 1e-12)
@@ -91,10 +133,8 @@ class TrajectoryModel:
                                            ca.DM(task.payload_com), ca.cross)
         load = task.payload_mass * spec
         fabs = ca.fabs if self.smooth is None else _smooth_abs(1e-3)
-        f1, f2 = grasp.finger_forces(task.gripper, [load[0], load[1], load[2]], fabs)
-        d_g = float(np.hypot(task.payload_com[0] - task.tool_offset[0],
-                             task.payload_com[2] - task.tool_offset[2]))
-        n_grasp = grasp.grasp_torque(task.gripper, f1, f2, load, d_g)
+        f1, f2 = grasp.finger_forces(task.gripper, [load[0], load[1], load[2]], fabs, ca.sqrt)
+        n_grasp = grasp.grasp_torque(task.gripper, f1, f2, load, self.d_g)
         pts = [ca.mtimes(frames[i][:3, :3], ca.DM(off)) + frames[i][:3, 3] for i, off in self.points]
         re, cl = [], []
         for obs in task.obstacles:
@@ -102,113 +142,236 @@ class TrajectoryModel:
                 e = obstacles.eccentricity(obs, p, t, ca.cos, ca.sin)
                 re.append(e)
                 cl.append(obstacles.clearance(obs, e, ca.sqrt))
-        out = {"tau": tau, "forces": ca.vertcat(f1, f2), "load": load, "grasp_torque": n_grasp,
-               "manip": w, "tool": pts[0], "power_sq": ca.sumsqr(tau * qd),
-               "re": ca.vertcat(*re) if re else ca.SX(0, 1),
-               "clearance": ca.vertcat(*cl) if cl else ca.SX(0, 1)}
+        return {"tau": tau, "tau_s": tau_s, "forces": ca.vertcat(f1, f2), "load": load,
+                "grasp_torque": n_grasp, "manip": w, "tool": pts[0],
+                "power_sq": ca.sumsqr(tau * qd),
+                "re": ca.vertcat(*re) if re else ca.SX(0, 1),
+                "clearance": ca.vertcat(*cl) if cl else ca.SX(0, 1)}
+
+    @cached_property
+    def physics(self) -> ca.Function:
+        q, qd, qdd = (ca.SX.sym(k, 6) for k in ("q", "qd", "qdd"))
+        t = ca.SX.sym("t")
+        out = self._physics_terms(q, qd, qdd, t)
+        out.pop("tau_s")
         f = ca.Function("physics", [q, qd, qdd, t], list(out.values()),
                         ["q", "qd", "qdd", "t"], list(out.keys()), {"cse": True})
         assert not f.has_free()
         return f
 
+    # ------------------------------------------------------------------ checked rows
     @cached_property
-    def rows(self) -> ca.Function:
-        """Compact per-sample rows for the reduction: 30 normalised |y|, 2 normalised
-        finger-force deviations, 3 integrands, manipulability, min r_e per obstacle."""
-        robot, grip = self.task.robot, self.task.gripper
-        q, qd, qdd, jerk = (ca.SX.sym(k, 6) for k in ("q", "qd", "qdd", "jerk"))
+    def force_rows(self) -> tuple:
+        """How the finger rows of ``v`` are laid out: ``("cone",)`` -- one smooth row per
+        finger -- or ``("planar", b1, b2)``: per finger three rows ``a L_y + b L_z``,
+        ``a L_y - b L_z`` and ``a L_y`` (``F_k`` is the larger of the first two when
+        ``b_k >= 0``, the smaller otherwise, and lies above or below the third)."""
+        if not self.task.gripper.planar:
+            return ("cone",)
+        (_, b1), (_, b2) = grasp.force_coefficients(self.task.gripper)
+        return ("planar", b1, b2)
+
+    @cached_property
+    def n_force_rows(self) -> int:
+        return 2 if self.force_rows[0] == "cone" else 6
+
+    @cached_property
+    def n_re(self) -> int:
+        return self.n_obs * len(self.points)
+
+    @cached_property
+    def node(self) -> ca.Function:
+        """``(q, qd, qdd, jerk, snap, t) -> (v, d, i)``: checked rows, their time
+        derivatives, integrands (module docstring). Rows of ``v``: 30 normalised joint
+        quantities (q, qd, qdd, jerk, smooth torque part), the finger rows
+        (:attr:`force_rows`, normalised), then ``r_e`` per obstacle and point."""
+        task, robot, grip = self.task, self.task.robot, self.task.gripper
+        q, qd, qdd, jerk, snap = (ca.SX.sym(k, 6) for k in ("q", "qd", "qdd", "jerk", "snap"))
         t = ca.SX.sym("t")
-        ph = self.physics(q=q, qd=qd, qdd=qdd, t=t)
+        ph = self._physics_terms(q, qd, qdd, t)
         lim = robot.limits
         fc, fh = (grip.f_min + grip.f_max) / 2, (grip.f_max - grip.f_min) / 2
-        parts = [ca.fabs(v) / ca.DM(lim[k]) for k, v in
-                 zip(QUANTITIES, (q, qd, qdd, jerk, ph["tau"]))]
-        parts.append(ca.fabs(ph["forces"] - fc) / fh)
-        parts += [ph["power_sq"], ca.sumsqr(jerk), ca.sumsqr(qdd), ph["manip"]]
-        npts = len(self.points)
-        for o in range(self.n_obs):
-            e = ph["re"][o * npts:(o + 1) * npts]
-            parts.append(ca.mmin(e) if npts > 1 else e)
-        y = ca.vertcat(*parts)
-        f = ca.Function("rows", [q, qd, qdd, jerk, t], [y],
-                        ["q", "qd", "qdd", "jerk", "t"], ["y"], {"cse": True})
+        load = ph["load"]
+        if self.force_rows[0] == "cone":
+            forces = (ph["forces"] - fc) / fh
+        else:
+            rows = []
+            for a, b in grasp.force_coefficients(grip):
+                rows += [a * load[1] + b * load[2], a * load[1] - b * load[2], a * load[1]]
+            forces = (ca.vertcat(*rows) - fc) / fh
+        physical = ca.vertcat(ph["tau_s"] / ca.DM(lim["tau"]), forces, ph["re"])
+        # time derivative along the motion: d/dt = qd d/dq + qdd d/dqd + jerk d/dqdd + d/dt
+        inp = ca.vertcat(q, qd, qdd, t)
+        dphysical = ca.jtimes(physical, inp, ca.vertcat(qd, qdd, jerk, 1.0))
+        mid = ca.DM(np.zeros(6))  # symmetric joint ranges (DESIGN 2)
+        v = ca.vertcat((q - mid) / ca.DM(lim["q"]), qd / ca.DM(lim["qd"]),
+                       qdd / ca.DM(lim["qdd"]), jerk / ca.DM(lim["jerk"]), physical)
+        d = ca.vertcat(qd / ca.DM(lim["q"]), qdd / ca.DM(lim["qd"]),
+                       jerk / ca.DM(lim["qdd"]), snap / ca.DM(lim["jerk"]), dphysical)
+        i = ca.vertcat(ph["power_sq"], ca.sumsqr(jerk), ca.sumsqr(qdd), ph["manip"])
+        f = ca.Function("node", [q, qd, qdd, jerk, snap, t], [v, d, i],
+                        ["q", "qd", "qdd", "jerk", "snap", "t"], ["v", "d", "i"], {"cse": True})
         assert not f.has_free()
         return f
 
-    @cached_property
-    def quadrature(self) -> np.ndarray:
-        """Weights on the unit interval for the sampled integrands (trapezoid/Simpson)."""
-        n = self.n_samples
-        du = 1.0 / (n - 1)
-        if self.task.trajectory.integration == "simpson":
-            if n % 2 == 0:
-                raise ValueError("trajectory field 'n_samples': Simpson's rule needs an odd count")
-            w = np.ones(n)
-            w[1:-1:2], w[2:-1:2] = 4.0, 2.0
-            return w * du / 3.0
-        w = np.full(n, du)
-        w[[0, -1]] = du / 2
-        return w
+    @property
+    def n_rows(self) -> int:
+        return 30 + self.n_force_rows + self.n_re
 
     @cached_property
-    def reduce(self) -> ca.Function:
-        n = self.n_samples
-        ny = 36 + self.n_obs
-        Y = ca.SX.sym("Y", ny, n)
-        T = ca.SX.sym("T")
-        wq = ca.DM(self.quadrature)
-        g = ca.vertcat(*[ca.mmax(Y[j, :]) - 1.0 for j in range(32)])
-        integ = [T * ca.mtimes(Y[j, :], wq) for j in (32, 33, 34)]
-        z3 = 0
+    def interval(self) -> ca.Function:
+        """``(va, vb, da, db, h) -> (w, re_lo)`` for one interval between neighbouring
+        nodes: ``w`` (32) the bound of each constraint's ``max |y|`` over the interval,
+        ``re_lo`` the lower bound of each ``r_e`` row. ``v*``/``d*`` are the rows of
+        ``node`` at the two ends, ``h`` a third of the interval's duration [s].
+
+        Each row's bounds are the extreme Bezier control values ``v_a, v_a + h d_a,
+        v_b - h d_b, v_b`` of its cubic Hermite interpolant (:mod:`symbolic.grid`)."""
+        n = self.n_rows
+        va, vb, da, db = (ca.SX.sym(k, n) for k in ("va", "vb", "da", "db"))
+        h = ca.SX.sym("h")
+        b1, b2 = va + h * da, vb - h * db
+        hi_ = lambda r: ca.fmax(ca.fmax(va[r], vb[r]), ca.fmax(b1[r], b2[r]))  # noqa: E731
+        lo_ = lambda r: ca.fmin(ca.fmin(va[r], vb[r]), ca.fmin(b1[r], b2[r]))  # noqa: E731
+        absmax = lambda r: ca.fmax(ca.fmax(ca.fabs(va[r]), ca.fabs(vb[r])),  # noqa: E731
+                                   ca.fmax(ca.fabs(b1[r]), ca.fabs(b2[r])))
+        dyn, lim = self.task.dynamics_robot, self.task.robot.limits
+        fcn = dyn.fc / lim["tau"]
+        w = [None] * 30
+        for r in list(range(6)) + list(range(12, 24)):
+            w[r] = absmax(r)
+        for j in range(6):  # torque = smooth part + f_c sign(qd); sign bounded from qd's bounds
+            if fcn[j] == 0.0:
+                w[6 + j], w[24 + j] = absmax(6 + j), absmax(24 + j)
+                continue
+            qhi, qlo = hi_(6 + j), lo_(6 + j)
+            w[6 + j] = ca.fmax(qhi, -qlo)
+            qd_max = float(lim["qd"][j])
+            w[24 + j] = ca.fmax(hi_(24 + j) + fcn[j] * coulomb_sign(qhi * qd_max),
+                                -(lo_(24 + j) + fcn[j] * coulomb_sign(qlo * qd_max)))
+        if self.force_rows[0] == "cone":
+            w += [absmax(30 + k) for k in range(2)]
+        else:
+            U, L = ca.vertcat(*[hi_(r) for r in range(n)]), ca.vertcat(*[lo_(r) for r in range(n)])
+            worst = lambda hi, lo: ca.fmax(hi, -lo)  # noqa: E731
+            for k, b in enumerate(self.force_rows[1:]):
+                r = 30 + 3 * k
+                if b >= 0:  # F = max(f+, f-) >= a L_y
+                    hi = ca.fmax(U[r], U[r + 1])
+                    lo = ca.fmax(ca.fmax(L[r], L[r + 1]), L[r + 2])
+                else:  # F = min(f+, f-) <= a L_y
+                    hi = ca.fmin(ca.fmin(U[r], U[r + 1]), U[r + 2])
+                    lo = ca.fmin(L[r], L[r + 1])
+                w.append(worst(hi, lo))
+        r0 = 30 + self.n_force_rows
+        re_lo = ca.vertcat(*[lo_(r) for r in range(r0, n)]) if n > r0 else ca.SX(0, 1)
+        re_hm = (ca.vertcat(*[_hermite_min(va[r], vb[r], 3 * h * da[r], 3 * h * db[r])
+                              for r in range(r0, n)]) if n > r0 else ca.SX(0, 1))
+        f = ca.Function("interval", [va, vb, da, db, h], [ca.vertcat(*w), re_lo, re_hm],
+                        ["va", "vb", "da", "db", "h"], ["w", "re_lo", "re_min"], {"cse": True})
+        assert not f.has_free()
+        return f
+
+    def interval_bounds(self, V, D, T, grid: Grid):
+        """``(W (32 x K), R (n_re x K), Rh (n_re x K))`` (MX): :attr:`interval` over every
+        interval of ``grid``, from the node rows ``V``, ``D`` (rows x nodes) and the
+        duration ``T``."""
+        a, b = list(map(int, grid.a)), list(map(int, grid.b))
+        H = T * ca.DM(grid.du).T / 3.0
+        return self.interval.map(len(a))(V[:, a], V[:, b], D[:, a], D[:, b], H)
+
+    def reduce(self, V, D, I, T, grid: Grid):
+        """``(f (6), g (32), re_min (n_obs))`` (MX) from the node rows ``V``, ``D``,
+        integrands ``I`` (rows x nodes) and the duration ``T`` over ``grid``.
+
+        ``re_min`` is each obstacle's certified lower bound of r_e (the Bezier hull); the
+        penalty z3 uses the interpolant's own minimum instead, accurate to O(h^4)
+        rather than a bound (the hull can lie well below a deep, short dip: on the work
+        cell's straight motion it made z3 49.3 instead of 30.3)."""
+        W, R, Rh = self.interval_bounds(V, D, T, grid)
+        g = ca.vertcat(*[ca.mmax(W[r, :]) for r in range(32)]) - 1.0
+        npts, re_min, z3 = len(self.points), [], 0.0
         for o in range(self.n_obs):
-            m = ca.mmin(Y[36 + o, :])
+            re_min.append(ca.fmax(ca.mmin(R[o * npts:(o + 1) * npts, :]), 0.0))
+            m = ca.fmax(ca.mmin(Rh[o * npts:(o + 1) * npts, :]), 0.0)
             z3 = z3 + ca.if_else(m <= 1.0, 1.0 / ca.fmax(m, obstacles.RE_FLOOR) ** 2, 0.0)
-        z6 = ca.sum2(Y[35, :]) / n
-        f = ca.vertcat(T, integ[0], z3, integ[1], integ[2], z6)
-        fn = ca.Function("reduce", [Y, T], [f, g], ["Y", "T"], ["f", "g"])
-        assert not fn.has_free()
-        return fn
+        integ = ca.mtimes(I, ca.DM(grid.weights))  # int_0^1 ... du
+        f = ca.vertcat(T, T * integ[0], z3, T * integ[1], T * integ[2], integ[3])
+        return f, g, ca.vertcat(*re_min) if re_min else ca.MX(0, 1)
 
     # ------------------------------------------------------------------ trajectory
-    def joint_motion_mx(self, x):
-        """(T, [q, qd, qdd, jerk] each 6 x N MX, t 1 x N) of decision vector ``x``."""
+    def joint_motion_mx(self, x, grid: Grid | None = None):
+        """``(T, [q, qd, qdd, jerk, snap] each 6 x P MX, t 1 x P)`` of decision vector
+        ``x`` at ``grid``'s nodes (default: the search grid)."""
         p = self.param
-        B = p.basis(self.u)  # (4, N, n_ctrl)
+        grid = self.grid if grid is None else grid
+        B = p.basis(grid.u, grid.span, 4)  # (5, P, n_ctrl)
         T = x[0]
         Vf = ca.reshape(x[1:], 6, p.n_free)
         q1, qm = ca.DM(p.start), ca.DM(p.goal)
         out = []
-        for m in range(4):
+        for m in range(5):
             Bm = B[m]
             P = (ca.mtimes(q1, ca.DM(Bm[:, :3].sum(axis=1)).T)
                  + ca.mtimes(qm, ca.DM(Bm[:, -3:].sum(axis=1)).T)
                  + ca.mtimes(Vf, ca.DM(Bm[:, 3:-3].T)))
             out.append(P if m == 0 else P / T ** m)
-        t = T * ca.DM(self.u).T
+        t = T * ca.DM(grid.u).T
         return T, out, t
+
+    def _over(self, grid: Grid):
+        x = ca.MX.sym("x", self.param.n_var)
+        T, motion, t = self.joint_motion_mx(x, grid)
+        V, D, I = self.node.map(grid.n_nodes)(*motion, t)
+        return x, self.reduce(V, D, I, T, grid)
 
     @cached_property
     def trajectory(self) -> ca.Function:
-        x = ca.MX.sym("x", self.param.n_var)
-        T, (q, qd, qdd, jerk), t = self.joint_motion_mx(x)
-        Y = self.rows.map(self.n_samples)(q, qd, qdd, jerk, t)
-        f, g = self.reduce(Y, T)
+        """``x -> (f, g)`` on the search grid."""
+        x, (f, g, _) = self._over(self.grid)
         fn = ca.Function("trajectory", [x], [f, g], ["x"], ["f", "g"])
+        assert not fn.has_free()
+        return fn
+
+    @cached_property
+    def certify(self) -> ca.Function:
+        """``x -> (g, re_min)``: the constraint bounds and each obstacle's smallest
+        eccentricity on the dense check grid."""
+        x, (_, g, re_min) = self._over(self.check_grid)
+        fn = ca.Function("certify", [x], [g, re_min], ["x"], ["g", "re_min"])
+        assert not fn.has_free()
+        return fn
+
+    @cached_property
+    def check_detail(self) -> ca.Function:
+        """Where the certification's bounds come from, for one trajectory on the check
+        grid: ``x -> (W, R, V, D, t)``, the per-interval bounds (:meth:`interval_bounds`)
+        and the node rows of ``node`` with the nodes' times (to locate a maximum)."""
+        x = ca.MX.sym("x", self.param.n_var)
+        T, motion, t = self.joint_motion_mx(x, self.check_grid)
+        V, D, _ = self.node.map(self.check_grid.n_nodes)(*motion, t)
+        W, R, _ = self.interval_bounds(V, D, T, self.check_grid)
+        fn = ca.Function("check_detail", [x], [W, R, V, D, t], ["x"], ["W", "R", "V", "D", "t"])
         assert not fn.has_free()
         return fn
 
     def evaluate_chunk(self, chunk: int) -> ca.Function:
         """``trajectory`` over ``chunk`` decision vectors: X (n_var x chunk) -> F, G."""
-        fn = self.trajectory.map(chunk)
         X = ca.MX.sym("X", self.param.n_var, chunk)
-        F, G = fn(X)
+        F, G = self.trajectory.map(chunk)(X)
         return ca.Function("evaluate", [X], [F, G], ["X"], ["F", "G"])
+
+    def certify_chunk(self, chunk: int) -> ca.Function:
+        """``certify`` over ``chunk`` decision vectors: X -> G (32 x chunk), RE."""
+        X = ca.MX.sym("X", self.param.n_var, chunk)
+        G, RE = self.certify.map(chunk)(X)
+        return ca.Function("certify_batch", [X], [G, RE], ["X"], ["G", "RE"])
 
     @cached_property
     def samples(self) -> ca.Function:
-        """Per-sample arrays of one trajectory (for plots and checks)."""
+        """Per-node arrays of one trajectory on the search grid (plots and checks)."""
         x = ca.MX.sym("x", self.param.n_var)
-        T, (q, qd, qdd, jerk), t = self.joint_motion_mx(x)
+        T, (q, qd, qdd, jerk, _), t = self.joint_motion_mx(x)
         ph = self.physics.map(self.n_samples)(q=q, qd=qd, qdd=qdd, t=t)
         names = ["t", "q", "qd", "qdd", "jerk"] + list(self.physics.name_out())
         vals = [t, q, qd, qdd, jerk] + [ph[k] for k in self.physics.name_out()]

@@ -48,50 +48,39 @@ class TrajectoryProblem:
         self.n_constr = len(CONSTRAINTS)
         self.xl, self.xu = self.param.bounds
         self.chunk = int(chunk)
-        funcs = [self.model.evaluate_chunk(self.chunk), self.model.trajectory, self.model.samples]
+        funcs = [self.model.evaluate_chunk(self.chunk), self.model.certify_chunk(self.chunk),
+                 self.model.trajectory, self.model.certify, self.model.check_detail,
+                 self.model.samples]
         if compiled:
             self.library = compile_functions(funcs, f"motplan_{task.robot.name}",
                                              cache_dir=cache_dir, flags=flags, cc=cc)
         else:
             from .codegen import CompiledLibrary
             self.library = CompiledLibrary({f.name(): f for f in funcs}, None, False)
-        self._f_eval = self.library.functions["evaluate"]
-        self._buf, self._run = self._f_eval.buffer()
-        self._Xpad = np.zeros((self.chunk, self.n_var))
-        self._Fbuf = np.zeros((self.chunk, self.n_obj))
-        self._Gbuf = np.zeros((self.chunk, self.n_constr))
+        self._batch = {name: _Batch(self.library.functions[name], self.chunk, self.n_var)
+                       for name in ("evaluate", "certify_batch")}
 
     @property
     def compiled(self) -> bool:
         return self.library.compiled
 
-    def evaluate(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """Objectives (P, 6) and constraints (P, 32) of decision vectors X (P, n_var)."""
+    def _check_X(self, X, what: str) -> np.ndarray:
         X = np.ascontiguousarray(X, dtype=float)
         if X.ndim != 2 or X.shape[1] != self.n_var:
-            raise ValueError(f"evaluate: X must have shape (P, {self.n_var}), got {X.shape}")
-        P, c = X.shape[0], self.chunk
-        F = np.empty((P, self.n_obj))
-        G = np.empty((P, self.n_constr))
-        buf, run = self._buf, self._run
-        full = P // c
-        for k in range(full):
-            sl = slice(k * c, (k + 1) * c)
-            buf.set_arg(0, memoryview(X[sl]))
-            buf.set_res(0, memoryview(F[sl]))
-            buf.set_res(1, memoryview(G[sl]))
-            run()
-        rest = P - full * c
-        if rest:
-            self._Xpad[:rest] = X[full * c:]
-            self._Xpad[rest:] = X[-1]
-            buf.set_arg(0, memoryview(self._Xpad))
-            buf.set_res(0, memoryview(self._Fbuf))
-            buf.set_res(1, memoryview(self._Gbuf))
-            run()
-            F[full * c:] = self._Fbuf[:rest]
-            G[full * c:] = self._Gbuf[:rest]
-        return F, G
+            raise ValueError(f"{what}: X must have shape (P, {self.n_var}), got {X.shape}")
+        return X
+
+    def evaluate(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Objectives (P, 6) and constraint bounds (P, 32) of decision vectors X (P, n_var)
+        on the search grid (:mod:`symbolic.model`)."""
+        X = self._check_X(X, "evaluate")
+        return self._batch["evaluate"](X, (self.n_obj, self.n_constr))
+
+    def certify(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Constraint bounds (P, 32) and each obstacle's smallest eccentricity
+        (P, n_obstacles) of decision vectors X on the dense check grid."""
+        X = self._check_X(X, "certify")
+        return self._batch["certify_batch"](X, (self.n_constr, self.model.n_obs))
 
     def evaluate_one(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(f (6,), g (32,)) of one decision vector, through the ``trajectory`` Function."""
@@ -110,3 +99,41 @@ class TrajectoryProblem:
             a = np.asarray(v).T  # N x rows
             res[k] = a[:, 0] if a.shape[1] == 1 and k in ("t", "grasp_torque", "manip", "power_sq") else a
         return res
+
+
+class _Batch:
+    """A compiled Function of ``chunk`` decision vectors, called on a population through
+    ``Function.buffer()`` (numpy memory bound directly, DESIGN 8), chunk by chunk, the
+    last one padded."""
+
+    def __init__(self, fn, chunk: int, n_var: int):
+        self.buf, self.run = fn.buffer()
+        self.chunk = chunk
+        self.n_out = fn.n_out()
+        self.Xpad = np.zeros((chunk, n_var))
+        self.pads = None
+
+    def __call__(self, X: np.ndarray, widths: tuple) -> tuple:
+        P, c = X.shape[0], self.chunk
+        outs = [np.empty((P, w)) for w in widths]
+        if self.pads is None:
+            self.pads = [np.zeros((c, w)) for w in widths]
+        buf, run = self.buf, self.run
+        full = P // c
+        for k in range(full):
+            sl = slice(k * c, (k + 1) * c)
+            buf.set_arg(0, memoryview(X[sl]))
+            for i, o in enumerate(outs):
+                buf.set_res(i, memoryview(o[sl]))
+            run()
+        rest = P - full * c
+        if rest:
+            self.Xpad[:rest] = X[full * c:]
+            self.Xpad[rest:] = X[-1]
+            buf.set_arg(0, memoryview(self.Xpad))
+            for i, pad in enumerate(self.pads):
+                buf.set_res(i, memoryview(pad))
+            run()
+            for o, pad in zip(outs, self.pads):
+                o[full * c:] = pad[:rest]
+        return tuple(outs)

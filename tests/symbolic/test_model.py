@@ -124,22 +124,59 @@ def test_moving_obstacle_centre_and_spin_follow_motion():
         assert obstacles.eccentricity(e, p, t) == pytest.approx(1.0)
 
 
-def test_model_obstacle_penalty_matches_numpy_from_samples(paper_problem):
+def _fd(fun, t, span, m, h=1e-5):
+    """Second-order differences in time of ``fun(t, span)`` at a grid of ``m`` nodes per
+    span: central inside, one-sided at each span's ends (the jerk jumps at the knots, so
+    no difference may straddle one)."""
+    j = np.arange(t.size) % m
+    mid, first, last = (j > 0) & (j < m - 1), j == 0, j == m - 1
+    d = np.empty(t.size)
+    f = lambda dt, k: fun(t[k] + dt, span[k])  # noqa: E731
+    d[mid] = (f(h, mid) - f(-h, mid)) / (2 * h)
+    d[first] = (-3 * f(0, first) + 4 * f(h, first) - f(2 * h, first)) / (2 * h)
+    d[last] = (3 * f(0, last) - 4 * f(-h, last) + f(-2 * h, last)) / (2 * h)
+    return d
+
+
+def _bernstein(y, yd, t, a, b):
+    """Per interval ``(a[k], b[k])``: min and max of the Bezier control values of the
+    cubic Hermite interpolant, ``y_a, y_a + h yd_a / 3, y_b - h yd_b / 3, y_b``
+    (symbolic/grid.py's definition, written out here for the test)."""
+    h = (t[b] - t[a])[:, None] / 3.0
+    c = np.stack([y[a], y[a] + h * yd[a], y[b] - h * yd[b], y[b]])
+    return c.min(axis=0), c.max(axis=0)
+
+
+def test_model_obstacle_penalty_is_that_of_the_eccentricity_bound(paper_problem):
+    # z3 = sum of 1/(min r_e)^2 over obstacles entered, with min r_e the lower bound of
+    # r_e over every interval between nodes (eqs. 22/24; symbolic/model.py); the bound is
+    # rebuilt here from the tool path at the nodes, r_e's time derivative by central
+    # differences (not CasADi's AD) and the Bezier control values.
     p = paper_problem
     x = p.param.straight_line(6.0)
     f, _ = p.evaluate_one(x)
-    s = p.sample(x)
-    re_min = [obstacles.eccentricity(o, s["tool"].T, s["t"]).min() for o in p.task.obstacles]
-    assert f[2] == pytest.approx(obstacles.penalty_numpy(re_min).sum(), rel=1e-12)
+    grid = p.model.grid
+    T = x[0]
+    from symbolic.numeric import point_np
+    t = T * grid.u
+    lo = []
+    for o in p.task.obstacles:
+        def re(tt, span, o=o):
+            q = p.param.motion(x, tt / T, span)["q"]
+            return obstacles.eccentricity(o, point_np(p.task.robot, q, p.task.tool_offset).T, tt)
+        d = _fd(re, t, grid.span, grid.nodes_per_span)
+        lo.append(_bernstein(re(t, grid.span)[:, None], d[:, None], t, grid.a, grid.b)[0].min())
+    at_nodes = [obstacles.eccentricity(o, p.sample(x)["tool"].T, t).min() for o in p.task.obstacles]
+    assert np.all(np.asarray(lo) <= np.asarray(at_nodes) + 1e-12)  # a bound below the nodes
+    assert f[2] == pytest.approx(obstacles.penalty_numpy(np.maximum(lo, 0)).sum(), rel=1e-7)
     assert f[2] > 0  # DESIGN 2: prism 2's sphere contains the start region
 
 
-def _single_joint_task(n_samples=201, integration="trapezoid"):
+def _single_joint_task(nodes=6):
     base = paper_task()
     goal = base.start.copy()
     goal[0] += 1.0
-    spec = TrajectorySpec(segments=4, weight_pattern=(1.0,), n_samples=n_samples,
-                          t_bounds=(1.0, 10.0), integration=integration)
+    spec = TrajectorySpec(segments=4, weight_pattern=(1.0,), nodes=nodes, t_bounds=(1.0, 10.0))
     return replace(base, goal=goal, obstacles=(), trajectory=spec)
 
 
@@ -148,11 +185,14 @@ def _bspline_derivative_ctrl(V, knots, p):
     return p * (V[1:] - V[:-1]) / (knots[p + 1:p + len(V)] - knots[1:len(V)])[:, None]
 
 
-def test_objective_integrals_match_closed_form_single_joint():
+@pytest.mark.parametrize("nodes", [3, 6])
+def test_objective_integrals_match_closed_form_single_joint(nodes):
     # One joint, all-ones weights: q is a plain cubic B-spline; its jerk is piecewise
     # constant and its acceleration piecewise linear, so int jerk^2 dt and
-    # int qdd^2 dt have closed forms from the derivative control points.
-    task = _single_joint_task(n_samples=401)
+    # int qdd^2 dt have closed forms from the derivative control points. Gauss-Lobatto
+    # quadrature with m nodes per span is exact for polynomials of degree 2m - 3 on each
+    # span, so with m = 3 (degree 3) and m = 6 (degree 9) both integrals are exact.
+    task = _single_joint_task(nodes)
     problem = TrajectoryProblem(task, compiled=False)
     rng = np.random.default_rng(4)
     x = problem.param.straight_line(4.0)  # joints 2-6 stay at rest (start == goal)
@@ -169,26 +209,38 @@ def test_objective_integrals_match_closed_form_single_joint():
     # qdd is linear on each span between D2 values (degree-1 B-spline on knots[2:-2])
     a0, a1 = D2[:-1, 0] / T ** 2, D2[1:, 0] / T ** 2
     acc_int = np.sum(h * T * (a0 ** 2 + a0 * a1 + a1 ** 2) / 3)
-    # only joint 1 moves: the other joints contribute nothing to z4/z5.
-    # Trapezoid error bounds: jerk^2 is piecewise constant and the samples fall on the
-    # interior knots, where the rule takes half an interval of the wrong side:
-    # |E| <= sum over knots of dt/2 * |jump of jerk^2|. qdd^2 is quadratic on each
-    # span: |E| <= dt^2/12 * int |(qdd^2)''| dt = dt^2/12 * 2 int jerk^2 dt.
-    dt = T / (task.trajectory.n_samples - 1)
-    j2 = (D3[:, 0] / T ** 3) ** 2
-    assert abs(f[3] - jerk_int) <= dt / 2 * np.abs(np.diff(j2)).sum() + 1e-12
-    assert abs(f[4] - acc_int) <= dt ** 2 / 12 * 2 * jerk_int + 1e-12
+    assert f[3] == pytest.approx(jerk_int, rel=1e-12)
+    assert f[4] == pytest.approx(acc_int, rel=1e-12)
     assert f[0] == T
 
 
-def test_simpson_rule_integrates_the_acceleration_objective():
-    task = _single_joint_task(n_samples=401, integration="simpson")
-    problem = TrajectoryProblem(task, compiled=False)
-    x = problem.param.straight_line(3.0)
-    f, _ = problem.evaluate_one(x)
-    m = problem.param.motion(x, np.linspace(0, 1, 20001))
-    ref = np.trapezoid(np.sum(m["qdd"] ** 2, axis=1), m["t"])
-    assert f[4] == pytest.approx(ref, rel=1e-6)
+def _span_gauss_reference(param, x, fun, n=40):
+    """int_0^T fun(motion) dt by n-point Gauss-Legendre in every knot span (the
+    integrands are analytic inside a span, so this converges exponentially)."""
+    xg, wg = np.polynomial.legendre.leggauss(n)
+    knots = param.knots
+    total = 0.0
+    for s in np.nonzero(np.diff(knots) > 0)[0]:
+        lo, hi = knots[s], knots[s + 1]
+        u = lo + (hi - lo) * (xg + 1) / 2
+        m = param.motion(x, u, np.full(n, s))
+        total += x[0] * (hi - lo) / 2 * wg @ fun(m)
+    return total
+
+
+def test_lobatto_integrals_of_the_paper_nurbs_against_gauss_reference(paper_problem):
+    # The paper's weights (1, 2, 2, 1, ...) make the basis rational: no closed form, but
+    # z4 and z5 must match a 40-point Gauss-Legendre reference per span to 1e-3 at the
+    # default 6 nodes per span (measured: <= 5e-4 over a paper run's front).
+    p = paper_problem
+    rng = np.random.default_rng(11)
+    for T in (6.0, 12.0):
+        x = p.param.straight_line(T)
+        x[1:] += rng.normal(scale=0.1, size=x.size - 1)
+        f, _ = p.evaluate_one(x)
+        z4 = _span_gauss_reference(p.param, x, lambda m: np.sum(m["jerk"] ** 2, axis=1))
+        z5 = _span_gauss_reference(p.param, x, lambda m: np.sum(m["qdd"] ** 2, axis=1))
+        assert f[3] == pytest.approx(z4, rel=1e-3) and f[4] == pytest.approx(z5, rel=1e-3)
 
 
 def test_compiled_matches_in_memory(paper_problem):
@@ -207,17 +259,42 @@ def test_compiled_matches_in_memory(paper_problem):
         np.testing.assert_array_equal(g, G[i])
 
 
-def test_constraints_match_sampled_maxima(paper_problem):
+def test_kinematic_constraint_bounds_are_the_bezier_hull(paper_problem):
+    # g for q, qd, qdd and jerk: the largest |control value| of the Hermite interpolant
+    # between neighbouring nodes, from values and time derivatives of the numpy NURBS
+    # (the derivative of jerk is the fourth derivative, snap), normalised, minus 1.
     p = paper_problem
     x = random_x(p.param, np.random.default_rng(6))[0]
     _, g = p.evaluate_one(x)
-    s = p.sample(x)
+    grid = p.model.grid
+    m = p.param.motion(x, grid.u, grid.span)
     lim = p.task.robot.limits
-    ref = [np.max(np.abs(s[k]), axis=0) / lim[k] - 1 for k in ("q", "qd", "qdd", "jerk", "tau")]
+    for i, (k, d) in enumerate((("q", "qd"), ("qd", "qdd"), ("qdd", "jerk"), ("jerk", "snap"))):
+        lo, hi = _bernstein(m[k], m[d], m["t"], grid.a, grid.b)
+        ref = np.maximum(hi.max(axis=0), -lo.min(axis=0)) / lim[k] - 1
+        np.testing.assert_allclose(g[6 * i:6 * i + 6], ref, rtol=1e-12, atol=1e-13)
+
+
+def test_torque_and_force_bounds_cover_the_motion_between_nodes(paper_problem):
+    # g for torques and finger forces bounds the quantity at every instant: checked on a
+    # dense grid (40 times the nodes, numpy physics), and no more than 2e-3 above the
+    # densely sampled maximum for a smooth motion.
+    from symbolic.numeric import physics_np
+    p = paper_problem
+    x = p.param.straight_line(9.0)
+    _, g = p.evaluate_one(x)
+    rec = p.param.to_record(x)
+    knots = p.param.knots
+    spans = np.nonzero(np.diff(knots) > 0)[0]
+    u = np.concatenate([np.linspace(knots[s], knots[s + 1], 201) for s in spans])
+    ph = physics_np(p.task, rec, x[0] * u, np.repeat(spans, 201))
+    lim = p.task.robot.limits
     grip = p.task.gripper
     c, hw = (grip.f_min + grip.f_max) / 2, (grip.f_max - grip.f_min) / 2
-    ref.append(np.max(np.abs(s["forces"] - c), axis=0) / hw - 1)
-    np.testing.assert_allclose(g, np.concatenate(ref), rtol=1e-12, atol=1e-13)
+    dense = np.concatenate([np.max(np.abs(ph["tau"]), axis=0) / lim["tau"] - 1,
+                            np.max(np.abs(ph["forces"] - c), axis=0) / hw - 1])
+    assert np.all(g[24:] >= dense - 1e-12)
+    assert np.all(g[24:] <= dense + 2e-3)
 
 
 def test_arm_collision_points_include_links():

@@ -1,0 +1,147 @@
+"""Certification of one trajectory: every constraint's bound over the whole motion and
+where it is worst.
+
+The bounds are :meth:`symbolic.model.TrajectoryModel.certify`'s (the Bezier control
+values of each quantity's cubic Hermite interpolant between neighbouring nodes of the
+dense check grid, :mod:`symbolic.grid`); this module reads them per interval
+(``check_detail``) to say *where* each constraint is worst, and which instants the
+refinement must add as constraint points when a bound is exceeded between its nodes.
+Within an interval, the place is the maximum of the interpolant, found on 21 points.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .model import CONSTRAINTS
+
+SUB = np.linspace(0.0, 1.0, 21)  # where an interval's interpolant is looked at
+
+
+@dataclass
+class Certificate:
+    """The dense verdict on one trajectory.
+
+    Attributes
+    ----------
+    g : ndarray, shape (32,)
+        Certified bound of each normalised constraint over the whole motion (<= 0 met).
+    time : ndarray, shape (32,)
+        When each constraint is worst [s].
+    re_min : ndarray, shape (n_obstacles,)
+        Lower bound of each obstacle's eccentricity (r_e > 1: clear of it).
+    re_time : ndarray, shape (n_obstacles,)
+    violations : list of dict
+        ``{"name", "value", "time"}`` of every constraint whose bound is > 0.
+    """
+
+    g: np.ndarray
+    time: np.ndarray
+    re_min: np.ndarray
+    re_time: np.ndarray
+    violations: list = field(default_factory=list)
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations
+
+    @property
+    def worst(self) -> tuple[str, float, float]:
+        """``(name, value, time)`` of the constraint closest to (or furthest past) its limit."""
+        k = int(np.argmax(self.g))
+        return CONSTRAINTS[k], float(self.g[k]), float(self.time[k])
+
+    def line(self) -> str:
+        """One line: verdict, worst constraint and where."""
+        name, v, t = self.worst
+        if self.feasible:
+            return f"feasible at every instant (closest to a limit: {name} {v:+.4f} at t = {t:.3f} s)"
+        more = f" and {len(self.violations) - 1} more" if len(self.violations) > 1 else ""
+        return f"NOT FEASIBLE: {name} exceeds its limit by {v:+.4g} at t = {t:.3f} s{more}"
+
+    def to_dict(self) -> dict:
+        return {"feasible": self.feasible, "g": self.g.tolist(), "time": self.time.tolist(),
+                "re_min": self.re_min.tolist(), "re_time": self.re_time.tolist(),
+                "violations": self.violations}
+
+
+def _hermite(va, vb, da, db, h):
+    """Cubic Hermite interpolants at :data:`SUB` (rows x len(SUB)); ``h`` the duration."""
+    s = SUB[None, :]
+    h00, h10 = 2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s
+    h01, h11 = -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2
+    return (h00 * va[:, None] + h10 * h * da[:, None] + h01 * vb[:, None]
+            + h11 * h * db[:, None])
+
+
+def _worst_place(model, c: int, va, vb, da, db, h) -> float:
+    """Where in an interval (in [0, 1]) constraint ``c`` is worst."""
+    if c < 30:
+        y = np.abs(_hermite(va[[c]], vb[[c]], da[[c]], db[[c]], h)[0])
+    elif model.force_rows[0] == "cone":
+        r = c
+        y = np.abs(_hermite(va[[r]], vb[[r]], da[[r]], db[[r]], h)[0])
+    else:
+        k = c - 30
+        r = slice(30 + 3 * k, 32 + 3 * k)
+        H = _hermite(va[r], vb[r], da[r], db[r], h)
+        F = H.max(axis=0) if model.force_rows[1 + k] >= 0 else H.min(axis=0)
+        y = np.abs(F)
+    return float(SUB[int(np.argmax(y))])
+
+
+def certificate(problem, x, re_lower=None, per_constraint: int = 2):
+    """The :class:`Certificate` of decision vector ``x`` and the instants to add to a
+    refinement: ``(certificate, points)``, ``points`` a list of ``(u, span)`` at the
+    worst places of the (at most ``per_constraint``) worst intervals of every exceeded
+    constraint, and of every ``r_e`` row below ``re_lower`` (per row; optional).
+
+    Parameters
+    ----------
+    problem : symbolic.problem.TrajectoryProblem
+    x : ndarray, shape (n_var,)
+    """
+    model = problem.model
+    grid = model.check_grid
+    out = problem.library.functions["check_detail"](np.asarray(x, float))
+    W, R, V, D, t = (np.asarray(v) for v in out)
+    t = t.ravel()
+    a, b = grid.a, grid.b
+    h = t[b] - t[a]
+    g = W.max(axis=1) - 1.0
+    times, viol, points = np.empty(32), [], []
+
+    def place(c, k):
+        s = _worst_place(model, c, V[:, a[k]], V[:, b[k]], D[:, a[k]], D[:, b[k]], h[k])
+        u = grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]])
+        return u, t[a[k]] + s * h[k]
+
+    for c in range(32):
+        order = np.argsort(-W[c])
+        u, times[c] = place(c, order[0])
+        if g[c] > 0:
+            viol.append({"name": CONSTRAINTS[c], "value": float(g[c]), "time": float(times[c])})
+            for k in order[:per_constraint]:
+                if W[c, k] - 1.0 > 0:
+                    points.append((place(c, k)[0], int(grid.span[a[k]])))
+    npts = len(model.points)
+    n_obs = model.n_obs
+    re_min, re_time = np.empty(n_obs), np.empty(n_obs)
+    for o in range(n_obs):
+        block = R[o * npts:(o + 1) * npts]
+        i, k = np.unravel_index(int(np.argmin(block)), block.shape)
+        re_min[o] = max(float(block[i, k]), 0.0)
+        r = 30 + model.n_force_rows + o * npts + i
+        H = _hermite(V[[r], a[k]], V[[r], b[k]], D[[r], a[k]], D[[r], b[k]], h[k])[0]
+        re_time[o] = t[a[k]] + SUB[int(np.argmin(H))] * h[k]
+    if re_lower is not None and R.size:
+        for row in range(R.shape[0]):
+            below = np.nonzero(R[row] < re_lower[row])[0]
+            for k in below[np.argsort(R[row, below])][:per_constraint]:
+                r = 30 + model.n_force_rows + row
+                H = _hermite(V[[r], a[k]], V[[r], b[k]], D[[r], a[k]], D[[r], b[k]], h[k])[0]
+                s = SUB[int(np.argmin(H))]
+                points.append((grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]]),
+                               int(grid.span[a[k]])))
+    return Certificate(g, times, re_min, re_time, viol), points
