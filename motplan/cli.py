@@ -183,7 +183,7 @@ def cmd_verify(args) -> int:
     from .verify import format_report, verify_run
     report = verify_run(Path(args.run_dir), factor=args.factor)
     print(format_report(report))
-    return 1 if report.get("violations") else 0
+    return 0 if report["ok"] else 1
 
 
 def cmd_codegen(args) -> int:
@@ -266,7 +266,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "report each constraint's worst value and where it occurs. Exit code 1 "
                        "if any constraint is violated anywhere.")
     p.add_argument("run_dir")
-    p.add_argument("--factor", type=int, default=10, help="density factor (default 10)")
+    p.add_argument("--factor", type=int, default=20,
+                   help="density: FACTOR x the search's intervals per knot span (default 20)")
     p.set_defaults(func=cmd_verify)
     from .campaign import add_parser as add_campaign_parser
     add_campaign_parser(sub)

@@ -1,75 +1,117 @@
 """Independent re-check of a run's reported solutions, densely in time, in plain numpy.
 
-The optimisation sees a trajectory only at its ``n_samples`` sample times; a limit
-can be broken between them. :func:`verify_run` re-evaluates every reported pick and
-refinement from its DESIGN section-3 record with code that shares nothing with the
-compiled CasADi model except the formulas' data (:func:`symbolic.numeric.physics_np`):
+The run reports every motion with a certificate (:mod:`symbolic.certify`): bounds of
+every constraint over the whole motion, from the compiled model. :func:`verify_run`
+re-evaluates every reported pick and refinement from its DESIGN section-3 record with
+numpy code (:func:`symbolic.numeric.physics_np`: NURBS, RNEA, grasp, obstacles) and by
+another method -- dense sampling and zooming instead of interpolation bounds:
 
-- joint motion: :func:`symbolic.trajectory.motion_from_record` (numpy NURBS);
-- torques: :func:`symbolic.numeric.rnea_np` on the robot carrying the payload (when the
-  scenario puts it in the dynamics, as :attr:`symbolic.task.Task.dynamics_robot`),
-  motor inertia and eq. (12) friction included;
-- grasp forces: flange motion from :func:`symbolic.numeric.link_kinematics_np`, then
-  :func:`symbolic.grasp.object_specific_force` and :func:`symbolic.grasp.finger_forces`;
-- collision points: :func:`symbolic.obstacles.collision_offsets` placed with
-  :func:`symbolic.numeric.link_frames_np`, eccentricity and clearance from
-  :mod:`symbolic.obstacles`; manipulability :func:`symbolic.numeric.manipulability_np`.
+- Dense grid, span by span: each knot span gets ``factor * (nodes - 1) + 1`` evenly
+  spaced times, both knots included and evaluated from the span's own side (the jerk
+  jumps at the knots). Each constraint's worst value, and each obstacle's closest
+  approach, is then located more precisely by zooming twice (21 points per bracket,
+  never leaving the span) around the dense extremum, so a reported worst value is
+  never below the dense grid's. A constraint whose worst value exceeds 0 by more than
+  :data:`TOL` is a violation, listed with its value and time.
+- Cross-check of the compiled code, at the search grid's nodes (where the run's
+  ``samples.npz`` holds the compiled model's values): torques, finger forces, loads,
+  eccentricities and manipulability must agree to :data:`CROSSCHECK_TOL` (relative to
+  the quantity's scale), and the objectives computed from them by the same Lobatto
+  rule must equal the reported ones to :data:`CROSSCHECK_TOL`.
+- Objectives against the dense integrals (composite Simpson per span on the dense
+  grid): z1 exactly; z2, z4, z5 to :data:`OBJECTIVE_TOL` (relative); z3, from the
+  obstacles' smallest eccentricity, must not be below the dense value (the run's
+  bound is conservative). z6, the time average of |det J|, is shown but not judged:
+  |det J| has a kink wherever det J changes sign, so its Lobatto average is exact to
+  about 1e-2 only (measured: at most 1.4 % over the 321 front members of a paper run).
+- The certificate: each reported bound must be at least the dense worst value (it
+  bounds what it claims to bound).
 
-Dense grid: ``factor * (n_samples - 1) + 1`` times uniform in t, endpoints included, so
-the optimisation's own samples are a subset (``factor=1`` is exactly them). Each
-constraint's worst value and each obstacle's closest approach is then located more
-precisely by zooming twice (21 points per bracket) around the dense extremum, so a
-reported worst value is never below the dense grid's. A constraint whose worst value
-exceeds 0 by more than :data:`TOL` is a violation, listed with its value and time,
-and flagged when the optimisation's samples did not show it.
-
-Cross-check: at the optimisation's sample times ``T u``, ``u = linspace(0, 1, N)``, the
-numpy path must reproduce the reported constraint values to :data:`CROSSCHECK_TOL`
-(this checks the compiled code); the largest discrepancy is reported.
+The verdict is OK only if no motion violates a limit, and every cross-check, objective
+and certificate check passes; ``motplan verify`` exits 1 otherwise.
 """
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
+from symbolic.grid import lobatto_grid
 from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVES, QUANTITIES
-from symbolic.numeric import (constraint_values, min_eccentricity_np, objectives_np, physics_np,
-                              quadrature)
+from symbolic.numeric import constraint_values, min_eccentricity_np, physics_np
+from symbolic.obstacles import penalty_numpy
 from symbolic.task import Task
 
-from .runfolder import check_record, load_result, solutions, task_from_result
+from .runfolder import check_record, load_result, load_samples, solutions, task_from_result
 
 TOL = 1e-9
 CROSSCHECK_TOL = 1e-8
+OBJECTIVE_TOL = 1e-3
 ZOOM_ROUNDS = 2
 ZOOM_POINTS = 21
+COMPARED = ("tau", "forces", "load", "re", "manip")  # compiled vs numpy at the nodes
 
 
-# ---------------------------------------------------------------------- zoom
+# ---------------------------------------------------------------------- grids
+def _spans(knots: np.ndarray) -> np.ndarray:
+    return np.nonzero(np.diff(knots) > 0)[0]
+
+
+def dense_times(rec: dict, per_span: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t, u, span)``: ``per_span`` evenly spaced times in every knot span of the
+    trajectory record, both knots included (interior knots twice, one per side)."""
+    knots = np.asarray(rec["knots"], float)
+    T = float(rec["duration"])
+    sp = _spans(knots)
+    u = np.concatenate([np.linspace(knots[s], knots[s + 1], per_span) for s in sp])
+    span = np.repeat(sp, per_span)
+    return T * u, u, span
+
+
 def _scores(task: Task, ph: dict) -> np.ndarray:
     """Columns to maximise: the 32 constraint values, then ``-min r_e`` per obstacle."""
     return np.concatenate([constraint_values(task, ph), -min_eccentricity_np(task, ph)], axis=1)
 
 
-def _zoom(task: Task, rec: dict, t: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Refine each column's maximum of ``S`` (M, K) on grid ``t`` by zooming into the
-    bracket around it; returns (best value (K,), time (K,)). Never worse than the grid."""
-    T = float(t[-1])
-    k = np.argmax(S, axis=0)
-    best, tbest = S[k, np.arange(S.shape[1])], t[k]
-    lo, hi = t[np.maximum(k - 1, 0)], t[np.minimum(k + 1, len(t) - 1)]
+def _zoom(task: Task, rec: dict, u, span, S) -> tuple[np.ndarray, np.ndarray]:
+    """Refine each column's maximum of ``S`` (M, K) on the dense grid by zooming into the
+    bracket around it, within its knot span; returns (best value (K,), time (K,))."""
+    T = float(rec["duration"])
+    knots = np.asarray(rec["knots"], float)
     K = S.shape[1]
+    k = np.argmax(S, axis=0)
+    best, ubest, sp = S[k, np.arange(K)], u[k], span[k]
+    lo_span, hi_span = knots[sp], knots[sp + 1]
+    M = len(u)
+    lo = np.maximum(u[np.maximum(k - 1, 0)], lo_span)
+    hi = np.minimum(u[np.minimum(k + 1, M - 1)], hi_span)
     for _ in range(ZOOM_ROUNDS):
         sub = np.linspace(lo, hi, ZOOM_POINTS, axis=1)  # (K, P)
-        Ssub = _scores(task, physics_np(task, rec, sub.ravel())).reshape(K, ZOOM_POINTS, K)
-        vals = Ssub[np.arange(K), :, np.arange(K)]  # column c evaluated in its own bracket
+        ph = physics_np(task, rec, T * sub.ravel(), np.repeat(sp, ZOOM_POINTS))
+        vals = _scores(task, ph).reshape(K, ZOOM_POINTS, K)[np.arange(K), :, np.arange(K)]
         j = np.argmax(vals, axis=1)
         v = vals[np.arange(K), j]
         better = v > best
-        best, tbest = np.where(better, v, best), np.where(better, sub[np.arange(K), j], tbest)
+        best = np.where(better, v, best)
+        ubest = np.where(better, sub[np.arange(K), j], ubest)
         step = (hi - lo) / (ZOOM_POINTS - 1)
-        lo, hi = np.clip(tbest - step, 0.0, T), np.clip(tbest + step, 0.0, T)
-    return best, tbest
+        lo, hi = np.maximum(ubest - step, lo_span), np.minimum(ubest + step, hi_span)
+    return best, T * ubest
+
+
+# ---------------------------------------------------------------------- objectives
+def _simpson(n: int) -> np.ndarray:
+    """Composite Simpson weights on [0, 1] for ``n`` (odd) evenly spaced points."""
+    w = np.ones(n)
+    w[1:-1:2], w[2:-1:2] = 4.0, 2.0
+    return w / (3.0 * (n - 1))
+
+
+def objectives_from(task: Task, ph: dict, T: float, weights: np.ndarray, re_min) -> np.ndarray:
+    """z1..z6 (DESIGN 4) from per-point arrays with quadrature ``weights`` on [0, 1]."""
+    z3 = float(np.sum(penalty_numpy(re_min))) if len(re_min) else 0.0
+    return np.array([T, T * weights @ ph["power_sq"], z3, T * weights @ np.sum(ph["jerk"] ** 2, axis=1),
+                     T * weights @ np.sum(ph["qdd"] ** 2, axis=1), weights @ ph["manip"]])
 
 
 # ---------------------------------------------------------------------- checks
@@ -86,43 +128,66 @@ def _reported(v, n: int) -> np.ndarray:
     return a if a.shape == (n,) else np.full(n, np.nan)
 
 
-def check_solution(task: Task, sol: dict, factor: int = 10, rule: str = "trapezoid") -> dict:
-    """Dense re-check of one reported solution (see module docstring); JSON-ready dict."""
+def _crosscheck(task: Task, rec: dict, f_rep, compiled: dict | None) -> dict:
+    """numpy against the compiled model at the search grid's nodes."""
+    grid = lobatto_grid(np.asarray(rec["knots"], float), task.trajectory.nodes)
+    T = float(rec["duration"])
+    ph = physics_np(task, rec, T * grid.u, grid.span)
+    re_min = min_eccentricity_np(task, ph).min(axis=0) if task.obstacles else np.zeros(0)
+    f_nodes = objectives_from(task, ph, T, grid.weights, re_min)
+    keep = [0, 1, 3, 4, 5]  # z3 comes from interval bounds, not from node values
+    df = np.abs(f_nodes - f_rep)[keep] / np.maximum(1e-12, np.abs(f_rep[keep]))
+    out = {"n_nodes": grid.n_nodes, "max_rel_f_diff": _f(np.nanmax(df)) if np.any(np.isfinite(df)) else None,
+           "objective": OBJECTIVES[keep[int(np.nanargmax(df))]] if np.any(np.isfinite(df)) else None,
+           "max_rel_physics_diff": None, "quantity": None}
+    ok = out["max_rel_f_diff"] is not None and out["max_rel_f_diff"] <= CROSSCHECK_TOL
+    if compiled is not None:
+        worst, name = 0.0, None
+        for k in COMPARED:
+            a, b = np.asarray(compiled[k], float), np.asarray(ph[k], float)
+            if a.shape != b.shape:
+                worst, name = math.inf, k
+                break
+            if a.size:
+                d = float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
+                if d >= worst:
+                    worst, name = d, k
+        out["max_rel_physics_diff"], out["quantity"] = worst, name
+        ok = ok and worst <= CROSSCHECK_TOL
+    out["ok"] = bool(ok)
+    return out
+
+
+def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | None = None) -> dict:
+    """Dense re-check of one reported solution (see module docstring); JSON-ready dict.
+
+    ``compiled``: the compiled model's per-node arrays of this solution (from the run's
+    ``samples.npz``), for the cross-check; without them only the objectives are compared."""
     rec = sol["trajectory"]
     T = float(rec["duration"])
-    N = task.trajectory.n_samples
-    # --- at the optimisation's own samples (cross-check of the compiled code)
-    ph_s = physics_np(task, rec, T * np.linspace(0.0, 1.0, N))
-    g_s = constraint_values(task, ph_s).max(axis=0)
-    f_s = objectives_np(task, ph_s, T, rule)
-    g_rep = _reported(sol.get("g"), len(CONSTRAINTS))
     f_rep = _reported(sol.get("f"), len(OBJECTIVES))
-    dg = np.abs(g_s - g_rep)
-    kg = int(np.nanargmax(dg)) if np.any(np.isfinite(dg)) else 0
-    df = np.abs(f_s - f_rep) / np.maximum(1.0, np.abs(f_rep))
-    cross = {"n_samples": N, "max_abs_g_diff": _f(np.nanmax(dg)) if np.any(np.isfinite(dg)) else None,
-             "constraint": CONSTRAINTS[kg],
-             "max_rel_f_diff": _f(np.nanmax(df)) if np.any(np.isfinite(df)) else None}
-    cross["ok"] = cross["max_abs_g_diff"] is not None and cross["max_abs_g_diff"] <= CROSSCHECK_TOL
-    # --- dense
-    M = factor * (N - 1) + 1
-    t = np.linspace(0.0, T, M)
-    ph = physics_np(task, rec, t)
+    cross = _crosscheck(task, rec, f_rep, compiled)
+    per_span = factor * (task.trajectory.nodes - 1) + 1
+    per_span += 1 - per_span % 2  # odd, for Simpson's rule
+    t, u, span = dense_times(rec, per_span)
+    ph = physics_np(task, rec, t, span)
     S = _scores(task, ph)
-    best, tbest = _zoom(task, rec, t, S)
+    best, tbest = _zoom(task, rec, u, span, S)
     n_obs = len(task.obstacles)
     re_min = -best[32:]
-    f_d = objectives_np(task, ph, T, rule, re_min=re_min)
-    _, rule_d = quadrature(M, rule)
-    cons, viol = [], []
-    g_ref = np.where(np.isfinite(g_rep), g_rep, g_s)
+    w = np.concatenate([_simpson(per_span) * (rec["knots"][s + 1] - rec["knots"][s])
+                        for s in _spans(np.asarray(rec["knots"], float))])
+    f_d = objectives_from(task, ph, T, w, re_min)
+    cert = sol.get("certificate") if isinstance(sol.get("certificate"), dict) else {}
+    g_cert = _reported(cert.get("g"), len(CONSTRAINTS))
+    cons, viol, unbounded = [], [], []
     for c, name in enumerate(CONSTRAINTS):
-        row = {"name": name, "worst": _f(best[c]), "time": _f(tbest[c]),
-               "at_samples": _f(g_s[c]), "reported": None if not np.isfinite(g_rep[c]) else _f(g_rep[c])}
-        cons.append(row)
+        cons.append({"name": name, "worst": _f(best[c]), "time": _f(tbest[c]),
+                     "certified": None if not np.isfinite(g_cert[c]) else _f(g_cert[c])})
         if best[c] > TOL:
-            viol.append({"name": name, "value": _f(best[c]), "time": _f(tbest[c]),
-                         "missed_by_samples": bool(g_ref[c] <= TOL)})
+            viol.append({"name": name, "value": _f(best[c]), "time": _f(tbest[c])})
+        if not (g_cert[c] >= best[c] - TOL):  # NaN (no certificate) fails too
+            unbounded.append(name)
     clear = []
     for o, obs in enumerate(task.obstacles):
         ph_o = physics_np(task, rec, np.array([tbest[32 + o]]))
@@ -131,56 +196,88 @@ def check_solution(task: Task, sol: dict, factor: int = 10, rule: str = "trapezo
         clear.append({"obstacle": obs.name, "min_clearance": _f(cl_pts.min()),
                       "point": int(np.argmin(cl_pts)), "time": _f(tbest[32 + o]),
                       "min_re": _f(re_min[o])})
-    objs = [{"name": n, "dense": _f(f_d[k]), "at_samples": _f(f_s[k]),
-             "reported": None if not np.isfinite(f_rep[k]) else _f(f_rep[k]), "maximize": MAXIMIZE[k]}
-            for k, n in enumerate(OBJECTIVES)]
-    return {"duration": T, "n_dense": M, "rule": rule_d, "constraints": cons, "violations": viol,
-            "max_constraint": _f(best[:32].max()), "feasible": not viol,
+    objs = []
+    for k, n in enumerate(OBJECTIVES):
+        rel = abs(f_rep[k] - f_d[k]) / max(abs(f_d[k]), 1e-12)
+        if k == 0:
+            judged, ok = True, f_rep[k] == f_d[k]
+        elif k == 2:
+            judged, ok = True, f_rep[k] >= f_d[k] * (1 - 1e-9) - 1e-12
+        elif k == 5:
+            judged, ok = False, True
+        else:
+            judged, ok = True, rel <= OBJECTIVE_TOL
+        objs.append({"name": n, "dense": _f(f_d[k]), "reported": None if not np.isfinite(f_rep[k])
+                     else _f(f_rep[k]), "rel_diff": _f(rel), "judged": judged, "ok": bool(ok),
+                     "maximize": MAXIMIZE[k]})
+    return {"duration": T, "n_dense": int(t.size), "per_span": per_span, "constraints": cons,
+            "violations": viol, "max_constraint": _f(best[:32].max()), "feasible": not viol,
+            "certificate_ok": not unbounded, "unbounded": unbounded,
             "clearance": clear, "collision_free": all(c["min_clearance"] > 0 for c in clear),
-            "objectives": objs, "manip_min": _f(ph["manip"].min()), "crosscheck": cross}
+            "objectives": objs, "objectives_ok": all(o["ok"] for o in objs),
+            "manip_min": _f(ph["manip"].min()), "crosscheck": cross}
 
 
-def verify_run(run_dir, factor: int = 10) -> dict:
+def _compiled_arrays(samples: dict | None, alg: str, which: str) -> dict | None:
+    if samples is None:
+        return None
+    prefix = f"{alg}_{which}_"
+    out = {k: samples.get(prefix + k) for k in COMPARED}
+    return None if any(v is None for v in out.values()) else out
+
+
+def verify_run(run_dir, factor: int = 20) -> dict:
     """Re-check every pick and refinement of a run folder densely (module docstring).
 
     Parameters
     ----------
     run_dir : path
-        Run folder with ``result.json``.
+        Run folder with ``result.json`` (and ``samples.npz`` for the cross-check).
     factor : int
-        Dense grid = ``factor * (n_samples - 1) + 1`` uniform times (>= 1).
+        Dense grid: ``factor * (nodes - 1) + 1`` (made odd) times per knot span (>= 1).
 
     Returns
     -------
     dict
         ``solutions``: one entry per checked solution (``algorithm``, ``which``,
-        ``constraints`` with worst value and time of all 32, ``violations``,
-        ``clearance`` per obstacle, ``objectives`` dense/at samples/reported,
-        ``crosscheck``); ``violations``: all violations, each with ``algorithm``,
-        ``which``, ``name``, ``value``, ``time``, ``missed_by_samples``;
-        ``max_g_discrepancy``; ``ok`` (no violation and the cross-check passed).
+        ``constraints`` with worst value, time and certified bound of all 32,
+        ``violations``, ``clearance`` per obstacle, ``objectives`` dense/reported,
+        ``crosscheck``, ``certificate_ok``); ``violations``: all violations, each with
+        ``algorithm``, ``which``, ``name``, ``value``, ``time``; ``problems``: every
+        failed check in one line each; ``ok``.
     """
     if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 1:
         raise ValueError(f"factor: must be an integer >= 1, got {factor!r}")
     result = load_result(run_dir)
     where = result["_path"]
     task = task_from_result(result)
-    rule = task.trajectory.integration
-    sols = []
+    samples = load_samples(run_dir)
+    sols, problems = [], []
     for alg, which, sol in solutions(result):
         check_record(sol["trajectory"], f"{where}: key 'algorithms.{alg}.{which}.trajectory'")
-        rep = check_solution(task, sol, int(factor), rule)
+        rep = check_solution(task, sol, int(factor), _compiled_arrays(samples, alg, which))
         rep = {"algorithm": alg, "which": which,
                "accepted": sol.get("accepted") if which == "refined" else None,
                "status": sol.get("status") if which == "refined" else None, **rep}
         sols.append(rep)
+        head = f"{alg} {which}"
+        for v in rep["violations"]:
+            problems.append(f"{head}: {v['name']} exceeds its limit by {v['value']:+.4g} "
+                            f"at t = {v['time']:.4f} s")
+        if not rep["crosscheck"]["ok"]:
+            problems.append(f"{head}: numpy and the compiled model disagree at the nodes")
+        for o in rep["objectives"]:
+            if not o["ok"]:
+                problems.append(f"{head}: objective {o['name']} reported {o['reported']!s} against "
+                                f"{o['dense']:.6g} densely")
+        if rep["unbounded"]:
+            problems.append(f"{head}: certified bound below the dense worst value for "
+                            f"{', '.join(rep['unbounded'])}")
     viol = [{"algorithm": s["algorithm"], "which": s["which"], **v} for s in sols for v in s["violations"]]
-    disc = [s["crosscheck"]["max_abs_g_diff"] for s in sols if s["crosscheck"]["max_abs_g_diff"] is not None]
-    return {"run_dir": str(run_dir), "factor": int(factor), "n_samples": task.trajectory.n_samples,
-            "tolerance": TOL, "crosscheck_tolerance": CROSSCHECK_TOL, "solutions": sols,
-            "violations": viol, "max_g_discrepancy": max(disc) if disc else None,
-            "crosscheck_ok": all(s["crosscheck"]["ok"] for s in sols),
-            "ok": bool(sols) and not viol and all(s["crosscheck"]["ok"] for s in sols)}
+    return {"run_dir": str(run_dir), "factor": int(factor), "nodes": task.trajectory.nodes,
+            "tolerance": TOL, "crosscheck_tolerance": CROSSCHECK_TOL,
+            "objective_tolerance": OBJECTIVE_TOL, "solutions": sols, "violations": viol,
+            "problems": problems, "ok": bool(sols) and not problems}
 
 
 # ---------------------------------------------------------------------- text
@@ -191,8 +288,8 @@ def _g(v, fmt="+.4f") -> str:
 def format_report(report: dict) -> str:
     """A readable summary of :func:`verify_run`'s report."""
     L = [f"motplan verify: {report['run_dir']}",
-         f"  dense check: {report['factor']} x the optimisation's {report['n_samples']} samples "
-         f"(+ peak zoom); violation tolerance {report['tolerance']:g}"]
+         f"  dense check: {report['factor']} x the search's {report['nodes'] - 1} intervals per "
+         f"knot span (+ peak zoom); violation tolerance {report['tolerance']:g}"]
     if not report["solutions"]:
         L.append("  no solution with a trajectory in this run")
     for s in report["solutions"]:
@@ -201,8 +298,9 @@ def format_report(report: dict) -> str:
             head += f" (status {s['status']}, {'accepted' if s['accepted'] else 'not accepted'})"
         L += ["", f"{head}: T = {s['duration']:.4f} s, {s['n_dense']} dense samples"]
         cc = s["crosscheck"]
-        L.append(f"  cross-check at the {cc['n_samples']} optimisation samples: max |g_numpy - g_reported| = "
-                 f"{_g(cc['max_abs_g_diff'], '.2e')} ({cc['constraint']}), max rel. f diff "
+        phys = ("" if cc["max_rel_physics_diff"] is None else
+                f"physics max rel. diff {_g(cc['max_rel_physics_diff'], '.2e')} ({cc['quantity']}), ")
+        L.append(f"  cross-check at the {cc['n_nodes']} search nodes: {phys}objectives max rel. diff "
                  f"{_g(cc['max_rel_f_diff'], '.2e')}  {'OK' if cc['ok'] else 'MISMATCH'}")
         L.append("  worst normalised constraint values (<= 0 satisfied):")
         L.append("           " + "".join(f"{'joint ' + str(j + 1):>10}" for j in range(6)))
@@ -214,21 +312,27 @@ def format_report(report: dict) -> str:
         if s["violations"]:
             L.append("  VIOLATIONS:")
             for v in s["violations"]:
-                miss = "  <- between the optimisation's samples" if v["missed_by_samples"] else ""
-                L.append(f"    {v['name']:<6} {v['value']:+.4g} at t = {v['time']:.4f} s{miss}")
+                L.append(f"    {v['name']:<6} {v['value']:+.4g} at t = {v['time']:.4f} s")
         else:
             L.append("  no constraint violated")
+        L.append("  certificate: " + ("every reported bound holds" if s["certificate_ok"] else
+                                      "BOUND BELOW THE DENSE VALUE for " + ", ".join(s["unbounded"])))
         for c in s["clearance"]:
             flag = "  COLLISION" if c["min_clearance"] <= 0 else ""
             L.append(f"  obstacle {c['obstacle']}: min clearance {c['min_clearance']:+.4f} m "
                      f"(r_e {c['min_re']:.4g}) at t = {c['time']:.4f} s, point {c['point']}{flag}")
-        L.append(f"  {'objective':<12}{'dense':>14}{'at samples':>14}{'reported':>14}")
+        L.append(f"  {'objective':<12}{'dense':>14}{'reported':>14}{'rel. diff':>11}")
         for o in s["objectives"]:
-            L.append(f"  {o['name']:<12}{o['dense']:>14.6g}{o['at_samples']:>14.6g}"
-                     f"{_g(o['reported'], '>14.6g'):>14}")
+            tag = "" if o["ok"] else "  MISMATCH"
+            tag += "" if o["judged"] else "  (not judged)"
+            L.append(f"  {o['name']:<12}{o['dense']:>14.6g}{_g(o['reported'], '>14.6g'):>14}"
+                     f"{o['rel_diff']:>11.2e}{tag}")
         L.append(f"  min manipulability over the dense samples: {s['manip_min']:.4g}")
     L.append("")
+    if report["problems"]:
+        L.append("problems:")
+        L += [f"  {p}" for p in report["problems"]]
     n = len(report["violations"])
     L.append(f"result: {'OK' if report['ok'] else 'PROBLEMS'} -- {n} violation(s), "
-             f"max g discrepancy {_g(report['max_g_discrepancy'], '.2e')}")
+             f"{len(report['problems'])} problem(s)")
     return "\n".join(L)

@@ -24,13 +24,18 @@ import numpy as np
 
 from . import grasp, obstacles
 from .model import QUANTITIES
-from .robot import N_JOINTS, Robot
+from .robot import N_JOINTS, QD_REST, Robot
 from .task import Task
 from .trajectory import motion_from_record
 
 _SNAP = 1e-12
-QD_REST = 1e-12  # rad/s: joint speeds below this are rounding noise of a motion at rest
 _Z = np.array([0.0, 0.0, 1.0])
+
+
+def coulomb_sign_np(qd) -> np.ndarray:
+    """``sign(qd)``, 0 at rest (``|qd| <= QD_REST``, :mod:`symbolic.robot`)."""
+    qd = np.asarray(qd, float)
+    return np.where(np.abs(qd) <= QD_REST, 0.0, np.sign(qd))
 
 
 def _snap(v: np.ndarray) -> np.ndarray:
@@ -201,7 +206,8 @@ def rnea_np(robot: Robot, Q, QD, QDD, friction: bool = True, gravity: bool = Tru
     Q, QD, QDD : array_like, shape (..., 6)
         Joint positions [rad], velocities [rad/s], accelerations [rad/s^2].
     friction : bool
-        Add eq. (12), ``f_c sign(qd) + f_d qd``.
+        Add eq. (12), ``f_c sign(qd) + f_d qd`` (sign 0 at rest:
+        :func:`coulomb_sign_np`).
     gravity : bool
         Include gravity (9.81 m/s^2 along -z of the base for the PUMA 560).
 
@@ -229,23 +235,22 @@ def rnea_np(robot: Robot, Q, QD, QDD, friction: bool = True, gravity: bool = Tru
         tau[:, i] = n[:, 1] * sa[i] + n[:, 2] * ca[i]  # n . z_{i-1}, in frame i
     tau = tau + robot.motor_inertia * qdd
     if friction:
-        tau = tau + robot.fc * np.sign(qd) + robot.fd * qd
+        tau = tau + robot.fc * coulomb_sign_np(qd) + robot.fd * qd
     return tau.reshape(lead + (N_JOINTS,))
 
 
 # ---------------------------------------------------------------------- a task's trajectory
-def physics_np(task: Task, rec: dict, t) -> dict:
-    """Per-sample arrays of the trajectory ``rec`` at times ``t`` (M,) [s], numpy only.
+def physics_np(task: Task, rec: dict, t, span=None) -> dict:
+    """Per-sample arrays of the trajectory ``rec`` at times ``t`` (M,) [s], numpy only
+    (``span``: each time's knot span, for one-sided values at the knots).
 
     Same keys and shapes as :meth:`symbolic.problem.TrajectoryProblem.sample`: ``t``
     (M,); ``q``, ``qd``, ``qdd``, ``jerk``, ``tau`` (M, 6); ``forces`` (M, 2) [N];
     ``load`` (M, 3) [N]; ``grasp_torque``, ``manip``, ``power_sq`` (M,); ``tool`` (M, 3)
     [m]; ``re``, ``clearance`` (M, n_obstacles * n_points), obstacle-major.
+    Coulomb friction is 0 at rest (:func:`coulomb_sign_np`), as in the compiled model.
     """
-    m = motion_from_record(rec, np.asarray(t, float))
-    # At rest (both ends) the NURBS velocity is zero up to rounding (1e-16 rad/s); snap it,
-    # or Coulomb friction f_c sign(qd) would add +-f_c there at random.
-    m["qd"] = np.where(np.abs(m["qd"]) < QD_REST, 0.0, m["qd"])
+    m = motion_from_record(rec, np.asarray(t, float), span)
     q, qd, qdd = m["q"], m["qd"], m["qdd"]
     robot, dyn = task.robot, task.dynamics_robot
     tau = rnea_np(dyn, q, qd, qdd)
