@@ -5,7 +5,12 @@ bounds (plus one epigraph variable for the Chebyshev scalarisation). The boundar
 conditions hold by construction of the parameterisation (three equal control points
 at each end), so they need no constraint rows.
 
-Constraints at every sample (not only their maxima), all normalised:
+Constraint rows, all normalised, at every node of the search grid and at up to
+``n_slots`` extra points (the exchange points of :func:`refine.stage.refine_pick`,
+placed where the dense check finds a limit exceeded between nodes: a semi-infinite
+programme solved by exchange). An extra point is given through the parameters (its
+normalised time and its rows of the basis matrices), so one solver serves every round
+and every pick of a task; an unused slot has infinite bounds. Per point:
 
 - ``|qd|, |qdd|, |jerk| <= limit`` per joint (``|q| <= q_max`` follows from the bounds
   on the control points by the convex-hull property);
@@ -13,16 +18,20 @@ Constraints at every sample (not only their maxima), all normalised:
   rigid-body, motor-inertia and viscous part. The NLP bounds
   ``|tau_r| <= tau_max - f_c``, which implies ``|tau| <= tau_max`` for either sign of
   qd, so the smoothed NLP is conservative for the exact model (by at most f_c);
-- finger forces: each force is affine in ``|L_z|`` (grasp.py); with the smooth
-  ``s = sqrt(L_z^2 + e^2)`` we have ``s - e <= |L_z| <= s``, and each bound uses the
-  side that makes it conservative;
-- obstacles: eccentricity ``r_e >= lower`` at every sample and checked point, with
-  ``lower`` set per solve (``(1 + margin / min axis)^2`` for a clearance margin in m).
+- finger forces: each force is ``a L_y + b L_t`` (:mod:`symbolic.grasp`) with ``L_t`` the
+  tangential load; with the smooth ``s = sqrt(L_t^2 + e^2)`` we have ``s - e <= L_t <= s``,
+  and each bound uses the side that makes it conservative;
+- obstacles: eccentricity ``r_e >= lower`` at every point, ``lower`` set per solve
+  (``(1 + margin / min axis)^2`` for a clearance margin in m).
+
+Every upper bound is tightened by ``MARGIN`` (normalised) so that IPOPT's own
+constraint tolerance cannot leave a point a hair beyond a limit.
 
 Objective: a scalarisation (refine.scalarize, memberships saturated by a smooth clip)
-of z1, z2, z4, z5, z6 computed with the smoothed Coulomb friction ``tanh(qd / eps)``; z3 (the penalty) is replaced by the
-obstacle constraints. The scalarisation's ranges, weights and reference point are NLP
-parameters, so one solver (and one compiled library) serves every pick of a task.
+of z1, z2, z4, z5, z6 by the search grid's quadrature, computed with the smoothed
+Coulomb friction ``tanh(qd / eps)``; z3 (the penalty) is replaced by the obstacle
+constraints. The scalarisation's ranges, weights and reference point are NLP
+parameters too.
 """
 from __future__ import annotations
 
@@ -31,104 +40,144 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from symbolic.grasp import grasp_matrix
+from symbolic.grasp import force_coefficients
 from symbolic.model import MAXIMIZE, TrajectoryModel
 from symbolic.task import Task
 
 from .scalarize import RHO, soft_clip
 
+N_SCAL = 24  # zmin offset (6), scale (6), weights (6), normalised reference (6)
+MARGIN = 1e-7  # normalised: every upper bound is 1 - MARGIN (see module docstring)
+
 
 @dataclass
 class RefineNLP:
-    """The NLP's pieces: ``nlp`` dict for nlpsol, and the layout of g and p."""
+    """The NLP's pieces: ``nlp`` dict for nlpsol and the layout of g and p.
+
+    ``g`` holds the node block (``rows`` x ``n_nodes``, column-major: point by point),
+    then the slot block (``rows`` x ``n_slots``), then the Chebyshev rows. Within a
+    point the rows are ``qd (6), qdd (6), jerk (6), tau (6), F1, F2, r_e (n_re)``.
+    ``p`` holds the scalarisation (:data:`N_SCAL`) then, per slot, ``u`` and the four
+    basis rows (``4 * n_ctrl``)."""
 
     nlp: dict
     n_x: int
     n_var: int
     lbg: np.ndarray
     ubg: np.ndarray
-    re_slice: slice
+    rows: int
+    n_nodes: int
+    n_slots: int
+    n_re: int
     n_points: int
     method: str
 
+    def block(self, k: int) -> slice:
+        """The rows of point ``k`` (nodes first, then slots) in ``g``."""
+        return slice(k * self.rows, (k + 1) * self.rows)
 
-def _force_rows(gripper, ly, lz, eps):
-    """Finger forces computed with ``s = sqrt(lz^2 + eps^2)`` for ``|lz|`` and, per
-    finger, the amount ``|b| eps`` by which the exact force may lie below them.
+    @property
+    def re_rows(self) -> slice:
+        """Within a point's rows, the r_e rows."""
+        return slice(self.rows - self.n_re, self.rows)
 
-    Each force is ``a ly + b |lz|`` (grasp.py) and ``s - eps <= |lz| <= s``, so the
-    exact force lies in ``[F_s - |b| eps, F_s]`` if ``b > 0`` and in
-    ``[F_s, F_s + |b| eps]`` otherwise; the returned shifts make both NLP bounds
-    conservative."""
-    A, det = grasp_matrix(gripper)
-    s = ca.sqrt(lz * lz + eps * eps)
+
+def _force_rows(gripper, load, eps):
+    """Finger forces computed with ``s = sqrt(L_t^2 + eps^2)`` for the tangential load
+    ``L_t`` and, per finger, the amount ``|b| eps`` by which the exact force may lie
+    below or above them.
+
+    Each force is ``a L_y + b L_t`` and ``s - eps <= L_t <= s``, so the exact force lies
+    in ``[F_s - |b| eps, F_s]`` if ``b > 0`` and in ``[F_s, F_s + |b| eps]`` otherwise;
+    the returned shifts make both NLP bounds conservative."""
+    ly = load[1, :]
+    sq = load[2, :] ** 2 if gripper.planar else load[0, :] ** 2 + load[2, :] ** 2
+    s = ca.sqrt(sq + eps * eps)
     rows = []
-    for a, b in ((A[1, 1] / det, -A[0, 1] / det), (-A[1, 0] / det, A[0, 0] / det)):
+    for a, b in force_coefficients(gripper):
         lo_shift, hi_shift = (abs(b) * eps, 0.0) if b > 0 else (0.0, abs(b) * eps)
         rows.append((a * ly + b * s, lo_shift, hi_shift))
     return rows
 
 
 def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
-              force_eps: float = 1e-3, threads: int = 1) -> RefineNLP:
+              force_eps: float = 1e-3, threads: int = 1, n_slots: int = 12) -> RefineNLP:
     """Build the refinement NLP for ``task`` with scalarisation ``method``.
 
-    ``threads > 1`` evaluates the per-sample function (and so its derivatives, most of
+    ``threads > 1`` evaluates the per-point function (and so its derivatives, most of
     IPOPT's time) on that many threads (CasADi's ``"thread"`` map): the same numbers,
-    bit for bit, as the serial map, since every sample is computed alone and nothing is
+    bit for bit, as the serial map, since every point is computed alone and nothing is
     summed inside the map (``tests/refine``)."""
     model = TrajectoryModel(task, smooth=friction_eps)
     robot, dyn, grip = task.robot, task.dynamics_robot, task.gripper
-    N = model.n_samples
-    n_var = model.param.n_var
+    grid = model.grid
+    P, K = grid.n_nodes, int(n_slots)
+    p_ = model.param
+    n_var, n_ctrl = p_.n_var, p_.n_ctrl
     cheb = method == "chebyshev"
     xx = ca.MX.sym("x", n_var + (1 if cheb else 0))
     x = xx[:n_var]
-    p = ca.MX.sym("p", 24)  # zmin-offset (6), scale (6), weights (6), normalised reference (6)
+    n_slot_p = 1 + 4 * n_ctrl
+    p = ca.MX.sym("p", N_SCAL + K * n_slot_p)
     offset, scale, w, ref = p[0:6], p[6:12], p[12:18], p[18:24]
-    T, (q, qd, qdd, jerk), t = model.joint_motion_mx(x)
-    # a lean per-sample Function with only what the NLP uses (the derivative Functions
+    T, (q, qd, qdd, jerk, _), t = model.joint_motion_mx(x)
+    # the slots: normalised time and basis rows from the parameters
+    S = ca.reshape(p[N_SCAL:], n_slot_p, K)
+    Vfull = ca.horzcat(ca.repmat(ca.DM(p_.start), 1, 3), ca.reshape(x[1:], 6, p_.n_free),
+                       ca.repmat(ca.DM(p_.goal), 1, 3))
+    sm = [ca.mtimes(Vfull, S[1 + m * n_ctrl:1 + (m + 1) * n_ctrl, :]) / T ** m for m in range(4)]
+    # a lean per-point Function with only what the NLP uses (the derivative Functions
     # of a mapped SX Function carry every output; this makes the Hessian ~35% cheaper)
     sym = {k: ca.SX.sym(k, 6) for k in ("q", "qd", "qdd")}
     sym["t"] = ca.SX.sym("t")
     full = model.physics(**sym)
     keep = ("tau", "load", "manip", "power_sq", "re")
-    lean = ca.Function("nlp_sample", list(sym.values()), [full[k] for k in keep],
+    lean = ca.Function("nlp_point", list(sym.values()), [full[k] for k in keep],
                        list(sym), list(keep), {"cse": True})
-    mapped = lean.map(N, "thread", int(threads)) if threads > 1 else lean.map(N)
-    ph = mapped(q=q, qd=qd, qdd=qdd, t=t)
+
+    def mapped(n):
+        return lean.map(n, "thread", int(threads)) if threads > 1 else lean.map(n)
+
+    ph = mapped(P)(q=q, qd=qd, qdd=qdd, t=t)
     lim = robot.limits
-    g, lbg, ubg = [], [], []
+    band = 1.0 - dyn.fc / lim["tau"]  # the torque's room once Coulomb friction is allowed for
 
-    def add(expr, lo, hi):
-        g.append(ca.vec(expr))
-        n = expr.numel()
-        lbg.append(np.resize(np.asarray(lo, float).ravel(order="F"), n))
-        ubg.append(np.resize(np.asarray(hi, float).ravel(order="F"), n))
+    def point_rows(qd_, qdd_, jerk_, tau, load, n):
+        """The constraint rows (rows x n) of n points and their bounds (rows,)."""
+        rows, lo, hi = [], [], []
+        for key, v in zip(("qd", "qdd", "jerk"), (qd_, qdd_, jerk_)):
+            rows.append(v / ca.repmat(ca.DM(lim[key]), 1, n))
+            lo.append(-np.ones(6)), hi.append(np.ones(6))
+        # torque without its Coulomb part, bounded by tau_max - f_c on either side
+        coul = ca.repmat(ca.DM(dyn.fc), 1, n) * ca.tanh(qd_ / friction_eps)
+        rows.append((tau - coul) / ca.repmat(ca.DM(lim["tau"]), 1, n))
+        lo.append(-band), hi.append(band)
+        c, h = (grip.f_min + grip.f_max) / 2, (grip.f_max - grip.f_min) / 2
+        for f_s, lo_shift, hi_shift in _force_rows(grip, load, force_eps):
+            rows.append((f_s - c) / h)
+            lo.append([-1.0 + lo_shift / h]), hi.append([1.0 - hi_shift / h])
+        return ca.vertcat(*rows), np.concatenate(lo), np.concatenate(hi)
 
-    # |q| <= q_max needs no rows: the control points are bounded by the joint limits
-    # and a NURBS with positive weights stays in their convex hull.
-    for key, v in zip(("qd", "qdd", "jerk"), (qd, qdd, jerk)):
-        add(v / ca.repmat(ca.DM(lim[key]), 1, N), -1.0, 1.0)
-    # torque without its Coulomb part, bounded by tau_max - f_c on either side (one row)
-    tau_r = ph["tau"] - ca.repmat(ca.DM(dyn.fc), 1, N) * ca.tanh(qd / friction_eps)
-    tmax = ca.repmat(ca.DM(lim["tau"]), 1, N)
-    band = 1.0 - dyn.fc / lim["tau"]  # per joint, repeated over the samples (column-major)
-    add(tau_r / tmax, np.tile(-band, N), np.tile(band, N))
-    load = ph["load"]
-    c, h = (grip.f_min + grip.f_max) / 2, (grip.f_max - grip.f_min) / 2
-    for f_s, lo_shift, hi_shift in _force_rows(grip, load[1, :], load[2, :], force_eps):
-        add((f_s - c) / h, -1.0 + lo_shift / h, 1.0 - hi_shift / h)
-    n_before = sum(a.size for a in lbg)
-    n_re = ph["re"].numel()
-    if n_re:
-        add(ph["re"], 1.0, np.inf)  # lower bounds replaced per solve
-    re_slice = slice(n_before, n_before + n_re)
+    n_re = model.n_re
+    node_rows, lo, hi = point_rows(qd, qdd, jerk, ph["tau"], ph["load"], P)
+    node_rows = ca.vertcat(node_rows, ph["re"])
+    g = [ca.vec(node_rows)]
+    lo = np.concatenate([lo, np.ones(n_re)])  # r_e lower bounds replaced per solve
+    hi = np.concatenate([hi - MARGIN * (hi > 0), np.full(n_re, np.inf)])
+    lo = np.where(lo < 0, lo + MARGIN, lo)
+    R = lo.size
+    lbg, ubg = [np.tile(lo, P)], [np.tile(hi, P)]
+    if K:
+        ts = T * S[0, :]
+        phs = mapped(K)(q=sm[0], qd=sm[1], qdd=sm[2], t=ts)
+        slot_rows, _, _ = point_rows(sm[1], sm[2], sm[3], phs["tau"], phs["load"], K)
+        g.append(ca.vec(ca.vertcat(slot_rows, phs["re"])))
+        lbg.append(np.full(R * K, -np.inf)), ubg.append(np.full(R * K, np.inf))
 
-    wq = ca.DM(model.quadrature)
+    wq = ca.DM(grid.weights)
     z = [T, T * ca.mtimes(ph["power_sq"], wq), 0.0,
          T * ca.mtimes(ca.sum1(jerk ** 2), wq), T * ca.mtimes(ca.sum1(qdd ** 2), wq),
-         ca.sum2(ph["manip"]) / N]
+         ca.mtimes(ph["manip"], wq)]
     zn = [(z[i] - offset[i]) * scale[i] for i in range(6)]
     zn[2] = 0.0  # the penalty z3 is replaced by the obstacle constraints
     log1p_exp = lambda a: ca.log1p(ca.exp(-ca.fabs(a))) + ca.fmax(a, 0)  # noqa: E731, stable
@@ -142,17 +191,19 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
         for i in range(6):
             if i == 2:
                 continue
-            add(s - w[i] * (zn[i] - ref[i]), 0.0, np.inf)
+            g.append(s - w[i] * (zn[i] - ref[i]))
+            lbg.append(np.zeros(1)), ubg.append(np.full(1, np.inf))
         obj = s + RHO * sum(w[i] * zn[i] for i in range(6))
     else:
         raise ValueError(f"refine objective {method!r}: use fuzzy, weighted or chebyshev")
     nlp = {"x": xx, "p": p, "f": obj, "g": ca.vertcat(*g)}
     return RefineNLP(nlp, xx.numel(), n_var, np.concatenate(lbg), np.concatenate(ubg),
-                     re_slice, len(model.points), method)
+                     R, P, K, n_re, len(model.points), method)
 
 
 def parameters(zmin, zmax, weights=None, reference=None) -> np.ndarray:
-    """The NLP parameter vector for the given front ranges, weights and reference."""
+    """The scalarisation part of the NLP parameter vector (front ranges, weights,
+    reference)."""
     from .scalarize import normalisation
     offset, scale = normalisation(zmin, zmax, MAXIMIZE)
     w = np.ones(6) if weights is None else np.asarray(weights, float)
@@ -161,3 +212,18 @@ def parameters(zmin, zmax, weights=None, reference=None) -> np.ndarray:
     else:
         r = (np.asarray(reference, float) - offset) * scale
     return np.concatenate([offset, scale, w, r])
+
+
+def slot_parameters(param, points, n_slots: int) -> np.ndarray:
+    """The slot part of the parameter vector for exchange ``points`` (a list of
+    ``(u, span)``, at most ``n_slots``); unused slots repeat the first knot (their
+    rows have infinite bounds)."""
+    if len(points) > n_slots:
+        raise ValueError(f"{len(points)} exchange points for {n_slots} slots")
+    u = np.array([pt[0] for pt in points] + [0.0] * (n_slots - len(points)))
+    span = np.array([pt[1] for pt in points] + [int(param.degree)] * (n_slots - len(points)))
+    if n_slots == 0:
+        return np.zeros(0)
+    B = param.basis(u, span, 3)  # (4, K, n_ctrl)
+    cols = [np.concatenate([[u[k]], *[B[m, k] for m in range(4)]]) for k in range(n_slots)]
+    return np.concatenate(cols)

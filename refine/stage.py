@@ -2,9 +2,14 @@
 
 Warm-started from the pick, solved on the smoothed model, and re-evaluated with the
 exact model of the evolutionary stage (``problem.evaluate_one``): those numbers are the
-ones reported. The pick is kept, and the report says why, when IPOPT fails, or the
-refined trajectory is infeasible (largest normalised constraint > ``feas_tol``) or
-worse on the scalarised objective than the pick (STYLE 8: the polish is a stage).
+ones reported. The NLP constrains the motion at the search grid's nodes; the dense
+certificate (:mod:`symbolic.certify`) then checks every instant, and where a limit is
+exceeded between nodes (or an obstacle's margin is not kept) those instants are added
+as constraint points and IPOPT is restarted warm from where it stopped -- an exchange
+method for the semi-infinite programme -- until the certificate passes or
+``exchange_rounds`` are spent. The pick is kept, and the report says why, when IPOPT
+fails, the refined trajectory is not certified feasible, or it is worse on the
+scalarised objective than the pick (STYLE 8: the polish is a stage).
 """
 from __future__ import annotations
 
@@ -16,7 +21,7 @@ import numpy as np
 
 from symbolic.model import MAXIMIZE
 
-from .nlp import build_nlp, parameters
+from .nlp import build_nlp, parameters, slot_parameters
 from .scalarize import METHODS, mu_avg, scalarize
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -33,10 +38,11 @@ class RefineOptions:
     max_iter: int = 200
     friction_eps: float = 1e-2
     margin: float = 0.01
-    feas_tol: float = 1e-6
     ipopt: dict = field(default_factory=dict)
     compile: bool = False
-    threads: int = 1  # threads of the NLP's per-sample evaluations (same result; build_nlp)
+    threads: int = 1  # threads of the NLP's per-point evaluations (same result; build_nlp)
+    exchange_rounds: int = 4  # restarts with added constraint points (module docstring)
+    slots: int = 12  # constraint points the exchange can add
 
     def __post_init__(self):
         if self.objective not in METHODS:
@@ -66,6 +72,8 @@ class Refinement:
     iterations: int
     time: float
     method: str
+    certificate: dict | None = None
+    exchange: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -110,10 +118,11 @@ def solvers(problem) -> dict:
 def _solver(problem, opts: RefineOptions):
     task = problem.task
     key = (opts.objective, opts.friction_eps, opts.max_iter, opts.compile, opts.threads,
-           tuple(sorted((k, repr(v)) for k, v in opts.ipopt.items())))
+           opts.slots, tuple(sorted((k, repr(v)) for k, v in opts.ipopt.items())))
     cache = solvers(problem)
     if key not in cache:
-        nlp = build_nlp(task, opts.objective, opts.friction_eps, threads=opts.threads)
+        nlp = build_nlp(task, opts.objective, opts.friction_eps, threads=opts.threads,
+                        n_slots=opts.slots)
         # tol 1e-6 on a scalarised objective of order 0.1-1; the constraints are
         # normalised, and the exact model decides feasibility afterwards.
         ipopt = {"print_level": 0, "sb": "yes", "max_iter": int(opts.max_iter), "tol": 1e-6,
@@ -130,14 +139,14 @@ def _solver(problem, opts: RefineOptions):
     return cache[key]
 
 
-def _re_lower_bounds(problem, x0, nlp, margin):
+def _re_lower_bounds(problem, x0, margin):
     """Per (obstacle, point) row the lower bound on r_e: the margin's, unless the start
     or goal configuration already violates it (an obstacle around the start or goal
     cannot be cleared): then the smaller of the two end values, so that the motion goes
     no deeper into it than its fixed ends must."""
     task = problem.task
-    n_pts = nlp.n_points
-    re = problem.sample(x0)["re"]  # (N, n_obs * n_pts)
+    n_pts = len(problem.model.points)
+    re = problem.sample(x0)["re"]  # (N, n_obs * n_pts); the ends are the start and goal
     lb = []
     for o, obs in enumerate(task.obstacles):
         need = (1.0 + margin / float(np.min(obs.semi_axes))) ** 2
@@ -150,49 +159,78 @@ def _re_lower_bounds(problem, x0, nlp, margin):
 def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -> Refinement:
     """Refine decision vector ``x0`` (the fuzzy pick) of ``problem``
     (a ``symbolic.problem.TrajectoryProblem``) on the front ranges ``zmin``/``zmax``."""
+    from symbolic.certify import certificate
     opts = options or RefineOptions()
     t0 = time.perf_counter()
     x0 = np.asarray(x0, float)
     f0, g0 = problem.evaluate_one(x0)
     kw = dict(weights=opts.weights, reference=opts.reference)
     s0 = float(scalarize(f0, zmin, zmax, MAXIMIZE, opts.objective, **kw))
+    cert0, _ = certificate(problem, x0)
     nlp, solver = _solver(problem, opts)
-    N = problem.task.trajectory.n_samples
     lbg, ubg = nlp.lbg.copy(), nlp.ubg.copy()
-    if nlp.re_slice.stop > nlp.re_slice.start:
-        lb_rows = _re_lower_bounds(problem, x0, nlp, opts.margin)
-        lbg[nlp.re_slice] = np.tile(lb_rows, N)
+    re_lb = _re_lower_bounds(problem, x0, opts.margin) if nlp.n_re else np.zeros(0)
+    for k in range(nlp.n_nodes):
+        lbg[nlp.block(k)][nlp.re_rows] = re_lb
     lbx, ubx = problem.xl.copy(), problem.xu.copy()
     xs = np.clip(x0, lbx, ubx)
     if nlp.method == "chebyshev":
         lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
         xs = np.append(xs, s0)
-    p = parameters(zmin, zmax, opts.weights, opts.reference)
-    sol = solver(x0=xs, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    stats = solver.stats()
-    status = str(stats.get("return_status", "unknown"))
-    iters = int(stats.get("iter_count", -1))
-    x1 = np.asarray(sol["x"]).ravel()[:nlp.n_var]
+    p_scal = parameters(zmin, zmax, opts.weights, opts.reference)
+    points, rounds, iters = [], [], 0
+    while True:
+        p = np.concatenate([p_scal, slot_parameters(problem.param, points, nlp.n_slots)])
+        sol = solver(x0=xs, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        stats = solver.stats()
+        status = str(stats.get("return_status", "unknown"))
+        iters += int(stats.get("iter_count", 0))
+        x1 = np.asarray(sol["x"]).ravel()[:nlp.n_var]
+        cert1, new = certificate(problem, x1, re_lb)
+        rounds.append({"status": status, "iterations": int(stats.get("iter_count", 0)),
+                       "points": len(points), "feasible": cert1.feasible,
+                       "worst": cert1.worst[0], "value": cert1.worst[1]})
+        new = [pt for pt in new if all(abs(pt[0] - q[0]) > 1e-9 for q in points)]
+        if status not in SUCCESS or (cert1.feasible and not _re_short(cert1, re_lb, problem)) \
+                or not new or len(rounds) > opts.exchange_rounds \
+                or len(points) + len(new) > nlp.n_slots:
+            break
+        # add the instants where the bounds are exceeded, and restart warm
+        for pt in new:
+            k = nlp.n_nodes + len(points)
+            lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
+            points.append(pt)
+        xs = np.asarray(sol["x"]).ravel()
     f1, g1 = problem.evaluate_one(x1)
     s1 = float(scalarize(f1, zmin, zmax, MAXIMIZE, opts.objective, **kw))
-    gmax0, gmax1 = float(np.max(g0)), float(np.max(g1))
     finite = bool(np.all(np.isfinite(f1)) and np.all(np.isfinite(g1)))
+    gmax0, gmax1 = float(np.max(cert0.g)), float(np.max(cert1.g))
     if status not in SUCCESS:
         reason = f"IPOPT did not converge ({status}); the pick is kept"
     elif not finite:
         reason = "the refined trajectory evaluates to NaN/inf; the pick is kept"
-    elif gmax1 > opts.feas_tol:
-        reason = (f"the refined trajectory violates a constraint in the exact model "
-                  f"(max normalised {gmax1:.3g} > {opts.feas_tol:g}); the pick is kept")
-    elif gmax0 <= opts.feas_tol and s1 > s0:
+    elif not cert1.feasible:
+        name, v, t = cert1.worst
+        reason = (f"the refined trajectory is not feasible at every instant ({name} "
+                  f"{v:+.3g} at t = {t:.3f} s after {len(rounds)} round(s)); the pick is kept")
+    elif cert0.feasible and s1 > s0:
         reason = (f"the refined trajectory is worse on the {opts.objective} objective "
                   f"({s1:.6g} > {s0:.6g}); the pick is kept")
     else:
-        reason = ("refined: feasible and not worse" if gmax0 <= opts.feas_tol else
-                  "refined: the infeasible pick was made feasible")
+        reason = ("refined: feasible at every instant and not worse" if cert0.feasible else
+                  "refined: the infeasible pick was made feasible at every instant")
         mu = mu_avg(f1, zmin, zmax, MAXIMIZE)
         return Refinement(True, status, reason, x1, f1, g1, x1, s0, s1, mu, gmax1, iters,
-                          time.perf_counter() - t0, opts.objective)
+                          time.perf_counter() - t0, opts.objective, cert1.to_dict(), rounds)
     mu = mu_avg(f0, zmin, zmax, MAXIMIZE)
     return Refinement(False, status, reason, x0, f0, g0, x1, s0, s1, mu, gmax0, iters,
-                      time.perf_counter() - t0, opts.objective)
+                      time.perf_counter() - t0, opts.objective, cert0.to_dict(), rounds)
+
+
+def _re_short(cert, re_lb, problem) -> bool:
+    """Whether some obstacle comes closer than the refinement's margin allows."""
+    if not len(re_lb):
+        return False
+    npts = len(problem.model.points)
+    need = np.array([re_lb[o * npts:(o + 1) * npts].min() for o in range(problem.model.n_obs)])
+    return bool(np.any(cert.re_min < need * (1 - 1e-9)))
