@@ -29,7 +29,7 @@ from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
 
 RESULT_FILE = "result.json"
 SAMPLES_FILE = "samples.npz"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -180,10 +180,10 @@ def _scenario_value(result: dict, section: str, key: str, default):
 def task_from_result(result: dict) -> Task:
     """Rebuild the :class:`~symbolic.task.Task` from ``result.json``'s ``task`` entry.
 
-    ``n_samples`` is read from ``task`` (or ``task.trajectory``), ``payload_in_dynamics``
-    from ``task`` or ``scenario.task`` (default true), the integration rule from
-    ``task.trajectory`` or ``scenario.trajectory`` (default trapezoid). The knots,
-    weights and duration come from each solution's own trajectory record.
+    The trajectory settings (spans, weights, nodes of the search and check grids, duration
+    bounds) come from ``task.trajectory``, ``payload_in_dynamics`` from ``task`` or
+    ``scenario.task`` (default true). The knots, weights and duration of each solution
+    come from its own trajectory record.
     """
     where = result.get("_path", "result.json")
     d = result["task"]
@@ -192,15 +192,15 @@ def task_from_result(result: dict) -> Task:
         robot = Robot(**{k: v for k, v in d["robot"].items() if k in names})
         g = d.get("gripper", {})
         gripper = Gripper(**{k: tuple(v) if isinstance(v, list) else v for k, v in g.items()
-                             if k in ("mu", "psi", "r_ab", "f_min", "f_max")})
+                             if k in ("mu", "psi", "r_ab", "f_min", "f_max", "planar")})
         obs = tuple(Obstacle(o["name"], o["center"], o["semi_axes"], o.get("velocity", (0, 0, 0)),
                              o.get("spin", 0.0)) for o in d.get("obstacles", []))
         pid = d.get("payload_in_dynamics", _scenario_value(result, "task", "payload_in_dynamics", True))
-        tr = d.get("trajectory") if isinstance(d.get("trajectory"), dict) else {}
-        integ = tr.get("integration", d.get("integration",
-                       _scenario_value(result, "trajectory", "integration", "trapezoid")))
-        n = d["n_samples"] if "n_samples" in d or not tr else tr["n_samples"]
-        spec = TrajectorySpec(n_samples=int(n), integration=integ)
+        tr = d["trajectory"]
+        spec = TrajectorySpec(segments=int(tr["segments"]),
+                              weight_pattern=tuple(tr["weight_pattern"]),
+                              t_bounds=tuple(tr["t_bounds"]), nodes=int(tr["nodes"]),
+                              check_nodes=int(tr["check_nodes"]))
         return Task(robot=robot, start=d["start"], goal=d["goal"],
                     payload_mass=float(d.get("payload_mass", 1.0)),
                     payload_com=d.get("payload_com", (0.0, 0.0, 0.1)),

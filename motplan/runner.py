@@ -87,11 +87,24 @@ def _hv(F, bounds):
     return evolution.hypervolume(Z, np.full(Z.shape[1], 1.0 + HV_MARGIN))
 
 
-def _solution(problem, x, f, g, zmin, zmax) -> dict:
+def _solution(problem, x, f, g, zmin, zmax, cert=None) -> dict:
+    """A reported motion: decision vector, objectives, constraint bounds, its dense
+    certificate (:mod:`symbolic.certify`), mu_avg and its trajectory record."""
     from refine.scalarize import mu_avg
+    from symbolic.certify import certificate
+    cert = certificate(problem, x)[0].to_dict() if cert is None else cert
     return {"x": np.asarray(x).tolist(), "f": np.asarray(f).tolist(), "g": np.asarray(g).tolist(),
-            "mu_avg": mu_avg(f, zmin, zmax, MAXIMIZE), "max_constraint": float(np.max(g)),
-            "trajectory": problem.param.to_record(x)}
+            "mu_avg": mu_avg(f, zmin, zmax, MAXIMIZE), "max_constraint": float(np.max(cert["g"])),
+            "certificate": cert, "trajectory": problem.param.to_record(x)}
+
+
+def certified_front(problem, res) -> np.ndarray | None:
+    """The dense constraint bounds (k, 32) of the final front's members when the search
+    found feasible ones (:meth:`symbolic.problem.TrajectoryProblem.certify`), else None.
+    Only members whose every bound is <= 0 are reported as the feasible front."""
+    if not res.feasible or len(res.X) == 0:
+        return None
+    return problem.certify(res.X)[0]
 
 
 def refine_all(problem, jobs: dict, opts: RefineOptions, parallel: bool) -> dict:
@@ -243,38 +256,66 @@ def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals):
     return out, None
 
 
-def algorithm_record(problem, name, alg, res, hist, bounds) -> tuple[dict, tuple]:
-    """The ``result.json`` record of one algorithm's run, and its pick ``(x, zmin, zmax)``."""
-    fp = fuzzy_pick(res.F, MAXIMIZE)
-    i = int(fp.index)
-    zmin, zmax = fp.zmin, fp.zmax
+def _front_split(res, g_dense) -> tuple[np.ndarray, bool]:
+    """Indices of the reported front and whether it is feasible: the members certified
+    feasible at every instant, or (none is) all of the final front."""
+    if g_dense is None:
+        return np.arange(len(res.X)), False
+    ok = np.max(g_dense, axis=1) <= 0.0
+    return (np.flatnonzero(ok), True) if ok.any() else (np.arange(len(res.X)), False)
+
+
+def algorithm_record(problem, name, alg, res, hist, bounds, g_dense=None) -> tuple[dict, tuple]:
+    """The ``result.json`` record of one algorithm's run, and its pick ``(x, zmin, zmax)``.
+
+    ``g_dense`` (k, 32): :func:`certified_front`'s bounds of the final front; the
+    reported front is the members certified feasible, the fuzzy pick is chosen among
+    them, and the others are listed under ``rejected``."""
+    idx, feasible = _front_split(res, g_dense)
+    X, F, G = res.X[idx], res.F[idx], res.G[idx]
+    if feasible or g_dense is None:
+        fp = fuzzy_pick(F, MAXIMIZE)
+        i = int(fp.index)
+        zmin, zmax = fp.zmin, fp.zmax
+    else:  # a front feasible on the search grid only: the least-violating member, densely
+        i = int(np.argmin(np.max(g_dense, axis=1)))
+        zmin, zmax = F.min(axis=0), F.max(axis=0)
     n_eff, eff_fixed = evolution.algorithm_effort_fixed_time(res.n_eval, res.time_total, 2.0)
+    front = {"x": X.tolist(), "f": F.tolist(), "g": G.tolist()}
+    rejected = None
+    if g_dense is not None:
+        front["g_dense"] = g_dense[idx].tolist()
+        out = np.setdiff1d(np.arange(len(res.X)), idx) if feasible else np.zeros(0, int)
+        rejected = {"count": int(out.size), "x": res.X[out].tolist(), "f": res.F[out].tolist(),
+                    "g_dense": g_dense[out].tolist()}
     rec = {
         "params": alg.params(), "n_eval": int(res.n_eval), "n_gen": int(res.n_gen),
         "stop_reason": res.stop_reason, "time_total": float(res.time_total),
         "time_eval": float(res.time_eval), "n_nonfinite": int(res.n_nonfinite),
-        "feasible": bool(res.feasible),
+        "feasible": bool(feasible),
         "n_feasible": int(np.count_nonzero(np.max(res.pop_G, axis=1) <= 0)),
-        "front": {"x": res.X.tolist(), "f": res.F.tolist(), "g": res.G.tolist()},
+        "front": front, "rejected": rejected,
         "zmin": np.asarray(zmin).tolist(), "zmax": np.asarray(zmax).tolist(),
-        "pick": {"index": i, **_solution(problem, res.X[i], res.F[i], res.G[i], zmin, zmax)},
+        "pick": {"index": i, **_solution(problem, X[i], F[i], G[i], zmin, zmax)},
         "refined": None,
         "metrics": {
-            "ssm": float(evolution.ssm(res.F, maximize=MAXIMIZE)) if len(res.F) > 1 else 0.0,
+            "ssm": float(evolution.ssm(F, maximize=MAXIMIZE)) if len(F) > 1 else 0.0,
             "rni": float(evolution.rni(res.pop_F, res.pop_G, maximize=MAXIMIZE)),
             "optimizer_overhead": float(evolution.optimiser_overhead(res.time_total, res.time_eval)),
             "algorithm_effort": float(evolution.algorithm_effort(res.time_total, res.n_eval)),
             "algorithm_effort_fixed": {"t_run": 2.0, "n_eval": int(n_eff), "effort": float(eff_fixed)},
-            "hypervolume": _hv(res.F, bounds) if res.feasible else 0.0,
+            "hypervolume": _hv(F, bounds) if feasible else 0.0,
         },
         "convergence": {"n_eval": [int(h.n_eval) for h in hist],
                         "hypervolume": [_hv(h.F, bounds) for h in hist]},
     }
-    if not res.feasible:
-        rec["infeasible"] = {
-            "message": "no feasible trajectory was found; the least-violating solutions "
-                       "are reported", "binding": _binding(res.G[i])}
-    return rec, (res.X[i], zmin, zmax)
+    if not feasible:
+        what = ("no trajectory of the final front is feasible at every instant (dense check); "
+                "the least-violating one is reported" if g_dense is not None else
+                "no feasible trajectory was found; the least-violating solutions are reported")
+        g_pick = rec["pick"]["certificate"]["g"]
+        rec["infeasible"] = {"message": what, "binding": _binding(np.asarray(g_pick))}
+    return rec, (X[i], zmin, zmax)
 
 
 def _result_header(scenario, opts, problem, t_build, t_start, bounds) -> dict:
@@ -320,10 +361,13 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
         ckpt = _Checkpointer(out_dir, base, checkpoint_every)
     runs, stopped = _run_algorithms(problem, scenario, opts, ckpt, resumed or {}, signals)
     finished = {n: v for n, v in runs.items() if n != stopped}
-    bounds = _hv_bounds([r.F for _, r, _ in finished.values() if r.feasible])
+    dense = {n: certified_front(problem, r) for n, (_, r, _) in finished.items()}
+    split = {n: _front_split(r, dense[n]) for n, (_, r, _) in finished.items()}
+    bounds = _hv_bounds([r.F[split[n][0]] for n, (_, r, _) in finished.items() if split[n][1]])
     out_algs, samples, picks = {}, {}, {}
     for name, (alg, res, hist) in finished.items():
-        out_algs[name], picks[name] = algorithm_record(problem, name, alg, res, hist, bounds)
+        out_algs[name], picks[name] = algorithm_record(problem, name, alg, res, hist, bounds,
+                                                       dense[name])
         samples.update({f"{name}_pick_{k}": v for k, v in problem.sample(picks[name][0]).items()})
     result = _result_header(scenario, opts, problem, t_build, t_start, bounds)
     if stopped is None and signals.caught is None and opts.refine \
@@ -336,9 +380,9 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
             zmin, zmax = picks[name][1:]
             out_algs[name]["refined"] = {
                 "status": ref.status, "accepted": bool(ref.accepted), "reason": ref.reason,
-                **_solution(problem, ref.x, ref.f, ref.g, zmin, zmax),
+                **_solution(problem, ref.x, ref.f, ref.g, zmin, zmax, ref.certificate),
                 "iterations": ref.iterations, "time": ref.time, "method": ref.method,
-                "threads": opts.refine_threads,
+                "threads": opts.refine_threads, "exchange": ref.exchange,
                 "objective_before": ref.objective_before, "objective_after": ref.objective_after}
             samples.update({f"{name}_refined_{k}": v for k, v in problem.sample(ref.x).items()})
     result["algorithms"] = out_algs
@@ -471,7 +515,7 @@ def refine_options(cfg: dict | None, threads: int = 1) -> RefineOptions:
     """The :class:`RefineOptions` of a scenario's ``refine`` table, on ``threads``."""
     cfg = dict(cfg or {})
     keep = {k: cfg[k] for k in ("objective", "weights", "reference", "max_iter",
-                                "friction_eps", "margin", "feas_tol", "compile", "ipopt")
+                                "friction_eps", "margin", "compile", "ipopt")
             if cfg.get(k) is not None}
     for k in ("weights", "reference"):
         if k in keep:

@@ -79,10 +79,14 @@ class Scenario:
         Seed of the run's ``numpy.random.Generator``.
     refine : dict
         ``enabled, objective, weights (6,), reference (6,) or None, max_iter,
-        friction_eps, feas_tol, margin`` [m] and ``ipopt`` (raw IPOPT options): the
+        friction_eps, margin`` [m] and ``ipopt`` (raw IPOPT options): the
         keyword arguments of ``refine.stage.RefineOptions``.
     codegen : dict
         ``flags`` (tuple of str) and ``compiler`` (str).
+    collision : dict
+        ``points``, ``margin`` [m] and ``allow_ends_inside`` (whether a start or goal
+        inside an obstacle is accepted, as the paper's task needs; else a pre-flight
+        error).
     source : str
         The file path, or ``"<built-in paper task>"``.
     raw : dict
@@ -99,6 +103,7 @@ class Scenario:
     source: str
     raw: dict
     description: str = ""
+    collision: dict = None
 
     def __eq__(self, other):
         if not isinstance(other, Scenario):
@@ -142,11 +147,12 @@ def task_record(task: Task) -> dict:
         "payload_mass": float(task.payload_mass), "payload_com": task.payload_com.tolist(),
         "payload_in_dynamics": bool(task.payload_in_dynamics),
         "tool_offset": task.tool_offset.tolist(),
-        "gripper": {k: _plain(getattr(task.gripper, k)) for k in ("mu", "psi", "r_ab", "f_min", "f_max")},
+        "gripper": {k: _plain(getattr(task.gripper, k))
+                    for k in ("mu", "psi", "r_ab", "f_min", "f_max", "planar")},
         "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
                        "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
         "trajectory": {k: _plain(getattr(task.trajectory, k)) for k in
-                       ("segments", "degree", "weight_pattern", "n_samples", "t_bounds", "integration")},
+                       ("segments", "degree", "weight_pattern", "nodes", "check_nodes", "t_bounds")},
         "collision_points": task.collision_points,
     }
 
@@ -350,6 +356,29 @@ def _build(fn, file, keys, prefix, *args, **kwargs):
         raise _convert(exc, file, keys, prefix) from None
 
 
+# ---------------------------------------------------------------------- retired keys
+RETIRED = {
+    "trajectory": {
+        "samples": "replaced by trajectory.nodes (Gauss-Lobatto nodes per knot span, default 6): "
+                   "objectives are integrated span by span and every constraint is bounded "
+                   "between the nodes, so a sample count no longer applies; remove the key",
+        "integration": "no longer used: objectives are integrated by Gauss-Lobatto quadrature "
+                       "in every knot span; remove the key"},
+    "refine": {
+        "feas_tol": "no longer used: a refined motion is accepted only when it is feasible at "
+                    "every instant (motplan verify's dense check); remove the key"},
+}
+
+
+def _retired(data, file: str, table: str, keys: dict) -> None:
+    """A key an earlier motplan accepted and this one does not: say what replaced it."""
+    t = data.get(table) if isinstance(data, dict) else None
+    if isinstance(t, dict):
+        for k, why in keys.items():
+            if k in t:
+                raise UserError(file, f"{table}.{k}", why)
+
+
 # ---------------------------------------------------------------------- the scenario
 class _Builder:
     def __init__(self, file: str):
@@ -363,12 +392,15 @@ class _Builder:
         description = top.text("description", "", allow_empty=True)
         robot, raw_robot = self.robot(top.table("robot", ("preset", "name", "gravity", "limits",
                                                           *_DESCRIPTION), ("alpha", "theta")))
-        traj, raw_traj = self.trajectory(top.table("trajectory", ("segments", "weights", "samples",
-                                                                  "duration_min", "duration_max",
-                                                                  "integration")))
-        coll = top.table("collision", ("points", "margin"))
+        _retired(data, self.file, "trajectory", RETIRED["trajectory"])
+        _retired(data, self.file, "refine", RETIRED["refine"])
+        traj, raw_traj = self.trajectory(top.table("trajectory", ("segments", "weights", "nodes",
+                                                                  "check_nodes", "duration_min",
+                                                                  "duration_max")))
+        coll = top.table("collision", ("points", "margin", "allow_ends_inside"))
         raw_coll = {"points": coll.text("points", _task_defaults()["collision_points"], ("tool", "arm")),
-                    "margin": coll.number("margin", 0.01, ge=0.0)}
+                    "margin": coll.number("margin", 0.01, ge=0.0),
+                    "allow_ends_inside": coll.flag("allow_ends_inside", False)}
         obstacles, raw_obs = self.obstacles(data.get("obstacles", []))
         task, raw_task = self.task(top.table("task", ("start", "goal", "payload_mass", "payload_com",
                                                       "payload_in_dynamics", "tool_offset", "gripper"),
@@ -377,7 +409,7 @@ class _Builder:
         algorithms, seed, raw_alg = self.algorithms(top.table("algorithms", ("run", "seed", "nsga2", "mode",
                                                                            "straight_fraction")))
         refine, raw_ref = self.refine(top.table("refine", ("enabled", "objective", "weights", "reference",
-                                                           "max_iter", "friction_eps", "feas_tol",
+                                                           "max_iter", "friction_eps",
                                                            "compile", "ipopt")))
         refine["margin"] = raw_coll["margin"]
         codegen = self.codegen(top.table("codegen", ("flags", "compiler")))
@@ -386,7 +418,8 @@ class _Builder:
                "algorithms": raw_alg, "refine": raw_ref,
                "codegen": {"flags": list(codegen["flags"]), "compiler": codegen["compiler"]}}
         return Scenario(name=name, task=task, algorithms=algorithms, seed=seed, refine=refine,
-                        codegen=codegen, source=self.file, raw=raw, description=description)
+                        codegen=codegen, source=self.file, raw=raw, description=description,
+                        collision=dict(raw_coll))
 
     # ------------------------------------------------------------------ robot
     def robot(self, t: _Table):
@@ -430,21 +463,21 @@ class _Builder:
         d = TrajectorySpec()  # defaults live in symbolic.task
         raw = {"segments": t.integer("segments", d.segments, ge=4),
                "weights": t.array("weights", (None,), d.weight_pattern, gt=0.0).tolist(),
-               "samples": t.integer("samples", d.n_samples, ge=3),
+               "nodes": t.integer("nodes", d.nodes, ge=3),
+               "check_nodes": t.integer("check_nodes", d.check_nodes, ge=3),
                "duration_min": t.number("duration_min", float(d.t_bounds[0]), gt=0.0),
-               "duration_max": t.number("duration_max", float(d.t_bounds[1]), gt=0.0),
-               "integration": t.text("integration", d.integration, ("trapezoid", "simpson"))}
+               "duration_max": t.number("duration_max", float(d.t_bounds[1]), gt=0.0)}
         if raw["duration_min"] >= raw["duration_max"]:
             raise t.error("duration_min", f"must be < duration_max ({raw['duration_max']:g} s), "
                                           f"got {raw['duration_min']:g} s")
-        if raw["integration"] == "simpson" and raw["samples"] % 2 == 0:
-            raise t.error("samples", f"Simpson's rule needs an odd number of samples, got {raw['samples']}")
-        keys = {"segments": t.sub("segments"), "weights": t.sub("weights"), "n_samples": t.sub("samples"),
-                "t_bounds": t.sub("duration_min"), "integration": t.sub("integration")}
+        if raw["check_nodes"] < raw["nodes"]:
+            raise t.error("check_nodes", f"must be >= nodes ({raw['nodes']}), got {raw['check_nodes']}")
+        keys = {"segments": t.sub("segments"), "weights": t.sub("weights"), "nodes": t.sub("nodes"),
+                "check_nodes": t.sub("check_nodes"), "t_bounds": t.sub("duration_min")}
         spec = _build(TrajectorySpec, self.file, keys, "trajectory", segments=raw["segments"],
-                      weight_pattern=tuple(raw["weights"]), n_samples=raw["samples"],
-                      t_bounds=(raw["duration_min"], raw["duration_max"]),
-                      integration=raw["integration"])
+                      weight_pattern=tuple(raw["weights"]), nodes=raw["nodes"],
+                      check_nodes=raw["check_nodes"],
+                      t_bounds=(raw["duration_min"], raw["duration_max"]))
         return spec, raw
 
     # ------------------------------------------------------------------ obstacles
@@ -516,13 +549,14 @@ class _Builder:
                 raise UserError(self.file, f"{t.used[k]}[{j}]",
                                 f"{f(q[j]):.6g} {u} is outside the joint limit "
                                 f"+-{f(robot.q_max[j]):.6g} {u} (|q| <= robot.limits.q_max)")
-        g = t.table("gripper", ("mu", "psi", "r_ab", "f_min", "f_max"), ("psi",))
+        g = t.table("gripper", ("mu", "psi", "r_ab", "f_min", "f_max", "planar"), ("psi",))
         d = Gripper()  # defaults live in symbolic.task
         graw = {"mu": _floats(g.array("mu", (2,), d.mu, gt=0.0)),
                 "psi": _floats(g.array("psi", (2,), d.psi)),
                 "r_ab": _floats(g.array("r_ab", (2,), d.r_ab)),
                 "f_min": g.number("f_min", float(d.f_min), ge=0.0),
-                "f_max": g.number("f_max", float(d.f_max), gt=0.0)}
+                "f_max": g.number("f_max", float(d.f_max), gt=0.0),
+                "planar": g.flag("planar", bool(d.planar))}
         if graw["f_max"] <= graw["f_min"]:
             raise g.error("f_max", f"must exceed f_min ({graw['f_min']:g} N), got {graw['f_max']:g} N")
         gkeys = {k: g.used.get(k, g.sub(k)) for k in graw}
@@ -588,7 +622,6 @@ class _Builder:
                "reference": _floats(t.array("reference", (6,), None)),
                "max_iter": t.integer("max_iter", 200, ge=1),
                "friction_eps": t.number("friction_eps", 0.01, gt=0.0),
-               "feas_tol": t.number("feas_tol", 1e-6, gt=0.0),
                "compile": t.flag("compile", False),
                "ipopt": self.ipopt(t)}
         if not any(raw["weights"]):

@@ -8,8 +8,8 @@ of them and the "refinement" is another vector, so every number in the folder is
 consistent with every other. The metrics and convergence history are placeholders
 (plausible numbers, not computed).
 
-Default durations are multiples of 20 ms with 21 samples, so the optimisation's sample
-times ``T u_k`` fall on a 1 kHz controller grid.
+Every reported motion carries its dense certificate (:mod:`symbolic.certify`), as in a
+real run.
 """
 from __future__ import annotations
 
@@ -19,6 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
+from motplan.runfolder import FORMAT_VERSION
+from motplan.runner import task_record
+from symbolic.certify import certificate
 from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 from symbolic.task import Task, TrajectorySpec, paper_task
@@ -26,22 +29,15 @@ from symbolic.task import Task, TrajectorySpec, paper_task
 DEFAULT_DURATIONS = (6.0, 7.0, 8.0, 9.0, 10.0)
 
 
-def small_task(n_samples: int = 21, **changes) -> Task:
-    """The paper task with fewer samples (fast to evaluate); ``changes`` replace fields."""
+def small_task(nodes: int = 4, check_nodes: int = 17, **changes) -> Task:
+    """The paper task with fewer nodes (fast to evaluate); ``changes`` replace fields."""
     task = paper_task()
-    return replace(task, trajectory=TrajectorySpec(n_samples=n_samples), **changes)
+    return replace(task, trajectory=TrajectorySpec(nodes=nodes, check_nodes=check_nodes), **changes)
 
 
 def task_dict(task: Task) -> dict:
-    g = task.gripper
-    return {"robot": task.robot.to_dict(), "start": task.start.tolist(), "goal": task.goal.tolist(),
-            "tool_offset": task.tool_offset.tolist(), "payload_mass": task.payload_mass,
-            "payload_com": task.payload_com.tolist(),
-            "gripper": {"mu": list(g.mu), "psi": list(g.psi), "r_ab": list(g.r_ab),
-                        "f_min": g.f_min, "f_max": g.f_max},
-            "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
-                           "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
-            "collision_points": task.collision_points, "n_samples": task.trajectory.n_samples}
+    """The ``task`` entry of result.json, as a run writes it."""
+    return task_record(task)
 
 
 def _mu_avg(F, zmin, zmax):
@@ -52,8 +48,10 @@ def _mu_avg(F, zmin, zmax):
 
 
 def _solution(problem, x, f, g, mu):
+    cert = certificate(problem, x)[0].to_dict()
     return {"x": x.tolist(), "f": f.tolist(), "g": g.tolist(), "mu_avg": float(mu),
-            "max_constraint": float(g.max()), "trajectory": problem.param.to_record(x)}
+            "max_constraint": float(max(cert["g"])), "certificate": cert,
+            "trajectory": problem.param.to_record(x)}
 
 
 def front_vectors(problem, rng, durations, scale=0.05):
@@ -77,7 +75,7 @@ def make_run(folder, task: Task | None = None, algorithms=("nsga2", "mode"), ref
     folder : path
         Created if missing.
     task : Task, optional
-        Default :func:`small_task` (paper task, 21 samples).
+        Default :func:`small_task` (paper task, 4 nodes per span).
     algorithms : sequence of str
     refined : bool
         Write a refinement (accepted) per algorithm, else ``null``.
@@ -132,12 +130,11 @@ def make_run(folder, task: Task | None = None, algorithms=("nsga2", "mode"), ref
                             "hypervolume": list(np.linspace(0.1, 0.4 + 0.1 * a, n_eval // 100))},
         }
     result = {
-        "format_version": 1, "complete": True, "motplan_version": "0.1.0",
+        "format_version": FORMAT_VERSION, "complete": True, "motplan_version": "0.1.0",
         "versions": {"numpy": np.__version__}, "seed": seed, "scenario_source": "fake_run",
         "scenario": {"name": task.name, "task": {"payload_in_dynamics": task.payload_in_dynamics},
-                     "trajectory": {"n_samples": task.trajectory.n_samples,
-                                    "segments": task.trajectory.segments,
-                                    "integration": task.trajectory.integration}},
+                     "trajectory": {"nodes": task.trajectory.nodes,
+                                    "segments": task.trajectory.segments}},
         "task": task_dict(task), "objectives": list(OBJECTIVES), "objective_units": list(OBJECTIVE_UNITS),
         "maximize": list(MAXIMIZE), "constraints": list(CONSTRAINTS), "algorithms": algs,
     }
