@@ -16,6 +16,7 @@ reason; nothing written; a damaged or obsolete checkpoint is bad input too).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -60,6 +61,20 @@ class Progress:
             sys.stderr.write("\n")
             sys.stderr.flush()
             self.current = None
+
+
+def _number(kind, low, strict: bool = False, note: str = ""):
+    """An argparse ``type``: a ``kind`` (int or float) ``>= low`` (``> low`` if
+    ``strict``), finite. argparse reports a bad value through the subcommand's parser:
+    its usage, then ``motplan <command>: error: argument --x: <reason>``, exit code 2."""
+    def parse(text):
+        v = kind(text)  # ValueError: argparse says "invalid int value: 'x'"
+        if not math.isfinite(v) or (v <= low if strict else v < low):
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low:g}{note}, "
+                                             f"got {text}")
+        return v
+    parse.__name__ = kind.__name__
+    return parse
 
 
 def _default_out(name: str, seed: int) -> Path:
@@ -219,17 +234,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="refine each pick with IPOPT (default)")
     g.add_argument("--no-refine", dest="refine", action="store_false",
                    help="report the evolutionary picks only")
-    p.add_argument("--seed", type=int, help="random seed (default: the scenario's, 1)")
+    p.add_argument("--seed", type=_number(int, 0), help="random seed (default: the scenario's, 1)")
     p.add_argument("--out", help="run folder to write (default: runs/<name>-seed<N>)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--resume", metavar="RUN_DIR",
                    help="continue an interrupted run from its checkpoint (same result as an "
                    "uninterrupted run)")
-    p.add_argument("--checkpoint-every", type=int, metavar="K",
+    p.add_argument("--checkpoint-every", type=_number(int, 0, note=" (0 disables checkpoints)"),
+                   metavar="K",
                    help="checkpoint every K generations (default: automatic, <= 2%% overhead; "
                    "0 disables)")
-    p.add_argument("--refine-threads", type=int, metavar="N",
+    p.add_argument("--refine-threads", type=_number(int, 1), metavar="N",
                    help="threads of each refinement's NLP evaluations (default 1; the same "
                    "result with any N; measured on 2 cores: a one-algorithm run about 1.3x "
                    "faster with 2)")
@@ -257,7 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--algorithm", help="nsga2 or mode (default: the higher mu_avg)")
     p.add_argument("--which", choices=("refined", "pick"), default="refined",
                    help="the refined trajectory (default; falls back to the pick) or the pick")
-    p.add_argument("--rate", type=float, default=1000.0, help="samples per second (default 1000)")
+    p.add_argument("--rate", type=_number(float, 0, strict=True), default=1000.0, help="samples per second (default 1000)")
     p.add_argument("--out", help="CSV path (default: RUN_DIR/trajectory_<alg>_<which>.csv)")
     p.set_defaults(func=cmd_export)
     p = sub.add_parser("verify", help="re-check every pick densely with the numpy path",
@@ -266,7 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "report each constraint's worst value and where it occurs. Exit code 1 "
                        "if any constraint is violated anywhere.")
     p.add_argument("run_dir")
-    p.add_argument("--factor", type=int, default=10, help="density factor (default 10)")
+    p.add_argument("--factor", type=_number(int, 1), default=10, help="density factor (default 10)")
     p.set_defaults(func=cmd_verify)
     from .campaign import add_parser as add_campaign_parser
     add_campaign_parser(sub)
@@ -275,19 +291,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "rate", 1.0) is not None and getattr(args, "rate", 1.0) <= 0:
-        parser.error("--rate must be positive")
-    if getattr(args, "factor", 1) < 1:
-        parser.error("--factor must be >= 1")
+    args = parser.parse_args(argv)  # bad option values: the subcommand's usage (_number)
     try:
-        if getattr(args, "seed", None) is not None and args.seed < 0:
-            raise UserError(None, "--seed", f"must be >= 0, got {args.seed}")
-        if getattr(args, "checkpoint_every", None) is not None and args.checkpoint_every < 0:
-            raise UserError(None, "--checkpoint-every",
-                            f"must be >= 0 (0 disables checkpoints), got {args.checkpoint_every}")
-        if getattr(args, "refine_threads", None) is not None and args.refine_threads < 1:
-            raise UserError(None, "--refine-threads", f"must be >= 1, got {args.refine_threads}")
         return args.func(args)
     except UserError as exc:
         print(f"motplan: error: {exc}", file=sys.stderr)

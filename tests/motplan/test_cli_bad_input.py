@@ -131,10 +131,11 @@ def test_out_folder_that_is_not_empty_or_not_a_folder(cli, cli_small_toml, tmp_p
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["run", "--seed", "x"], "--seed: invalid int value"),
+    (["run", "--seed", "x"], "argument --seed: invalid int value"),
     (["run", "--algorithm", "pso"], "--algorithm: invalid choice"),
-    (["export", "RUN", "--rate", "0"], "--rate must be positive"),
-    (["verify", "RUN", "--factor", "0"], "--factor must be >= 1"),
+    (["export", "RUN", "--rate", "0"], "argument --rate: must be > 0, got 0"),
+    (["export", "RUN", "--rate", "nan"], "argument --rate: must be > 0, got nan"),
+    (["verify", "RUN", "--factor", "0"], "argument --factor: must be >= 1, got 0"),
     (["codegen"], "the following arguments are required: --out"),
     (["frobnicate"], "invalid choice"),
 ])
@@ -143,14 +144,21 @@ def test_bad_command_line_is_exit_2_without_traceback(cli, tmp_path, args, fragm
     assert proc.returncode == 2, cli.describe(proc)
     assert "Traceback" not in proc.stderr and proc.stdout == ""
     assert fragment in proc.stderr.splitlines()[-1]
+    # a subcommand's bad option shows that subcommand's usage, not the top level's
+    prog = "motplan" if args[0] == "frobnicate" else f"motplan {args[0]}"
+    assert proc.stderr.startswith(f"usage: {prog} "), proc.stderr
+    assert proc.stderr.splitlines()[-1].startswith(f"{prog}: error: ")
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("flag, value", [("--seed", "-1"), ("--refine-threads", "0")])
+@pytest.mark.parametrize("flag, value", [("--seed", "-1"), ("--refine-threads", "0"),
+                                         ("--checkpoint-every", "-1")])
 def test_out_of_range_number_is_bad_input(cli, cli_small_toml, tmp_path, flag, value):
     out = tmp_path / "out"
     proc = cli.run("run", cli_small_toml, flag, value, "--out", out, "--no-plots")
-    cli.assert_user_error(proc, flag)
+    assert proc.returncode == 2 and proc.stdout == "", cli.describe(proc)
+    assert proc.stderr.startswith("usage: motplan run "), cli.describe(proc)
+    assert proc.stderr.splitlines()[-1].startswith(f"motplan run: error: argument {flag}: must be >= ")
     assert not out.exists()
 
 
