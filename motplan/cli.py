@@ -205,10 +205,7 @@ def cmd_codegen(args) -> int:
     from .codegen_cmd import write_codegen
     from .scenario import load_scenario
     sc = load_scenario(args.scenario)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UserError(str(out), "--out", "exists and is not a folder")
-    for p in write_codegen(sc, out):
+    for p in write_codegen(sc, Path(args.out), force=args.force):
         print(p)
     return 0
 
@@ -253,9 +250,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("codegen", help="write generated C, header and compiled library",
                        description="Write the scenario's compiled model as C sources, a header "
                        "and a shared library into a folder you can link into a C or C++ "
-                       "program; the folder's README names every function's inputs and outputs.")
+                       "program, with an example program; files and symbols are named after "
+                       "the scenario (<name>.c, <name>_trajectory, ...), so that several "
+                       "models link into one program. The folder's README names every "
+                       "function's inputs and outputs and how to build and run the example.")
     p.add_argument("scenario", nargs="?", help="scenario TOML (default: the paper task)")
-    p.add_argument("--out", required=True, help="folder to write")
+    p.add_argument("--out", required=True, help="folder to write (new or empty)")
+    p.add_argument("--force", action="store_true",
+                   help="write into a folder that is not empty, replacing the files of the "
+                   "same names (other files are left alone)")
     p.set_defaults(func=cmd_codegen)
     p = sub.add_parser("compare", help="evolutionary picks against their refinements",
                        description="Tabulate, for each algorithm's pick and its refinement, the "
