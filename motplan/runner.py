@@ -35,10 +35,12 @@ HV_MARGIN = 0.1  # reference point: 10% beyond the union's nadir, normalised
 class RunOptions:
     """What to run: algorithms, refinement, seed; ``progress(alg, info)`` per generation;
     ``refine_threads``: threads of each refinement's NLP evaluations (the same result
-    with any number; :func:`refine.nlp.build_nlp`)."""
+    with any number; :func:`refine.nlp.build_nlp`). ``refine``: True or False decides
+    (``motplan run --refine`` / ``--no-refine``), None leaves it to the scenario's
+    ``[refine] enabled``."""
 
     algorithms: tuple = ("nsga2", "mode")
-    refine: bool = True
+    refine: bool | None = None
     seed: int = 1
     progress: object = None
     parallel_refine: bool = True
@@ -326,8 +328,7 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
         out_algs[name], picks[name] = algorithm_record(problem, name, alg, res, hist, bounds)
         samples.update({f"{name}_pick_{k}": v for k, v in problem.sample(picks[name][0]).items()})
     result = _result_header(scenario, opts, problem, t_build, t_start, bounds)
-    if stopped is None and signals.caught is None and opts.refine \
-            and (scenario.refine or {}).get("enabled", True):
+    if stopped is None and signals.caught is None and refine_enabled(scenario, opts):
         if hasattr(opts.progress, "stage"):
             opts.progress.stage(f"refining the picks of {', '.join(picks)} with IPOPT ...")
         refs = refine_all(problem, picks, refine_options(scenario.refine, opts.refine_threads),
@@ -360,6 +361,14 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
             write_json_atomic(Path(out_dir) / "result.json", result)
         raise Interrupted(signals.caught, out_dir)
     return result, samples
+
+
+def refine_enabled(scenario, opts: RunOptions) -> bool:
+    """Whether the picks are refined: ``opts.refine`` if given, else the scenario's
+    ``[refine] enabled`` (default true)."""
+    if opts.refine is not None:
+        return bool(opts.refine)
+    return bool((scenario.refine or {}).get("enabled", True))
 
 
 def execute_run(scenario, out_dir, options: RunOptions | None = None, resume: bool = False,
