@@ -67,6 +67,16 @@ def _algorithm(name: str, params: dict):
     return ALGORITHMS[name](**params)
 
 
+def n_feasible(F, G) -> int:
+    """Rows that are feasible: every objective and constraint finite, every constraint
+    ``<= 0``. ``F`` (P, n_obj), ``G`` (P, n_constr)."""
+    F, G = np.asarray(F, float), np.asarray(G, float)
+    ok = np.isfinite(F).all(axis=1) & np.isfinite(G).all(axis=1)
+    if G.shape[1]:
+        ok &= np.max(np.where(ok[:, None], G, np.inf), axis=1) <= 0
+    return int(np.count_nonzero(ok))
+
+
 def _binding(g, k=5) -> list:
     order = np.argsort(-np.asarray(g))[:k]
     return [{"constraint": CONSTRAINTS[i], "value": float(g[i])} for i in order if g[i] > 0]
@@ -256,7 +266,7 @@ def algorithm_record(problem, name, alg, res, hist, bounds) -> tuple[dict, tuple
         "stop_reason": res.stop_reason, "time_total": float(res.time_total),
         "time_eval": float(res.time_eval), "n_nonfinite": int(res.n_nonfinite),
         "feasible": bool(res.feasible),
-        "n_feasible": int(np.count_nonzero(np.max(res.pop_G, axis=1) <= 0)),
+        "n_feasible": n_feasible(res.pop_F, res.pop_G),
         "front": {"x": res.X.tolist(), "f": res.F.tolist(), "g": res.G.tolist()},
         "zmin": np.asarray(zmin).tolist(), "zmax": np.asarray(zmax).tolist(),
         "pick": {"index": i, **_solution(problem, res.X[i], res.F[i], res.G[i], zmin, zmax)},
