@@ -109,8 +109,10 @@ def execute_campaign_run(run: RunSpec, refine_threads: int = 1) -> dict:
     The worker builds its own problem (the compiled library comes from the on-disk
     cache, ``MOTPLAN_CACHE``). Returns a short summary: ``id, state`` (what the folder
     held when the task started: ``new``, ``checkpoint`` or ``complete``), ``pid, host,
-    time`` [s] of this task, ``started, finished`` (the worker's clock, seconds since the
-    epoch), ``n_eval, n_gen, feasible, front_size``.
+    time`` [s] of this task (its wall time in the worker: loading the model, the run,
+    writing the folder), ``started, finished`` (the worker's clock, seconds since the
+    epoch), ``n_eval, n_gen, feasible, front_size``, ``time_build, time_search`` [s] (from
+    result.json: building or loading the model, and the search's ``time_total``).
     """
     import socket
 
@@ -127,7 +129,8 @@ def execute_campaign_run(run: RunSpec, refine_threads: int = 1) -> dict:
             "time": time.perf_counter() - t0, "started": started, "finished": time.time(),
             "n_eval": rec["n_eval"], "n_gen": rec["n_gen"],
             "feasible": rec["feasible"], "front_size": len(rec["front"]["f"]),
-            "refine_threads": refine_threads}
+            "refine_threads": refine_threads, "time_build": result.get("time_build"),
+            "time_search": rec["time_total"]}
 
 
 class RunAbandoned(Exception):
@@ -416,14 +419,24 @@ def _report(fut, r, outcomes, failed, done, n, w, echo) -> int:
             echo(f"[{done:>{w}}/{n}] {r.id}: FAILED ({failed[r.id]})")
         else:
             outcomes[r.id] = res
-            echo(f"[{done:>{w}}/{n}] {r.id}: {_STATE_WORDS[res['state']]} in "
-                 f"{res['time']:.1f} s ({res['n_eval']} evaluations, front "
-                 f"{res['front_size']}{'' if res['feasible'] else ', infeasible'})")
+            echo(f"[{done:>{w}}/{n}] {r.id}: {_STATE_WORDS[res['state']]}, "
+                 f"{res['time']:.1f} s in the worker{_time_parts(res)} ({res['n_eval']} "
+                 f"evaluations, front {res['front_size']}"
+                 f"{'' if res['feasible'] else ', infeasible'})")
     else:
         exc = fut.exception()
         failed[r.id] = f"{type(exc).__name__}: {exc}"
         echo(f"[{done:>{w}}/{n}] {r.id}: FAILED ({failed[r.id]})")
     return done
+
+
+def _time_parts(res: dict) -> str:
+    """``": model 5.9 s, search 0.30 s"``: the parts of a task's time that result.json
+    names (``time_build``; the algorithm's ``time_total``, its search)."""
+    parts = [f"{k} {res[key]:.2f} s" for k, key in (("model", "time_build"),
+                                                   ("search", "time_search"))
+             if isinstance(res.get(key), (int, float))]
+    return ": " + ", ".join(parts) if parts else ""
 
 
 def campaign_records(runs) -> tuple[list, dict]:
@@ -548,7 +561,7 @@ def cmd_campaign(args) -> int:
               "written (fix the cause and run the same command again)", file=sys.stderr)
         return 1
     print((out / "statistics.md").read_text())
-    print(f"campaign folder: {out}  ({len(res['runs'])} runs, {res['time']:.1f} s)")
+    print(f"campaign folder: {out}  ({len(res['runs'])} runs, {res['time']:.1f} s in all)")
     for f in res["files"][2:]:
         print(f"figure: {f}")
     return 0

@@ -142,7 +142,9 @@ def cmd_run(args) -> int:
     prog.done()
     from .summary import summary_markdown
     print(summary_markdown(result))
-    print(f"run folder: {out}  ({time.perf_counter() - t0:.1f} s)")
+    rest = "writing the folder" + ("" if args.no_plots else " and drawing the figures")
+    print(f"run folder: {out}  ({time.perf_counter() - t0:.1f} s in all: the run "
+          f"{result['time_total']:.1f} s, then {rest})")
     return 0
 
 

@@ -1,0 +1,158 @@
+"""What ``motplan run`` decides and prints: feasible counts, the refinement switch, the
+paper's rows in the summary (paper task only), the names of its times.
+
+The subprocess tests run one small scenario that is *not* the paper's task (payload
+0.5 kg instead of 1 kg) with ``[refine] enabled = false``, once with ``--refine`` and
+once without; one compiled library serves both.
+"""
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from motplan.runner import RunOptions, n_feasible, refine_enabled, task_record
+from motplan.scenario import load_scenario, scenario_from_dict
+from motplan.summary import is_paper_task, summary_markdown
+from symbolic.model import CONSTRAINTS, OBJECTIVES
+
+PAPER_ROWS = ("paper zmax", "paper zmin", "paper NSGA-II", "paper MODE")
+
+
+# ---------------------------------------------------------------------- n_feasible
+def test_n_feasible_counts_only_finite_rows_within_the_limits():
+    F = np.zeros((7, 6))
+    G = -np.ones((7, 32))
+    F[1, 2] = np.nan        # objective not a number
+    F[2, 0] = np.inf        # objective infinite
+    G[3, 4] = -np.inf       # a constraint at -inf is no certificate of anything
+    G[4, 0] = 0.1           # violated
+    G[5, 31] = np.nan       # constraint not a number
+    G[6, 3] = 0.0           # on the limit: feasible
+    assert n_feasible(F, G) == 2  # rows 0 and 6, counted by hand
+    assert n_feasible(F[:0], G[:0]) == 0
+    assert n_feasible(np.zeros((2, 6)), np.zeros((2, 0))) == 2
+
+
+# ---------------------------------------------------------------------- refine switch
+@pytest.mark.parametrize("cli_choice, enabled, expected", [
+    (None, True, True), (None, False, False), (True, False, True), (False, True, False)])
+def test_the_command_line_decides_the_refinement_over_the_scenario(cli_choice, enabled, expected):
+    sc = load_scenario(None)
+    raw = json.loads(json.dumps(sc.raw))
+    raw["refine"]["enabled"] = enabled
+    sc = scenario_from_dict(raw, "refine-switch")
+    assert refine_enabled(sc, RunOptions(refine=cli_choice)) is expected
+
+
+# ---------------------------------------------------------------------- paper rows
+def _result(scenario) -> dict:
+    """A minimal result.json of ``scenario`` (one algorithm, made-up numbers)."""
+    rec = {"feasible": True, "zmax": [2.0] * 6, "zmin": [1.0] * 6,
+           "pick": {"f": [1.5] * 6, "mu_avg": 0.5}, "refined": None, "time_total": 0.3,
+           "time_eval": 0.1, "n_eval": 100,
+           "metrics": {"ssm": 0.1, "rni": 1.0, "optimizer_overhead": 0.5, "hypervolume": 0.2,
+                       "algorithm_effort": 0.003,
+                       "algorithm_effort_fixed": {"t_run": 2.0, "n_eval": 600, "effort": 0.0033}}}
+    return {"scenario": scenario.raw, "scenario_source": scenario.source, "seed": 1,
+            "n_var": 31, "task": task_record(scenario.task), "time_total": 9.39,
+            "time_build": 0.52, "algorithms": {"nsga2": rec}}
+
+
+def _variant(**changes):
+    raw = json.loads(json.dumps(load_scenario(None).raw))
+    for path, v in changes.items():
+        d = raw
+        *head, last = path.split(".")
+        for k in head:
+            d = d[k]
+        d[last] = v
+    return scenario_from_dict(raw, "variant.toml")
+
+
+def _paper_rows(md: str) -> list:
+    return [r for r in PAPER_ROWS if f"| {r} |" in md]
+
+
+def test_paper_rows_for_the_built_in_paper_task():
+    md = summary_markdown(_result(load_scenario(None)))
+    assert _paper_rows(md) == list(PAPER_ROWS)
+    assert md.count("| paper ") == 8  # Table IV: 4 rows, V: 2, VI: 2
+    assert "## Objectives (Table IV)" in md
+
+
+def test_paper_rows_for_a_scenario_whose_task_is_the_papers():
+    # another name, other obstacle names, another discretisation: still the paper's task
+    sc = _variant(**{"name": "my_copy", "trajectory.samples": 31, "trajectory.segments": 6,
+                     "trajectory.duration_max": 25.0})
+    raw = json.loads(json.dumps(sc.raw))
+    raw["obstacles"] = list(reversed(raw["obstacles"]))
+    for i, o in enumerate(raw["obstacles"]):
+        o["name"] = f"o{i}"
+    sc = scenario_from_dict(raw, "copy.toml")
+    assert sc.source != load_scenario(None).source
+    res = _result(sc)
+    assert is_paper_task(res)
+    assert _paper_rows(summary_markdown(res)) == list(PAPER_ROWS)
+    # a result.json written to disk and read back (floats round-trip)
+    assert is_paper_task(json.loads(json.dumps(res)))
+
+
+@pytest.mark.parametrize("changes", [
+    {"task.payload_mass": 0.5},
+    {"task.start": [0.2, 0.1745, 0.80, 0.0873, 0.1745, 0.1047]},
+    {"obstacles": []},
+    {"collision.points": "arm"},
+    {"robot.limits.jerk_max": [2.0] * 6},
+])
+def test_no_paper_rows_for_another_task(changes):
+    res = _result(_variant(**changes))
+    assert not is_paper_task(res)
+    md = summary_markdown(res)
+    assert _paper_rows(md) == [] and "| paper " not in md
+    assert "(Table IV)" not in md and "shown for the paper's task only" in md
+
+
+def test_no_paper_rows_for_the_workcell(cli):
+    res = _result(load_scenario(cli.repo / "examples" / "puma560_workcell.toml"))
+    assert not is_paper_task(res)
+    assert "| paper " not in summary_markdown(res)
+
+
+def test_summary_names_the_run_time():
+    md = summary_markdown(_result(load_scenario(None)))
+    assert "run time 9.39 s (building the model 0.52 s)" in md
+    assert "total time" not in md
+
+
+# ---------------------------------------------------------------------- through the CLI
+@pytest.fixture(scope="module")
+def refine_off_toml(cli, tmp_path_factory):
+    data = cli.small_dict(name="refine_off", task={"payload_mass": 0.5},
+                          refine={"enabled": False, "max_iter": 10},
+                          algorithms={"run": ["nsga2"]})
+    return cli.write_scenario(tmp_path_factory.mktemp("refine-off") / "refine_off.toml", data)
+
+
+@pytest.mark.parametrize("flag", ["--refine", None])
+def test_refine_flag_overrides_the_scenario(cli, refine_off_toml, tmp_path, flag):
+    out = tmp_path / "run"
+    proc = cli.run("run", refine_off_toml, *([flag] if flag else []), "--out", out,
+                   "--no-plots", "--quiet")
+    cli.assert_ok(proc)
+    res = json.loads((out / "result.json").read_text())
+    assert res["scenario"]["refine"]["enabled"] is False
+    ref = res["algorithms"]["nsga2"]["refined"]
+    if flag == "--refine":
+        assert ref is not None and len(ref["f"]) == len(OBJECTIVES) and len(ref["g"]) == len(CONSTRAINTS)
+        assert "| NSGA-II refined" in proc.stdout or "| NSGA-II refined (kept pick)" in proc.stdout
+    else:
+        assert ref is None
+    # not the paper's task: no paper rows; the times have one name each
+    assert "| paper " not in proc.stdout and "shown for the paper's task only" in proc.stdout
+    assert re.search(r"; run time \d+\.\d\d s \(building the model \d+\.\d\d s\)", proc.stdout)
+    last = proc.stdout.rstrip().splitlines()[-1]
+    assert re.fullmatch(rf"run folder: {re.escape(str(out))}  \(\d+\.\d s in all: the run "
+                        r"\d+\.\d s, then writing the folder\)", last), last
