@@ -380,9 +380,12 @@ def attainment_surfaces(points, sets, maximize=(False, False)) -> dict:
     Returns
     -------
     dict
-        ``{level: ndarray (k, 2)}`` for the best (attained by at least one run), median
-        (by at least half the runs) and worst (by all runs) surfaces, levels in percent,
-        points in the problem's convention, in order along the surface.
+        ``{name: (level, ndarray (k, 2))}`` for the best (attained by at least one run),
+        median (by at least half the runs) and worst (by all runs) surfaces, levels in
+        percent, points in the problem's convention, in order along the surface. Names
+        that fall on one level are one surface, named by all of them: with two runs the
+        best is also the median, ``"best = median"`` (50 %); with one run every name is
+        the same surface.
     """
     import moocore
     sign = np.where(np.asarray(maximize, bool), -1.0, 1.0)
@@ -390,10 +393,13 @@ def attainment_surfaces(points, sets, maximize=(False, False)) -> dict:
     levels = np.unique(E[:, -1])
     pick = {"best": levels.min(), "median": levels[levels >= 50.0 - 1e-9].min(),
             "worst": levels.max()}
-    out = {}
+    by_level = {}
     for name, lev in pick.items():
+        by_level.setdefault(float(lev), []).append(name)
+    out = {}
+    for lev, names in by_level.items():
         S = E[np.isclose(E[:, -1], lev), :2]
-        out[name] = (float(lev), S[np.argsort(S[:, 0])] * sign)
+        out[" = ".join(names)] = (lev, S[np.argsort(S[:, 0])] * sign)
     return out
 
 
@@ -413,8 +419,10 @@ def attainment_plot(records: list, objectives, maximize, pair, path, units=None)
             sets = np.concatenate([np.full(len(r["front"]), k + 1) for k, r in enumerate(vr)])
             col = colours[c % len(colours)]
             for name, (lev, S) in attainment_surfaces(pts, sets, mx).items():
-                style = {"best": dict(lw=1.0, ls=":"), "median": dict(lw=2.0, ls="-"),
-                         "worst": dict(lw=1.0, ls="--")}[name]
+                styles = {"best": dict(lw=1.0, ls=":"), "median": dict(lw=2.0, ls="-"),
+                          "worst": dict(lw=1.0, ls="--")}
+                # a surface that is also the median is drawn as the median
+                style = dict(styles["median" if "median" in name else name.split(" = ")[0]])
                 style["label"] = f"{v}: {name} ({lev:.0f}%)"
                 _staircase(ax, S, mx, color=col, **style)
         ax.set_xlabel(_label(objectives, units, i))

@@ -1,6 +1,7 @@
 """Campaign statistics on hand-made inputs whose answers are known."""
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -115,6 +116,37 @@ def test_attainment_surfaces_levels():
     assert s["best"][0] == pytest.approx(100 / 3) and s["worst"][0] == 100.0
     assert s["best"][1].tolist() == [[1, 3], [2, 2], [3, 1]]
     assert s["median"][0] == pytest.approx(200 / 3)
+
+
+def test_two_runs_give_one_surface_per_level():
+    # two runs: the best surface (attained by one run of two, 50 %) is also the median
+    pts = np.array([[1, 3], [2, 2], [3, 1], [1.5, 3.5], [2.5, 2.5]])
+    sets = np.array([1, 1, 1, 2, 2])
+    s = attainment_surfaces(pts, sets)
+    assert list(s) == ["best = median", "worst"]
+    assert s["best = median"][0] == 50.0 and s["worst"][0] == 100.0
+    assert s["best = median"][1].tolist() == [[1, 3], [2, 2], [3, 1]]
+    one = attainment_surfaces(pts[:3], sets[:3])  # one run: one surface
+    assert list(one) == ["best = median = worst"] and one["best = median = worst"][0] == 100.0
+
+
+def test_attainment_plot_labels_each_curve_once(tmp_path, monkeypatch):
+    import matplotlib.pyplot as plt
+
+    from motplan import stats
+    recs = [r for r in _two_variant_records() if r["seed"] in (1, 2)]  # two seeds
+    assert {(r["variant"], r["seed"]) for r in recs} == {(v, s) for v in "AB" for s in (1, 2)}
+    figs = []
+    monkeypatch.setattr(stats, "_save_png", lambda fig, path: (figs.append(fig), plt.close(fig)))
+    stats.attainment_plot(recs, ["f1", "f2"], [False, False], ("f1", "f2"), tmp_path / "a.png")
+    (ax,) = [a for a in figs[0].axes if a.get_legend()]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert len(labels) == len(set(labels)) == len(ax.lines)
+    for v in "AB":
+        mine = [lab for lab in labels if lab.startswith(f"{v}: ")]
+        levels = [re.search(r"\((\d+)%\)", lab).group(1) for lab in mine]
+        assert sorted(levels) == ["100", "50"], mine  # one curve per level
+        assert f"{v}: best = median (50%)" in mine
 
 
 def test_markdown_and_figures(tmp_path):
