@@ -37,6 +37,7 @@ from matplotlib.ticker import MaxNLocator  # noqa: E402
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
 from symbolic.numeric import link_frames_np, physics_np  # noqa: E402
 
+from .axis_scale import axis_scale  # noqa: E402
 from .runfolder import (check_record, load_result, solutions, task_from_result,  # noqa: E402
                         write_bytes_atomic)
 
@@ -137,19 +138,28 @@ class _Run:
         const = (hi - lo) <= 1e-12 * np.maximum(1.0, np.abs(hi))
         return lo, hi, const
 
+    def scales(self) -> list:
+        """One :class:`~motplan.axis_scale.AxisScale` per objective, from the fronts and
+        the solutions (the values the normalised axes show)."""
+        rows = [F for F in self.fronts().values() if len(F)]
+        rows += [s.f[None] for s in self.solutions if s.f is not None]
+        U = np.concatenate(rows) if rows else np.zeros((0, len(OBJECTIVES)))
+        return [axis_scale(U[:, k]) for k in range(len(OBJECTIVES))]
+
     def normalise(self, F):
-        lo, hi, const = self.union_range()
-        span = np.where(const, 1.0, hi - lo)
-        return np.where(const, 0.5, (np.asarray(F, float) - lo) / span)
+        """Objective rows ``F`` (..., 6) mapped to [0, 1] axis by axis (:meth:`scales`)."""
+        F = np.asarray(F, float)
+        return np.stack([sc(F[..., k]) for k, sc in enumerate(self.scales())], axis=-1)
 
 
-def _objective_labels(const=None) -> list:
+def _objective_labels(const=None, scales=None) -> list:
     labs = []
     for k, (n, u) in enumerate(zip(OBJECTIVES, OBJECTIVE_UNITS)):
         lab = f"{n}\n[{_unit(u)}]" + (" (max)" if MAXIMIZE[k] else "")
-        if const is not None and const[k]:
-            lab += "\n(constant)"
-        labs.append(lab)
+        note = scales[k].note if scales is not None else ""
+        if const is not None and const[k] and not note:
+            note = "(constant)"
+        labs.append(lab + (f"\n{note}" if note else ""))
     return labs
 
 
@@ -288,15 +298,22 @@ def fig_front_parallel(run: _Run, path: Path) -> Path:
                 markeredgecolor="k", zorder=4)
         handles.append(Line2D([], [], color=s.colour, ls=s.style, lw=3, marker=mk,
                               markeredgecolor="k", label=s.label))
-    for i in x:
+    for i, sc in zip(x, scales):
         ax.axvline(i, color="k", lw=0.8)
-        ax.text(i, -0.05, f"{lo[i]:.4g}", ha="center", va="top", fontsize=8)
-        ax.text(i, 1.05, f"{hi[i]:.4g}", ha="center", va="bottom", fontsize=8)
-    ax.set_xticks(x, _objective_labels(const))
+        ax.text(i, -0.05, f"{sc.bottom:.4g}", ha="center", va="top", fontsize=8)
+        top = f"{sc.top:.4g}" + (f" (max {sc.hi:.3g})" if sc.kind == "clip" else "")
+        ax.text(i, 1.05, top, ha="center", va="bottom", fontsize=8)
+        for d in sc.decades():  # tick marks at the powers of ten of a log axis
+            y = float(sc(d))
+            ax.plot([i - 0.04, i + 0.04], [y, y], color="k", lw=0.8)
+            ax.text(i + 0.06, y, f"{d:.0e}", va="center", fontsize=7)
+    ax.set_xticks(x, _objective_labels(scales=scales))
     ax.set_xlim(-0.3, len(x) - 0.7)
     ax.set_ylim(-0.15, 1.15)
-    ax.set_ylabel("objective, normalised (0 = union min, 1 = union max)")
-    ax.set_title("Pareto fronts in parallel coordinates (axis ends: the union's min and max)")
+    ax.set_ylabel("objective, normalised per axis (its ends: the values printed)")
+    ax.set_title("Pareto fronts in parallel coordinates (axis ends: the values drawn there; "
+                 "an axis with outliers is log-scaled or clipped, as its label says)",
+                 fontsize=10)
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
@@ -372,9 +389,9 @@ def fig_picks(run: _Run, path: Path) -> Path:
         for xp, hv, v in zip(pos, h, s.f):
             ax.annotate(f"{v:.4g}", (xp, hv), xytext=(0, 3), textcoords="offset points",
                         rotation=90, ha="center", va="bottom", fontsize=8)
-    ax.set_xticks(x, _objective_labels(const))
+    ax.set_xticks(x, _objective_labels(const, run.scales()))
     ax.set_ylim(0, 1.45)
-    ax.set_ylabel("objective, normalised by the union range of fronts and picks")
+    ax.set_ylabel("objective, normalised over fronts and picks (axis scales as labelled)")
     ax.set_title("Best-compromise solutions (fuzzy average membership, eq. 29) and refinements; "
                  "labels: actual values")
     ax.grid(axis="y", alpha=0.3)
