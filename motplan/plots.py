@@ -6,9 +6,13 @@
   obstacles (wireframe ellipsoids; a moving one at the start, middle and end of the
   motion, fading), start and goal marked, equal axis scaling (Fig. 8);
 - ``motion_<alg>_<which>.png``: displacement, velocity, acceleration and jerk of the six
-  joints against time with the +-limits dashed (Figs. 9-10);
+  joints against time with the +-limits dashed and the region beyond them shaded; an
+  overshoot is filled and its worst point marked with its size in percent (Figs. 9-10);
+- ``clearance_<alg>_<which>.png`` (with obstacles): each obstacle's signed clearance
+  against time, the zero line, the refinement's margin, the closest approach marked;
 - ``front_parallel.png`` / ``front_scatter.png``: the six-objective fronts as parallel
-  coordinates and as a scatter matrix (Figs. 11-12);
+  coordinates (an axis with outliers log-scaled or clipped, :mod:`motplan.axis_scale`)
+  and as a scatter matrix (Figs. 11-12);
 - ``picks.png``: the picks and refinements objective by objective (Fig. 13);
 - ``grasp.png``: the finger forces against time with the allowed range shaded;
 - ``convergence.png``: hypervolume against function evaluations.
@@ -48,6 +52,7 @@ ALG_COLOURS = {"nsga2": "tab:blue", "mode": "tab:orange"}
 _SPARE = ["tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"]
 JOINT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
 OBSTACLE_COLOURS = ["tab:red", "tab:purple", "tab:gray", "tab:brown", "tab:olive", "tab:cyan"]
+BEYOND_ALPHA = 0.1  # shading of the region beyond a limit
 MOTION_ROWS = (("q", "displacement", "rad"), ("qd", "velocity", "rad/s"),
                ("qdd", "acceleration", "rad/s^2"), ("jerk", "jerk", "rad/s^3"))
 
@@ -93,6 +98,18 @@ class Solution:
         return a if a.shape == (len(OBJECTIVES),) else None
 
 
+def dense_times(rec: dict, n: int) -> np.ndarray:
+    """The figures' time grid [s] of a trajectory record: ``n`` uniform times on [0, T]
+    and both sides of every knot (1e-9 T away). A cubic's jerk jumps at the knots and
+    its extreme values are their one-sided limits: a uniform grid of 401 times showed
+    a 7.8 % jerk overshoot of the paper task's straight motion at T = 9.03 s as 0.1 %
+    inside the limit."""
+    T = float(rec["duration"])
+    knots = np.unique(np.asarray(rec["knots"], float)) * T
+    sides = np.clip(np.concatenate([knots - 1e-9 * T, knots + 1e-9 * T]), 0.0, T)
+    return np.union1d(np.linspace(0.0, T, n), sides)
+
+
 class _Run:
     """What the figures need: result, task, colours, solutions with their curves."""
 
@@ -111,9 +128,16 @@ class _Run:
             rec = check_record(sol["trajectory"], f"{where}: key 'algorithms.{alg}.{which}.trajectory'")
             T = float(rec["duration"])
             self.solutions.append(Solution(alg, which, sol,
-                                           physics_np(self.task, rec, np.linspace(0, T, n_dense)),
+                                           physics_np(self.task, rec, dense_times(rec, n_dense)),
                                            physics_np(self.task, rec, T * np.linspace(0, 1, N)),
                                            self.colour[alg]))
+
+    @property
+    def margin(self) -> float | None:
+        """The clearance the refinement keeps [m] (scenario ``collision.margin``), or None."""
+        sc = self.result.get("scenario")
+        m = (sc.get("collision") or {}).get("margin") if isinstance(sc, dict) else None
+        return float(m) if isinstance(m, (int, float)) and not isinstance(m, bool) else None
 
     def fronts(self) -> dict:
         """Finite front objective rows per algorithm, (n, 6) each."""
@@ -251,11 +275,24 @@ def fig_motion(run: _Run, s: Solution, path: Path) -> Path:
             ax.plot(ts, s.samples[k][:, j], ".", color=JOINT_COLOURS[j], ms=3)
             for sgn in (1, -1):
                 ax.axhline(sgn * lim, ls="--", color="k", lw=1)
+            m = 1.12 * max(lim, float(np.max(np.abs(y))))
+            # the region beyond each limit, shaded whether or not the motion gets there
+            ax.axhspan(lim, m, color="red", alpha=BEYOND_ALPHA, lw=0, gid="beyond")
+            ax.axhspan(-m, -lim, color="red", alpha=BEYOND_ALPHA, lw=0, gid="beyond")
             over = np.abs(y) > lim
             if np.any(over):
-                ax.fill_between(td, y, np.clip(y, -lim, lim), where=over, color="red", alpha=0.5)
-            m = max(lim, float(np.max(np.abs(y))))
-            ax.set_ylim(-1.12 * m, 1.12 * m)
+                ax.fill_between(td, y, np.clip(y, -lim, lim), where=over, color="red", alpha=0.6,
+                                gid="overshoot")
+                for sp in ax.spines.values():  # visible at a glance in the 4 x 6 grid
+                    sp.set_color("red")
+                    sp.set_linewidth(2.0)
+                i = int(np.argmax(np.abs(y)))  # the worst point
+                ax.plot(td[i], y[i], "v" if y[i] > 0 else "^", color="red", mec="k", ms=9,
+                        zorder=5, gid="worst")
+                ax.annotate(f"{100 * (abs(y[i]) / lim - 1):+.1f} %", (td[i], y[i]),
+                            xytext=(0, -14 if y[i] > 0 else 6), textcoords="offset points",
+                            ha="center", fontsize=8, color="red", fontweight="bold")
+            ax.set_ylim(-m, m)
             ax.grid(alpha=0.3)
             if r == 0:
                 ax.set_title(f"joint {j + 1}")
@@ -266,17 +303,66 @@ def fig_motion(run: _Run, s: Solution, path: Path) -> Path:
     handles = [Line2D([], [], color="gray", lw=1.4, label="trajectory (fine grid)"),
                Line2D([], [], color="gray", ls="", marker=".", label="optimisation samples"),
                Line2D([], [], color="k", ls="--", label="$\\pm$ limit (Table III)"),
-               Patch(color="red", alpha=0.5, label="beyond the limit")]
-    fig.legend(handles=handles, loc="upper right", ncol=4, fontsize=9)
+               Patch(color="red", alpha=BEYOND_ALPHA, label="beyond the limit"),
+               Patch(color="red", alpha=0.6, label="overshoot"),
+               Line2D([], [], color="red", mec="k", ls="", marker="v",
+                      label="worst point (% beyond the limit)")]
+    fig.legend(handles=handles, loc="upper right", ncol=6, fontsize=9)
     fig.suptitle(f"{s.label}: joint motion, T = {s.duration:.3f} s", x=0.02, ha="left", fontsize=13)
     fig.subplots_adjust(left=0.05, right=0.99, bottom=0.06, top=0.91, wspace=0.3, hspace=0.12)
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------- clearance
+def obstacle_clearance(task, ph: dict) -> np.ndarray:
+    """Per obstacle, the smallest signed clearance over the collision points, (M, n_obs)
+    [m] (``ph["clearance"]`` is obstacle-major, :func:`symbolic.numeric.physics_np`)."""
+    n_obs = len(task.obstacles)
+    M = len(ph["t"])
+    if n_obs == 0:
+        return np.zeros((M, 0))
+    return ph["clearance"].reshape(M, n_obs, -1).min(axis=2)
+
+
+def fig_clearance(run: _Run, s: Solution, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(11, 6))
+    td, ts = s.dense["t"], s.samples["t"]
+    C, Cs = obstacle_clearance(run.task, s.dense), obstacle_clearance(run.task, s.samples)
+    for o, obs in enumerate(run.task.obstacles):
+        col = OBSTACLE_COLOURS[o % len(OBSTACLE_COLOURS)]
+        ax.plot(td, C[:, o], color=col, lw=1.6, label=obs.name)
+        ax.plot(ts, Cs[:, o], ".", color=col, ms=4)
+        k = int(np.argmin(C[:, o]))
+        ax.plot(td[k], C[k, o], "o", color=col, mec="k", ms=7, zorder=5, gid="closest")
+        ax.annotate(f"{C[k, o]:+.3f} m at {td[k]:.2f} s", (td[k], C[k, o]), xytext=(6, -12),
+                    textcoords="offset points", fontsize=8, color=col)
+    lo = min(float(C.min()), 0.0) if C.size else 0.0
+    hi = max(float(C.max()), run.margin or 0.0) if C.size else 1.0
+    pad = 0.08 * (hi - lo if hi > lo else 1.0)
+    ax.axhspan(lo - pad, 0.0, color="red", alpha=BEYOND_ALPHA, lw=0, label="inside an obstacle",
+               gid="inside")
+    ax.axhline(0.0, color="k", lw=1.2, label="contact (0 m)")
+    if run.margin:
+        ax.axhline(run.margin, color="k", ls="--", lw=1,
+                   label=f"margin {run.margin:g} m (kept by the refinement)")
+    ax.set_ylim(lo - pad, hi + pad)
+    ax.set_xlim(0.0, s.duration)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("signed clearance [m]")
+    ax.set_title(f"{s.label}: clearance to each obstacle, the closest of the collision points "
+                 "(dots: optimisation samples)\nclearance = (sqrt(r_e) - 1) x smallest "
+                 "semi-axis: exact for spheres, a lower bound for ellipsoids; < 0 inside",
+                 fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=9)
+    fig.tight_layout()
     return _save(fig, path)
 
 
 # ---------------------------------------------------------------------- Figs. 11-12
 def fig_front_parallel(run: _Run, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(12, 6.5))
-    lo, hi, const = run.union_range()
+    scales = run.scales()
     x = np.arange(len(OBJECTIVES))
     handles = []
     for alg, F in run.fronts().items():
