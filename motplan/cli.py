@@ -171,9 +171,17 @@ def cmd_compare(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    _load_result(args.run_dir)
+    if args.solution is not None and not args.animate:
+        args.parser.error("--solution needs --animate")
+    data = _load_result(args.run_dir)
+    if args.animate and args.solution is not None:
+        from .animate import solution_names
+        names = solution_names(data)
+        if args.solution not in names:
+            raise UserError(data["_path"], "--solution", f"{args.solution!r} is not in this run "
+                            f"(it has: {', '.join(names)})")
     from .plots import make_figures
-    for p in make_figures(Path(args.run_dir)):
+    for p in make_figures(Path(args.run_dir), animate=args.animate, solution=args.solution):
         print(p)
     return 0
 
@@ -268,9 +276,19 @@ def build_parser() -> argparse.ArgumentParser:
                        "evolutionary front's ranges, dominance, and time.")
     p.add_argument("run_dir")
     p.set_defaults(func=cmd_compare)
-    p = sub.add_parser("plot", help="draw the figures of a run folder into RUN_DIR/figures")
+    p = sub.add_parser("plot", help="draw the figures of a run folder into RUN_DIR/figures",
+                       description="(Re)draw the figures of a run folder into RUN_DIR/figures: "
+                       "tool path, joint motions and clearances of every pick and refinement, "
+                       "fronts, picks, grasp forces, convergence; with --animate also a GIF of "
+                       "the arm along one motion (20 frames per second of motion time; a "
+                       "15 s motion takes a few seconds to draw, so `motplan run` does not).")
     p.add_argument("run_dir")
-    p.set_defaults(func=cmd_plot)
+    p.add_argument("--animate", action="store_true",
+                   help="also write figures/animation_<alg>_<which>.gif")
+    p.add_argument("--solution", metavar="NAME",
+                   help="the motion to animate, ALG:WHICH, e.g. nsga2:pick or mode:refined "
+                   "(default: feasible first, then the highest mu_avg)")
+    p.set_defaults(func=cmd_plot, parser=p)
     p = sub.add_parser("export", help="the chosen trajectory sampled at a controller rate (CSV)",
                        description="Write t, q1..q6, qd1..qd6, qdd1..qdd6 (s, rad, rad/s, "
                        "rad/s^2) rebuilt from the trajectory's NURBS record.")

@@ -538,10 +538,18 @@ def fig_convergence(run: _Run, path: Path) -> Path:
 
 
 # ---------------------------------------------------------------------- entry point
-def _figure_jobs(run: _Run, out: Path) -> list:
-    jobs = [(fig_path3d, (out / "path3d.png",))]
+def _animation(run: _Run, solution: str | None) -> Path:
+    from .animate import animate_run
+    return animate_run(run.dir, solution)
+
+
+def _figure_jobs(run: _Run, out: Path, animate: bool = False, solution: str | None = None) -> list:
+    jobs = [(_animation, (solution,))] if animate else []  # the longest job first
+    jobs += [(fig_path3d, (out / "path3d.png",))]
     for s in run.solutions:
         jobs.append((fig_motion, (s, out / f"motion_{s.alg}_{s.which}.png")))
+        if run.task.obstacles:
+            jobs.append((fig_clearance, (s, out / f"clearance_{s.alg}_{s.which}.png")))
     jobs += [(fig_front_parallel, (out / "front_parallel.png",)),
              (fig_front_scatter, (out / "front_scatter.png",)),
              (fig_picks, (out / "picks.png",)),
@@ -558,22 +566,34 @@ def _draw(job):
     return fn(_FORK_RUN, *args)
 
 
-def make_figures(run_dir, workers: int | None = None) -> list[Path]:
-    """Draw every figure of a run folder into ``run_dir/figures/``; returns the PNG paths.
+def make_figures(run_dir, workers: int | None = None, animate: bool = False,
+                 solution: str | None = None) -> list[Path]:
+    """Draw every figure of a run folder into ``run_dir/figures/``; returns their paths.
 
+    The one entry point to the figures (``motplan run`` and ``motplan plot`` call it).
     Figures are drawn by ``workers`` forked processes (default: the CPU count, at most
     4); drawing the 4x6 motion grids dominates the time and is independent per figure.
+    With ``animate``, also the GIF of one solution (``solution`` = ``"alg:which"``,
+    default :func:`motplan.animate.default_solution`; :func:`motplan.animate.animate_run`).
+    ``motplan run`` does not animate: a GIF of a paper-task motion (12-20 s, 240-400
+    frames) costs 2-5 s, above the 2 s a run may spend on it.
 
     Raises
     ------
     ValueError
-        ``result.json`` is missing or corrupt (see :func:`motplan.runfolder.load_result`).
+        ``result.json`` is missing or corrupt (see :func:`motplan.runfolder.load_result`),
+        or ``solution`` is not in the run.
     """
     global _FORK_RUN
     run = _Run(run_dir)
+    if animate and solution is not None:
+        from .animate import solution_names
+        if solution not in solution_names(run.result):
+            raise ValueError(f"{run.result['_path']}: --solution: {solution!r} is not in this run "
+                             f"(it has: {', '.join(solution_names(run.result))})")
     out = run.dir / FIG_DIR
     out.mkdir(parents=True, exist_ok=True)
-    jobs = _figure_jobs(run, out)
+    jobs = _figure_jobs(run, out, animate, solution)
     workers = min(4, os.cpu_count() or 1) if workers is None else workers
     if workers > 1 and hasattr(os, "fork"):
         import multiprocessing as mp

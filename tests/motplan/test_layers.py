@@ -56,6 +56,8 @@ def test_runfolder_is_the_bottom():
     ("verify", {"runner", "plots", "export", "cli"}),
     ("stats", {"runner", "cli", "campaign"}),
     ("summary", {"runner", "plots", "export", "verify", "cli"}),
+    ("animate", {"runner", "plots", "export", "verify", "cli", "campaign"}),
+    ("axis_scale", set(MODULES) - {"axis_scale"}),
 ])
 def test_upper_modules_do_not_import_the_runner_or_each_other(module, forbidden):
     assert not set(_imports(module)) & forbidden, _imports(module)
