@@ -77,9 +77,11 @@ class _BlitWriter(PillowWriter):
     """matplotlib's Pillow writer, grabbing the canvas as drawn (the frame loop blits
     the moving artists onto the static scene) instead of redrawing the whole figure for
     each frame, and giving every frame one palette (:meth:`take_palette`; the colours
-    do not change), which keeps the GIF small and its writing fast. Measured on the
-    paper-task run of a 19 s motion (380 frames): 55 s with a full redraw per frame,
-    5.1 s blitted, 2.7 s with the time shown as a bar rather than a redrawn text."""
+    do not change), which keeps the GIF small and its writing fast. Measured on a
+    19 s motion of the paper task (380 frames, 2-core machine under load): 55 s with a
+    full redraw per frame, 5.1 s blitted, 2.7 s with the time shown as a bar rather
+    than a redrawn text; on an idle core 1.4-2.1 s for the four motions of a paper run
+    (263-396 frames, about 5 ms a frame)."""
 
     def _canvas(self) -> Image.Image:
         w, h = self.fig.canvas.get_width_height()

@@ -575,8 +575,10 @@ def make_figures(run_dir, workers: int | None = None, animate: bool = False,
     4); drawing the 4x6 motion grids dominates the time and is independent per figure.
     With ``animate``, also the GIF of one solution (``solution`` = ``"alg:which"``,
     default :func:`motplan.animate.default_solution`; :func:`motplan.animate.animate_run`).
-    ``motplan run`` does not animate: a GIF of a paper-task motion (12-20 s, 240-400
-    frames) costs 2-5 s, above the 2 s a run may spend on it.
+    ``motplan run`` does not animate: the GIF of a paper-task motion (13-20 s, 263-396
+    frames) costs 1.4-2.1 s of CPU on an idle core (5 ms a frame) and 2.7-5.6 s of wall
+    time on the 2-core machine shared with other work: not reliably under the 2 s a run
+    may spend on it.
 
     Raises
     ------
