@@ -111,8 +111,9 @@ def execute_campaign_run(run: RunSpec, refine_threads: int = 1) -> dict:
     held when the task started: ``new``, ``checkpoint`` or ``complete``), ``pid, host,
     time`` [s] of this task (its wall time in the worker: loading the model, the run,
     writing the folder), ``started, finished`` (the worker's clock, seconds since the
-    epoch), ``n_eval, n_gen, feasible, front_size``, ``time_build, time_search`` [s] (from
-    result.json: building or loading the model, and the search's ``time_total``).
+    epoch), ``n_eval, n_gen, feasible, front_size``, ``time_build, time_ea`` [s] (from
+    result.json: building or loading the model, and the algorithm's ``time_total``: its
+    evolutionary search).
     """
     import socket
 
@@ -130,7 +131,7 @@ def execute_campaign_run(run: RunSpec, refine_threads: int = 1) -> dict:
             "n_eval": rec["n_eval"], "n_gen": rec["n_gen"],
             "feasible": rec["feasible"], "front_size": len(rec["front"]["f"]),
             "refine_threads": refine_threads, "time_build": result.get("time_build"),
-            "time_search": rec["time_total"]}
+            "time_ea": rec["time_total"]}
 
 
 class RunAbandoned(Exception):
@@ -431,10 +432,10 @@ def _report(fut, r, outcomes, failed, done, n, w, echo) -> int:
 
 
 def _time_parts(res: dict) -> str:
-    """``": model 5.9 s, search 0.30 s"``: the parts of a task's time that result.json
-    names (``time_build``; the algorithm's ``time_total``, its search)."""
+    """``": model 5.9 s, EA 0.30 s"``: the parts of a task's time that result.json
+    names (``time_build``; the algorithm's ``time_total``, its evolutionary search)."""
     parts = [f"{k} {res[key]:.2f} s" for k, key in (("model", "time_build"),
-                                                   ("search", "time_search"))
+                                                   ("EA", "time_ea"))
              if isinstance(res.get(key), (int, float))]
     return ": " + ", ".join(parts) if parts else ""
 

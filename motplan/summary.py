@@ -94,7 +94,7 @@ def run_time_text(result: dict) -> str:
     """``"run time 9.39 s (building the model 0.52 s)"``: ``result.json``'s top-level
     ``time_total``, the run from building the model to the last refinement (not the
     files and figures written after it). Each algorithm's own ``time_total`` is its
-    search time (``T_run`` of eq. 33)."""
+    EA time: its evolutionary search (``T_run`` of eq. 33)."""
     text = f"run time {result['time_total']:.2f} s"
     if isinstance(result.get("time_build"), (int, float)):
         text += f" (building the model {result['time_build']:.2f} s)"
@@ -143,7 +143,7 @@ def summary_markdown(result: dict) -> str:
     for k, (t, n, e) in PAPER_TABLE_V.items() if paper else ():
         rows.append([f"paper {LABELS[k]}", None, None, None, t, n, e])
     parts.append("\n## Algorithm effort" + (" (Table V)\n" if paper else "\n"))
-    parts.append(_table(["", "T_run (search) [s]", "N_eval", "effort [s]", "fixed T_run [s]",
+    parts.append(_table(["", "T_run (EA time) [s]", "N_eval", "effort [s]", "fixed T_run [s]",
                          "N_eval in T_run", "effort (fixed) [s]"], rows))
     rows = []
     for name, rec in algs.items():
@@ -155,7 +155,7 @@ def summary_markdown(result: dict) -> str:
     for k, (s, r, o) in PAPER_TABLE_VI.items() if paper else ():
         rows.append([f"paper {LABELS[k]}", s, r, o, None, None, None, None, None, None, None])
     parts.append("\n## Performance metrics" + (" (Table VI)\n" if paper else "\n"))
-    parts.append(_table(["", "SSM", "RNI", "OO", "HV", "N_eval", "search time [s]",
+    parts.append(_table(["", "SSM", "RNI", "OO", "HV", "N_eval", "EA time [s]",
                          "eval time [s]", "refine time [s]", "IPOPT iter", "IPOPT status"], rows))
     parts.append("\nHV: hypervolume of the feasible front, objectives normalised over the "
                  "union of the algorithms' fronts (z6 negated), reference point 1.1.")

@@ -156,3 +156,12 @@ def test_refine_flag_overrides_the_scenario(cli, refine_off_toml, tmp_path, flag
     last = proc.stdout.rstrip().splitlines()[-1]
     assert re.fullmatch(rf"run folder: {re.escape(str(out))}  \(\d+\.\d s in all: the run "
                         r"\d+\.\d s, then writing the folder\)", last), last
+
+
+def test_campaign_line_names_the_parts_of_a_runs_time():
+    from motplan.campaign import _time_parts
+    assert _time_parts({"time_build": 5.9, "time_ea": 0.3}) == ": model 5.90 s, EA 0.30 s"
+    assert _time_parts({"time_ea": 0.3}) == ": EA 0.30 s"
+    assert _time_parts({}) == ""
+    md = summary_markdown(_result(load_scenario(None)))
+    assert "| EA time [s] |" in md and "T_run (EA time) [s]" in md
