@@ -309,16 +309,18 @@ def _result_header(scenario, opts, problem, t_build, t_start, bounds) -> dict:
 
 def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_dir=None,
                  resumed: dict | None = None, checkpoint_every: int | None = None,
-                 signals=None):
+                 signals=None, time_build: float = 0.0):
     """Run the hybrid optimisation; returns ``(result dict, samples dict)``.
 
     With ``out_dir``, checkpoints go to ``out_dir/checkpoint.npz``; ``resumed`` is a
     loaded checkpoint to continue from. If ``signals.caught`` becomes set, the run
     stops at the end of the current generation and :class:`Interrupted` is raised
     after a checkpoint and a partial ``result.json`` (``"complete": false``).
+    ``time_build`` [s]: time already spent building the given ``problem`` (counted in
+    ``time_build`` and ``time_total``; :func:`execute_run` builds it before writing).
     """
     opts = options or RunOptions()
-    t_start = time.perf_counter()
+    t_start = time.perf_counter() - time_build  # time_build: spent building ``problem``
     if problem is None:
         problem = build_problem(scenario)
     t_build = time.perf_counter() - t_start
@@ -387,6 +389,7 @@ def execute_run(scenario, out_dir, options: RunOptions | None = None, resume: bo
     ``out_dir/checkpoint.npz`` (a run whose result.json is complete is returned as is;
     :class:`CheckpointUnreadable` for a damaged or obsolete checkpoint, which is never
     unpickled). Raises :class:`Interrupted` on SIGINT/SIGTERM (exit code 130/143)."""
+    t0 = time.perf_counter()  # the model built here counts in time_build, time_total
     out_dir = Path(out_dir)
     resumed = {}
     if resume:
@@ -403,7 +406,8 @@ def execute_run(scenario, out_dir, options: RunOptions | None = None, resume: bo
     out_dir.mkdir(parents=True, exist_ok=True)
     with _Signals() as signals:
         result, samples = run_scenario(scenario, options, problem, out_dir, resumed,
-                                       checkpoint_every, signals)
+                                       checkpoint_every, signals,
+                                       time_build=time.perf_counter() - t0)
         writers = []
         if plots:
             from .plots import make_figures

@@ -165,3 +165,27 @@ def test_campaign_line_names_the_parts_of_a_runs_time():
     assert _time_parts({}) == ""
     md = summary_markdown(_result(load_scenario(None)))
     assert "| EA time [s] |" in md and "T_run (EA time) [s]" in md
+
+
+def test_time_build_counts_the_model_built_before_the_run(tmp_path, monkeypatch):
+    """execute_run builds the problem before creating the folder (a failing compile
+    writes nothing); that time is the run's time_build, and part of its time_total."""
+    import time
+
+    import motplan.runner as runner
+    sc = scenario_from_dict(json.loads(json.dumps(load_scenario(None).raw)), "t")
+    def slow_build(scenario):
+        time.sleep(0.3)
+        return object()  # run_scenario is replaced below: no real problem needed
+
+    calls = []
+    monkeypatch.setattr(runner, "build_problem", slow_build)
+
+    def fake_run(scenario, options, problem, out_dir, resumed, every, signals, time_build=0.0):
+        calls.append(time_build)
+        raise KeyboardInterrupt  # stop here: only the handover is under test
+
+    monkeypatch.setattr(runner, "run_scenario", fake_run)
+    with pytest.raises(KeyboardInterrupt):
+        runner.execute_run(sc, tmp_path / "run", RunOptions(refine=False), plots=False)
+    assert len(calls) == 1 and calls[0] >= 0.3
