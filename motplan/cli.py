@@ -16,6 +16,7 @@ reason; nothing written; a damaged or obsolete checkpoint is bad input too).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -60,6 +61,20 @@ class Progress:
             sys.stderr.write("\n")
             sys.stderr.flush()
             self.current = None
+
+
+def _number(kind, low, strict: bool = False, note: str = ""):
+    """An argparse ``type``: a ``kind`` (int or float) ``>= low`` (``> low`` if
+    ``strict``), finite. argparse reports a bad value through the subcommand's parser:
+    its usage, then ``motplan <command>: error: argument --x: <reason>``, exit code 2."""
+    def parse(text):
+        v = kind(text)  # ValueError: argparse says "invalid int value: 'x'"
+        if not math.isfinite(v) or (v <= low if strict else v < low):
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low:g}{note}, "
+                                             f"got {text}")
+        return v
+    parse.__name__ = kind.__name__
+    return parse
 
 
 def _default_out(name: str, seed: int) -> Path:
@@ -127,7 +142,9 @@ def cmd_run(args) -> int:
     prog.done()
     from .summary import summary_markdown
     print(summary_markdown(result))
-    print(f"run folder: {out}  ({time.perf_counter() - t0:.1f} s)")
+    rest = "writing the folder" + ("" if args.no_plots else " and drawing the figures")
+    print(f"run folder: {out}  ({time.perf_counter() - t0:.1f} s in all: the run "
+          f"{result['time_total']:.1f} s, then {rest})")
     return 0
 
 
@@ -154,9 +171,17 @@ def cmd_compare(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    _load_result(args.run_dir)
+    if args.solution is not None and not args.animate:
+        args.parser.error("--solution needs --animate")
+    data = _load_result(args.run_dir)
+    if args.animate and args.solution is not None:
+        from .animate import solution_names
+        names = solution_names(data)
+        if args.solution not in names:
+            raise UserError(data["_path"], "--solution", f"{args.solution!r} is not in this run "
+                            f"(it has: {', '.join(names)})")
     from .plots import make_figures
-    for p in make_figures(Path(args.run_dir)):
+    for p in make_figures(Path(args.run_dir), animate=args.animate, solution=args.solution):
         print(p)
     return 0
 
@@ -190,10 +215,7 @@ def cmd_codegen(args) -> int:
     from .codegen_cmd import write_codegen
     from .scenario import load_scenario
     sc = load_scenario(args.scenario)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UserError(str(out), "--out", "exists and is not a folder")
-    for p in write_codegen(sc, out):
+    for p in write_codegen(sc, Path(args.out), force=args.force):
         print(p)
     return 0
 
@@ -219,17 +241,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="refine each pick with IPOPT (default)")
     g.add_argument("--no-refine", dest="refine", action="store_false",
                    help="report the evolutionary picks only")
-    p.add_argument("--seed", type=int, help="random seed (default: the scenario's, 1)")
+    p.add_argument("--seed", type=_number(int, 0), help="random seed (default: the scenario's, 1)")
     p.add_argument("--out", help="run folder to write (default: runs/<name>-seed<N>)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--resume", metavar="RUN_DIR",
                    help="continue an interrupted run from its checkpoint (same result as an "
                    "uninterrupted run)")
-    p.add_argument("--checkpoint-every", type=int, metavar="K",
+    p.add_argument("--checkpoint-every", type=_number(int, 0, note=" (0 disables checkpoints)"),
+                   metavar="K",
                    help="checkpoint every K generations (default: automatic, <= 2%% overhead; "
                    "0 disables)")
-    p.add_argument("--refine-threads", type=int, metavar="N",
+    p.add_argument("--refine-threads", type=_number(int, 1), metavar="N",
                    help="threads of each refinement's NLP evaluations (default 1; the same "
                    "result with any N; measured on 2 cores: a one-algorithm run about 1.3x "
                    "faster with 2)")
@@ -237,9 +260,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("codegen", help="write generated C, header and compiled library",
                        description="Write the scenario's compiled model as C sources, a header "
                        "and a shared library into a folder you can link into a C or C++ "
-                       "program; the folder's README names every function's inputs and outputs.")
+                       "program, with an example program; files and symbols are named after "
+                       "the scenario (<name>.c, <name>_trajectory, ...), so that several "
+                       "models link into one program. The folder's README names every "
+                       "function's inputs and outputs and how to build and run the example.")
     p.add_argument("scenario", nargs="?", help="scenario TOML (default: the paper task)")
-    p.add_argument("--out", required=True, help="folder to write")
+    p.add_argument("--out", required=True, help="folder to write (new or empty)")
+    p.add_argument("--force", action="store_true",
+                   help="write into a folder that is not empty, replacing the files of the "
+                   "same names (other files are left alone)")
     p.set_defaults(func=cmd_codegen)
     p = sub.add_parser("compare", help="evolutionary picks against their refinements",
                        description="Tabulate, for each algorithm's pick and its refinement, the "
@@ -247,9 +276,19 @@ def build_parser() -> argparse.ArgumentParser:
                        "evolutionary front's ranges, dominance, and time.")
     p.add_argument("run_dir")
     p.set_defaults(func=cmd_compare)
-    p = sub.add_parser("plot", help="draw the figures of a run folder into RUN_DIR/figures")
+    p = sub.add_parser("plot", help="draw the figures of a run folder into RUN_DIR/figures",
+                       description="(Re)draw the figures of a run folder into RUN_DIR/figures: "
+                       "tool path, joint motions and clearances of every pick and refinement, "
+                       "fronts, picks, grasp forces, convergence; with --animate also a GIF of "
+                       "the arm along one motion (20 frames per second of motion time; a "
+                       "15 s motion takes a few seconds to draw, so `motplan run` does not).")
     p.add_argument("run_dir")
-    p.set_defaults(func=cmd_plot)
+    p.add_argument("--animate", action="store_true",
+                   help="also write figures/animation_<alg>_<which>.gif")
+    p.add_argument("--solution", metavar="NAME",
+                   help="the motion to animate, ALG:WHICH, e.g. nsga2:pick or mode:refined "
+                   "(default: feasible first, then the highest mu_avg)")
+    p.set_defaults(func=cmd_plot, parser=p)
     p = sub.add_parser("export", help="the chosen trajectory sampled at a controller rate (CSV)",
                        description="Write t, q1..q6, qd1..qd6, qdd1..qdd6 (s, rad, rad/s, "
                        "rad/s^2) rebuilt from the trajectory's NURBS record.")
@@ -257,7 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--algorithm", help="nsga2 or mode (default: the higher mu_avg)")
     p.add_argument("--which", choices=("refined", "pick"), default="refined",
                    help="the refined trajectory (default; falls back to the pick) or the pick")
-    p.add_argument("--rate", type=float, default=1000.0, help="samples per second (default 1000)")
+    p.add_argument("--rate", type=_number(float, 0, strict=True), default=1000.0, help="samples per second (default 1000)")
     p.add_argument("--out", help="CSV path (default: RUN_DIR/trajectory_<alg>_<which>.csv)")
     p.set_defaults(func=cmd_export)
     p = sub.add_parser("verify", help="re-check every pick densely with the numpy path",
@@ -266,7 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "report each constraint's worst value and where it occurs. Exit code 1 "
                        "if any constraint is violated anywhere.")
     p.add_argument("run_dir")
-    p.add_argument("--factor", type=int, default=20,
+    p.add_argument("--factor", type=_number(int, 1), default=20,
                    help="density: FACTOR x the search's intervals per knot span (default 20)")
     p.set_defaults(func=cmd_verify)
     from .campaign import add_parser as add_campaign_parser
@@ -276,19 +315,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "rate", 1.0) is not None and getattr(args, "rate", 1.0) <= 0:
-        parser.error("--rate must be positive")
-    if getattr(args, "factor", 1) < 1:
-        parser.error("--factor must be >= 1")
+    args = parser.parse_args(argv)  # bad option values: the subcommand's usage (_number)
     try:
-        if getattr(args, "seed", None) is not None and args.seed < 0:
-            raise UserError(None, "--seed", f"must be >= 0, got {args.seed}")
-        if getattr(args, "checkpoint_every", None) is not None and args.checkpoint_every < 0:
-            raise UserError(None, "--checkpoint-every",
-                            f"must be >= 0 (0 disables checkpoints), got {args.checkpoint_every}")
-        if getattr(args, "refine_threads", None) is not None and args.refine_threads < 1:
-            raise UserError(None, "--refine-threads", f"must be >= 1, got {args.refine_threads}")
         return args.func(args)
     except UserError as exc:
         print(f"motplan: error: {exc}", file=sys.stderr)

@@ -35,10 +35,12 @@ HV_MARGIN = 0.1  # reference point: 10% beyond the union's nadir, normalised
 class RunOptions:
     """What to run: algorithms, refinement, seed; ``progress(alg, info)`` per generation;
     ``refine_threads``: threads of each refinement's NLP evaluations (the same result
-    with any number; :func:`refine.nlp.build_nlp`)."""
+    with any number; :func:`refine.nlp.build_nlp`). ``refine``: True or False decides
+    (``motplan run --refine`` / ``--no-refine``), None leaves it to the scenario's
+    ``[refine] enabled``."""
 
     algorithms: tuple = ("nsga2", "mode")
-    refine: bool = True
+    refine: bool | None = None
     seed: int = 1
     progress: object = None
     parallel_refine: bool = True
@@ -63,6 +65,16 @@ def initial_population(problem, n: int, rng: np.random.Generator, straight_fract
 def _algorithm(name: str, params: dict):
     params = {k: v for k, v in (params or {}).items() if v is not None}
     return ALGORITHMS[name](**params)
+
+
+def n_feasible(F, G) -> int:
+    """Rows that are feasible: every objective and constraint finite, every constraint
+    ``<= 0``. ``F`` (P, n_obj), ``G`` (P, n_constr)."""
+    F, G = np.asarray(F, float), np.asarray(G, float)
+    ok = np.isfinite(F).all(axis=1) & np.isfinite(G).all(axis=1)
+    if G.shape[1]:
+        ok &= np.max(np.where(ok[:, None], G, np.inf), axis=1) <= 0
+    return int(np.count_nonzero(ok))
 
 
 def _binding(g, k=5) -> list:
@@ -293,7 +305,7 @@ def algorithm_record(problem, name, alg, res, hist, bounds, g_dense=None) -> tup
         "stop_reason": res.stop_reason, "time_total": float(res.time_total),
         "time_eval": float(res.time_eval), "n_nonfinite": int(res.n_nonfinite),
         "feasible": bool(feasible),
-        "n_feasible": int(np.count_nonzero(np.max(res.pop_G, axis=1) <= 0)),
+        "n_feasible": n_feasible(res.pop_F, res.pop_G),
         "front": front, "rejected": rejected,
         "zmin": np.asarray(zmin).tolist(), "zmax": np.asarray(zmax).tolist(),
         "pick": {"index": i, **_solution(problem, X[i], F[i], G[i], zmin, zmax)},
@@ -338,16 +350,18 @@ def _result_header(scenario, opts, problem, t_build, t_start, bounds) -> dict:
 
 def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_dir=None,
                  resumed: dict | None = None, checkpoint_every: int | None = None,
-                 signals=None):
+                 signals=None, time_build: float = 0.0):
     """Run the hybrid optimisation; returns ``(result dict, samples dict)``.
 
     With ``out_dir``, checkpoints go to ``out_dir/checkpoint.npz``; ``resumed`` is a
     loaded checkpoint to continue from. If ``signals.caught`` becomes set, the run
     stops at the end of the current generation and :class:`Interrupted` is raised
     after a checkpoint and a partial ``result.json`` (``"complete": false``).
+    ``time_build`` [s]: time already spent building the given ``problem`` (counted in
+    ``time_build`` and ``time_total``; :func:`execute_run` builds it before writing).
     """
     opts = options or RunOptions()
-    t_start = time.perf_counter()
+    t_start = time.perf_counter() - time_build  # time_build: spent building ``problem``
     if problem is None:
         problem = build_problem(scenario)
     t_build = time.perf_counter() - t_start
@@ -370,8 +384,7 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
                                                        dense[name])
         samples.update({f"{name}_pick_{k}": v for k, v in problem.sample(picks[name][0]).items()})
     result = _result_header(scenario, opts, problem, t_build, t_start, bounds)
-    if stopped is None and signals.caught is None and opts.refine \
-            and (scenario.refine or {}).get("enabled", True):
+    if stopped is None and signals.caught is None and refine_enabled(scenario, opts):
         if hasattr(opts.progress, "stage"):
             opts.progress.stage(f"refining the picks of {', '.join(picks)} with IPOPT ...")
         refs = refine_all(problem, picks, refine_options(scenario.refine, opts.refine_threads),
@@ -406,12 +419,21 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
     return result, samples
 
 
+def refine_enabled(scenario, opts: RunOptions) -> bool:
+    """Whether the picks are refined: ``opts.refine`` if given, else the scenario's
+    ``[refine] enabled`` (default true)."""
+    if opts.refine is not None:
+        return bool(opts.refine)
+    return bool((scenario.refine or {}).get("enabled", True))
+
+
 def execute_run(scenario, out_dir, options: RunOptions | None = None, resume: bool = False,
                 plots: bool = True, checkpoint_every: int | None = None, problem=None) -> dict:
     """Run a scenario into ``out_dir`` with checkpoints; with ``resume``, continue from
     ``out_dir/checkpoint.npz`` (a run whose result.json is complete is returned as is;
     :class:`CheckpointUnreadable` for a damaged or obsolete checkpoint, which is never
     unpickled). Raises :class:`Interrupted` on SIGINT/SIGTERM (exit code 130/143)."""
+    t0 = time.perf_counter()  # the model built here counts in time_build, time_total
     out_dir = Path(out_dir)
     resumed = {}
     if resume:
@@ -428,7 +450,8 @@ def execute_run(scenario, out_dir, options: RunOptions | None = None, resume: bo
     out_dir.mkdir(parents=True, exist_ok=True)
     with _Signals() as signals:
         result, samples = run_scenario(scenario, options, problem, out_dir, resumed,
-                                       checkpoint_every, signals)
+                                       checkpoint_every, signals,
+                                       time_build=time.perf_counter() - t0)
         writers = []
         if plots:
             from .plots import make_figures
