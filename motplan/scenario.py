@@ -9,15 +9,26 @@ never anything else for a bad file.
 Rules (``examples/README.md`` and the example files show the schema):
 
 - Units are SI (m, kg, s, rad). Any angle key may instead be given in degrees with the
-  suffix ``_deg`` (``start_deg``, ``alpha_deg``, ``q_max_deg``, ``jerk_max_deg`` [deg/s^3],
+  suffix ``_deg`` (``start_deg``, ``alpha_deg``, ``q_max_deg``, ``q_lower_deg``, ``jerk_max_deg`` [deg/s^3],
   ``psi_deg``, ``spin_deg`` [deg/s]); exactly one of the two forms.
 - Every key is optional except ``task.start`` and ``task.goal`` (no motion has a
   sensible default; the built-in paper task states its own). Defaults are the paper's
   (DESIGN sections 2 and 6, :mod:`symbolic.task`).
-- ``[robot]``: ``preset = "puma560"``, with any description key overriding the preset's
-  value; or no preset and a full description. With no ``[robot]`` table, or one that
-  gives none of ``a alpha d theta mass com inertia motor_inertia fc fd``, the preset
-  is ``puma560``.
+- ``[robot]``, one of two forms (n joints, every per-joint array of length n):
+
+  - a standard DH table: ``preset = "puma560"``, with any description key overriding
+    the preset's value; or no preset and a full description (``a alpha d theta mass
+    com inertia motor_inertia fc fd``, inertials in the DH frames as in the paper's
+    Table II; n = len(a)) with ``[robot.limits]``. With no ``[robot]`` table, or one
+    that gives none of the description keys, the preset is ``puma560``;
+  - the resolved chain: ``origins`` (n 4x4),
+    ``axes``, ``tip``, ``mass``, ``com``, ``inertia`` (link frames), ``motor_inertia``,
+    ``fc``, ``fd``, ``joint_names``, and ``urdf_source`` (where it was read from, for
+    the record; not read).
+
+  Joint ranges are ``q_lower``/``q_upper`` (one-sided allowed) or the symmetric
+  ``q_max``, in ``[robot.limits]`` with ``qd_max``, ``qdd_max``, ``jerk_max``,
+  ``tau_max``.
 - ``[[obstacles]]``: a sphere (``radius``) or ellipsoid (``semi_axes``) around
   ``center``, or the sphere/ellipsoid circumscribing a box ``box_min``/``box_max``
   (DESIGN section 2), moving with ``velocity`` [m/s] and spinning about the base z
@@ -28,7 +39,9 @@ Rules (``examples/README.md`` and the example files show the schema):
   library is what gets built); the compiler defaults to ``$CC`` or ``gcc``.
 
 ``Scenario.raw`` is the resolved scenario (SI units, every default filled in, boxes
-resolved to centre and size, the robot written out in full), JSON-serialisable, and
+resolved to centre and size, the robot written out in full: a DH robot as its DH table
+and DH-frame inertials, a chain as its arrays; limits as ``q_lower``, ``q_upper``,
+...), JSON-serialisable, and
 ``scenario_from_dict(s.raw, ...) == s``; its optional-and-unset values
 (``algorithms.nsga2.mutation_prob``, ``refine.reference``) are ``None``, which
 :func:`scenario_from_dict` accepts for those keys. Scenarios compare equal when their
@@ -48,19 +61,27 @@ import numpy as np
 
 from symbolic import grasp
 from symbolic.codegen import DEFAULT_FLAGS
-from symbolic.robot import GRAVITY, Robot, puma560
+from symbolic.robot import GRAVITY, Robot, puma560_table
 from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
 
 from .errors import UserError, did_you_mean, kind_of, parse_toml, read_toml
 
 
 BUILTIN = "<built-in paper task>"
-PRESETS = {"puma560": puma560}
+PRESETS = {"puma560": puma560_table}  # name -> Robot.from_dh keywords (DH-frame inertials)
 ALGORITHMS = ("nsga2", "mode")
 REFINE_OBJECTIVES = ("fuzzy", "weighted", "chebyshev")
 _REQUIRED = object()
 _DESCRIPTION = ("a", "alpha", "d", "theta", "mass", "com", "inertia", "motor_inertia", "fc", "fd")
-_LIMITS = ("q_max", "qd_max", "qdd_max", "jerk_max", "tau_max")
+_LIMITS = ("q_lower", "q_upper", "qd_max", "qdd_max", "jerk_max", "tau_max")  # Robot fields
+_LIMIT_KEYS = ("q_max", "q_lower", "q_upper", "qd_max", "qdd_max", "jerk_max", "tau_max")  # tau: no _deg
+_CHAIN_ARRAYS = ("origins", "axes", "tip", "mass", "com", "inertia", "motor_inertia", "fc", "fd")
+_CHAIN = ("origins", "axes", "tip", "joint_names", "urdf_source")
+_ROBOT_FORMS = {  # the [robot] keys of each way to describe the robot
+    "dh": ("preset", "name", "gravity", "limits", *_DESCRIPTION),
+    "origins": ("name", "gravity", "limits", *_CHAIN_ARRAYS, "joint_names", "urdf_source"),
+}
+_ROBOT_KEYS = tuple(dict.fromkeys(k for keys in _ROBOT_FORMS.values() for k in keys))
 
 
 @dataclass(frozen=True, eq=False)
@@ -361,8 +382,7 @@ class _Builder:
         default_name = Path(self.file).stem if not self.file.startswith("<") else "scenario"
         name = top.text("name", default_name)
         description = top.text("description", "", allow_empty=True)
-        robot, raw_robot = self.robot(top.table("robot", ("preset", "name", "gravity", "limits",
-                                                          *_DESCRIPTION), ("alpha", "theta")))
+        robot, raw_robot = self.robot(top.table("robot", _ROBOT_KEYS, ("alpha", "theta")))
         traj, raw_traj = self.trajectory(top.table("trajectory", ("segments", "weights", "samples",
                                                                   "duration_min", "duration_max",
                                                                   "integration")))
@@ -390,39 +410,114 @@ class _Builder:
 
     # ------------------------------------------------------------------ robot
     def robot(self, t: _Table):
+        """``[robot]``: a resolved chain (``origins``) or a DH table / preset (module docstring)."""
+        chain = t.has("origins")
+        form = "origins" if chain else None
+        for key in t.data:
+            k = key[:-4] if key.endswith("_deg") and key[:-4] in t.angles else key
+            if k not in _ROBOT_FORMS[form or "dh"]:
+                why = (f"not used with robot.{form} (the chain comes from it)" if form
+                       else "only used with robot.origins")
+                raise UserError(self.file, t.sub(key), why)
+        lim = t.table("limits", _LIMIT_KEYS, _LIMIT_KEYS[:-1])
+        if chain:
+            robot, raw = self._robot_chain(t, lim)
+        else:
+            robot, raw = self._robot_dh(t, lim)
+        raw["limits"] = {k: getattr(robot, k).tolist() for k in _LIMITS}
+        return robot, raw
+
+    def _name(self, t: _Table, default: str) -> str:
+        name = t.text("name", default)
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+            raise t.error("name", f'"{name}" is not usable as a C identifier '
+                                  "(letters, digits, _), which the generated code needs")
+        return name
+
+    def _one_range_form(self, lim: _Table):
+        if lim.has("q_max") and (lim.has("q_lower") or lim.has("q_upper")):
+            k = "q_lower" if lim.has("q_lower") else "q_upper"
+            k = k + "_deg" if k + "_deg" in lim.data else k
+            raise UserError(self.file, lim.sub(k), "give either q_max or q_lower and q_upper")
+
+    def _limit_values(self, lim: _Table, n: int, base: dict, hint: str) -> tuple[dict, dict]:
+        """Limits as Robot fields (``q_max`` -> the symmetric range), given over ``base``
+        (values in rad; a missing key without a base value is an error), and the field ->
+        dotted key map for error messages."""
+        self._one_range_form(lim)
+        vals = {k: lim.array(k, (n,), **({"gt": 0.0} if k != "q_lower" and k != "q_upper" else {}))
+                for k in _LIMIT_KEYS if lim.has(k)}
+        keys = {k: lim.used.get(k, lim.sub(k)) for k in _LIMIT_KEYS}
+        if "q_max" in vals:
+            q = vals.pop("q_max")
+            vals["q_lower"], vals["q_upper"] = -q, q
+            keys["q_lower"] = keys["q_upper"] = keys["q_max"]
+        for k in _LIMITS:
+            if k not in vals:
+                if k not in base:
+                    key = "q_max" if k in ("q_lower", "q_upper") else k
+                    raise UserError(self.file, lim.sub(key), "required key is missing" + hint)
+                vals[k] = np.asarray(base[k], float)
+        return vals, keys
+
+    def _robot_dh(self, t: _Table, lim: _Table):
         preset = t.text("preset", None, tuple(PRESETS))
-        lim = t.table("limits", _LIMITS, ("q_max", "qd_max", "qdd_max", "jerk_max"))
         if preset is None and not any(t.has(k) for k in _DESCRIPTION):
             preset = "puma560"  # no description at all: the paper's robot (with any overrides)
-        base = PRESETS[preset]().to_dict() if preset else {}
+        base = PRESETS[preset]() if preset else {}
+        if "q_max" in base:
+            q = np.asarray(base.pop("q_max"), float)
+            base["q_lower"], base["q_upper"] = (-q).tolist(), q.tolist()
         hint = " for a robot without a preset (or set robot.preset)"
+        n = len(t.array("a", (None,))) if t.has("a") else len(base["a"]) if base else 6
         vals = {}
-        for k, shape, checks in (("a", (6,), {}), ("alpha", (6,), {}), ("d", (6,), {}),
-                                 ("theta", (6,), {}), ("mass", (6,), {"ge": 0.0}),
-                                 ("com", (6, 3), {}), ("inertia", None, {}),
-                                 ("motor_inertia", (6,), {"ge": 0.0}), ("fc", (6,), {"ge": 0.0}),
-                                 ("fd", (6,), {"ge": 0.0})):
+        for k in _DESCRIPTION:
+            shape, checks = ((n,), {"ge": 0.0}) if k in ("mass", "motor_inertia", "fc", "fd") else ((n,), {})
+            if k == "com":
+                shape = (n, 3)
+            if k == "inertia":  # principal moments (n x 3) or full tensors (n x 3 x 3)
+                shape = (n, 3, 3) if t.has(k) and _depth(t.data[k]) >= 3 else (n, 3)
             if not t.has(k) and preset is None:
                 raise UserError(self.file, t.sub(k), "required key is missing" + hint)
-            if k == "inertia" and t.has(k):  # principal moments (6x3) or full tensors (6x3x3)
-                shape = (6, 3, 3) if _depth(t.data[k]) >= 3 else (6, 3)
-            vals[k] = t.array(k, shape, **checks) if t.has(k) else np.array(base[k])
-        for k in _LIMITS:
-            if not lim.has(k) and preset is None:
-                raise UserError(self.file, lim.sub(k), "required key is missing" + hint)
-            vals[k] = lim.array(k, (6,), gt=0.0) if lim.has(k) else np.array(base[k])
-        vals["gravity"] = t.number("gravity", base.get("gravity", GRAVITY), ge=0.0)
-        vals["name"] = t.text("name", preset or "custom")
-        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", vals["name"]):
-            raise t.error("name", f'"{vals["name"]}" is not usable as a C identifier '
-                                  "(letters, digits, _), which the generated code needs")
-        keys = {**{k: t.used.get(k, t.sub(k)) for k in _DESCRIPTION + ("gravity", "name")},
-                **{k: lim.used.get(k, lim.sub(k)) for k in _LIMITS}}
-        robot = _build(Robot, self.file, keys, "robot", **vals)
-        raw = robot.to_dict()
-        raw = {**({"preset": preset} if preset else {}),
-               **{k: v for k, v in raw.items() if k not in _LIMITS},
-               "limits": {k: raw[k] for k in _LIMITS}}
+            vals[k] = t.array(k, shape, **checks) if t.has(k) else np.array(base[k], float)
+        if vals["inertia"].ndim == 2:
+            vals["inertia"] = np.array([np.diag(r) for r in vals["inertia"]])
+        limits, lkeys = self._limit_values(lim, n, base, hint)
+        gravity = t.number("gravity", base.get("gravity", GRAVITY), ge=0.0)
+        name = self._name(t, preset or "custom")
+        keys = {**{k: t.used.get(k, t.sub(k)) for k in _DESCRIPTION + ("gravity", "name")}, **lkeys}
+        robot = _build(Robot.from_dh, self.file, keys, "robot", name,
+                       *(vals.pop(k) for k in ("a", "alpha", "d", "theta")),
+                       gravity=gravity, **vals, **limits)
+        raw = {**({"preset": preset} if preset else {}), "name": name,
+               **{k: v.tolist() for k, v in robot.dh.items()},
+               **{k: _plain(vals[k]) for k in _DESCRIPTION if k in vals}, "gravity": gravity}
+        return robot, raw
+
+    def _robot_chain(self, t: _Table, lim: _Table):
+        origins = t.array("origins", (None, 4, 4))
+        n = len(origins)
+        vals = {"origins": origins, "axes": t.array("axes", (n, 3)), "tip": t.array("tip", (4, 4)),
+                "mass": t.array("mass", (n,), ge=0.0), "com": t.array("com", (n, 3)),
+                "inertia": t.array("inertia", (n, 3, 3) if _depth(t.data.get("inertia")) >= 3 else (n, 3))}
+        for k in ("motor_inertia", "fc", "fd"):
+            vals[k] = t.array(k, (n,), np.zeros(n), ge=0.0)
+        names = t.data.get("joint_names", [f"joint{i + 1}" for i in range(n)])
+        if not (isinstance(names, (list, tuple)) and len(names) == n
+                and all(isinstance(x, str) and x for x in names)):
+            raise t.error("joint_names", f"expected an array of {n} non-empty strings")
+        src = t.data.get("urdf_source")
+        if src is not None and not (isinstance(src, dict) and all(isinstance(v, str) for v in src.values())):
+            raise t.error("urdf_source", "expected a table of strings (where the chain was read from)")
+        limits, lkeys = self._limit_values(lim, n, {}, " for a robot given by its chain")
+        gravity = t.number("gravity", GRAVITY, ge=0.0)
+        name = self._name(t, "custom")
+        keys = {**{k: t.used.get(k, t.sub(k)) for k in (*_CHAIN_ARRAYS, "gravity", "name")}, **lkeys}
+        robot = _build(Robot, self.file, keys, "robot", name=name, gravity=gravity,
+                       joint_names=tuple(names), **vals, **limits)
+        raw = {"name": name, "gravity": gravity, "joint_names": list(robot.joint_names),
+               **{k: getattr(robot, k).tolist() for k in _CHAIN_ARRAYS},
+               **({"urdf_source": dict(src)} if src is not None else {})}
         return robot, raw
 
     # ------------------------------------------------------------------ trajectory

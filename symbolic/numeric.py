@@ -1,16 +1,16 @@
-"""Plain-numpy kinematics and inverse dynamics, vectorised over samples.
+"""Plain-numpy kinematics and inverse dynamics of a serial chain, vectorised over samples.
 
-An independent reference for the CasADi models (no CasADi here): ``motplan verify``
+A second implementation of the CasADi models (no CasADi here): ``motplan verify``
 re-checks trajectories with it, and benchmarks use it as "plain numpy evaluation of
-the same torques". Conventions are those of ``robot.py``: standard DH
-``A_i = Rz(q_i + theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``, centres of mass and inertia
-tensors (about the centre of mass) in frame i, gravity along -z of the base, motor
-inertia on the diagonal, friction of eq. (12).
+the same torques". Conventions are those of ``robot.py``: link frame i is
+``parent @ origins[i] @ Rot(axes[i], q_i)``, the flange ``link n-1 @ tip``; centres of
+mass and inertia tensors (about the centre of mass) in link frame i; gravity along -z
+of the base; motor inertia on the diagonal; friction of eq. (12).
 
-Shapes: every function takes joint arrays of shape ``(..., 6)`` -- ``(N, 6)`` for N
-samples or ``(6,)`` for one -- and returns arrays with the same leading shape, e.g.
-``fk_np`` maps ``(N, 6) -> (N, 4, 4)`` and ``(6,) -> (4, 4)``. The samples are
-processed together with ``einsum``/``cross``; only the six joints are looped over.
+Shapes: every function takes joint arrays of shape ``(..., n)`` -- ``(N, n)`` for N
+samples or ``(n,)`` for one -- and returns arrays with the same leading shape, e.g.
+``fk_np`` maps ``(N, n) -> (N, 4, 4)`` and ``(n,) -> (4, 4)``. The samples are
+processed together with ``einsum``/``cross``; only the joints are looped over.
 
 A task's trajectory, from its DESIGN section-3 record, in the same numpy terms:
 :func:`physics_np` (per-sample motion, torques, grasp forces, tool path, obstacle
@@ -24,94 +24,107 @@ import numpy as np
 
 from . import grasp, obstacles
 from .model import QUANTITIES
-from .robot import N_JOINTS, Robot
+from .robot import Robot, dh_fixed, rot_z, z_to
 from .task import Task
 from .trajectory import motion_from_record
 
-_SNAP = 1e-12
 QD_REST = 1e-12  # rad/s: joint speeds below this are rounding noise of a motion at rest
-_Z = np.array([0.0, 0.0, 1.0])
 
 
-def _snap(v: np.ndarray) -> np.ndarray:
-    """Round to -1, -0.5, 0, 0.5, 1 within 1e-12 (exact DH twist sines/cosines)."""
-    v = np.array(v, dtype=float)
-    for exact in (-1.0, -0.5, 0.0, 0.5, 1.0):
-        v[np.abs(v - exact) < _SNAP] = exact
-    return v
-
-
-def _twists(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """``(sin(alpha), cos(alpha))``, shape (6,) each, snapped."""
-    return _snap(np.sin(robot.alpha)), _snap(np.cos(robot.alpha))
-
-
-def _batch(Q) -> tuple[np.ndarray, tuple]:
-    """``Q`` as ``(M, 6)`` float array and its leading shape."""
+def _batch(robot: Robot, Q) -> tuple[np.ndarray, tuple]:
+    """``Q`` as ``(M, n)`` float array and its leading shape."""
+    n = robot.n_joints
     Q = np.asarray(Q, dtype=float)
-    if Q.ndim == 0 or Q.shape[-1] != N_JOINTS:
-        raise ValueError(f"joint array: expected shape (..., {N_JOINTS}), got {Q.shape}")
-    return Q.reshape(-1, N_JOINTS), Q.shape[:-1]
+    if Q.ndim == 0 or Q.shape[-1] != n:
+        raise ValueError(f"joint array: expected shape (..., {n}), got {Q.shape}")
+    return Q.reshape(-1, n), Q.shape[:-1]
 
 
-def _batch3(Q, QD, QDD):
+def _batch3(robot: Robot, Q, QD, QDD):
     Q, QD, QDD = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (Q, QD, QDD)))
-    (q, lead), (qd, _), (qdd, _) = _batch(Q), _batch(QD), _batch(QDD)
+    (q, lead), (qd, _), (qdd, _) = _batch(robot, Q), _batch(robot, QD), _batch(robot, QDD)
     return q, qd, qdd, lead
 
 
-def _dh(robot: Robot, q: np.ndarray) -> np.ndarray:
-    sa, ca = _twists(robot)
-    th = q + robot.theta
-    ct, st = np.cos(th), np.sin(th)
-    A = np.zeros(q.shape + (4, 4))
-    A[..., 0, 0], A[..., 0, 1], A[..., 0, 2], A[..., 0, 3] = ct, -st * ca, st * sa, robot.a * ct
-    A[..., 1, 0], A[..., 1, 1], A[..., 1, 2], A[..., 1, 3] = st, ct * ca, -ct * sa, robot.a * st
-    A[..., 2, 1], A[..., 2, 2], A[..., 2, 3] = sa, ca, robot.d
-    A[..., 3, 3] = 1.0
+def _axis_rotations(axis: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``Rot(axis, q)`` for angles ``q`` (M,), shape (M, 3, 3): a plane rotation for a
+    coordinate axis (exact zeros and ones), else Rodrigues' formula."""
+    a = np.asarray(axis, float)
+    k = np.flatnonzero(a)
+    if len(k) == 1:
+        j = int(k[0])
+        c, s = np.cos(q), np.sign(a[j]) * np.sin(q)
+        u, v = (j + 1) % 3, (j + 2) % 3
+        R = np.zeros((len(q), 3, 3))
+        R[:, j, j] = 1.0
+        R[:, u, u], R[:, u, v], R[:, v, u], R[:, v, v] = c, -s, s, c
+        return R
+    c, s = np.cos(q)[:, None, None], np.sin(q)[:, None, None]
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return c * np.eye(3) + s * K + (1 - c) * np.outer(a, a)
+
+
+def _local(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """``A_i = origins[i] Rot(axes[i], q_i)``, link i in link i-1, shape (M, n, 4, 4)."""
+    M, n = q.shape
+    A = np.zeros((M, n, 4, 4))
+    for i in range(n):
+        A[:, i, :3, :3] = robot.origins[i][:3, :3] @ _axis_rotations(robot.axes[i], q[:, i])
+        A[:, i, :3, 3] = robot.origins[i][:3, 3]
+        A[:, i, 3, 3] = 1.0
     return A
 
 
-def _frames(robot: Robot, q: np.ndarray) -> np.ndarray:
-    A = _dh(robot, q)
-    T = np.empty((q.shape[0], N_JOINTS + 1, 4, 4))
-    T[:, 0] = np.eye(4)
-    for i in range(N_JOINTS):
-        T[:, i + 1] = T[:, i] @ A[:, i]
-    return T
+def _links(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Link frames in the base frame, (M, n, 4, 4)."""
+    A = _local(robot, q)
+    L = np.empty_like(A)
+    L[:, 0] = A[:, 0]
+    for i in range(1, robot.n_joints):
+        L[:, i] = L[:, i - 1] @ A[:, i]
+    return L
 
 
-def dh_transforms_np(robot: Robot, Q) -> np.ndarray:
-    """DH transforms ``A_i`` (frame i in frame i-1) of the six joints.
-
-    Parameters
-    ----------
-    robot : Robot
-    Q : array_like, shape (..., 6)
-        Joint positions [rad].
-
-    Returns
-    -------
-    ndarray, shape (..., 6, 4, 4)
-    """
-    q, lead = _batch(Q)
-    return _dh(robot, q).reshape(lead + (N_JOINTS, 4, 4))
+def chain_frames_np(robot: Robot, Q) -> np.ndarray:
+    """Link frames ``T_0^{link i}``, i = 0..n-1, in the base frame [m], (..., n, 4, 4)."""
+    q, lead = _batch(robot, Q)
+    return _links(robot, q).reshape(lead + (robot.n_joints, 4, 4))
 
 
 def link_frames_np(robot: Robot, Q) -> np.ndarray:
-    """Poses ``T_0^0 (= identity), T_0^1, ..., T_0^6`` in the base frame [m].
+    """The n + 1 poses ``[axis frame 0, ..., axis frame n-1, flange]`` of
+    :func:`symbolic.kinematics.link_frames` (z of axis frame i along joint i's axis,
+    at its origin; for a DH robot the DH frames ``T_0^0 (= identity), ..., T_0^n``),
+    shape (..., n + 1, 4, 4) [m]."""
+    q, lead = _batch(robot, Q)
+    n = robot.n_joints
+    L = _links(robot, q)
+    out = np.empty((q.shape[0], n + 1, 4, 4))
+    out[:, 0] = robot.origins[0]
+    out[:, 1:n] = L[:, :-1] @ robot.origins[1:]
+    out[:, n] = L[:, -1] @ robot.tip
+    for i in range(n):
+        F = np.eye(4)
+        F[:3, :3] = z_to(robot.axes[i])
+        if robot.dh is not None and robot.dh["theta"][i] != 0.0:
+            F[:3, :3] = F[:3, :3] @ rot_z(-robot.dh["theta"][i])
+        out[:, i] = out[:, i] @ F
+    return out.reshape(lead + (n + 1, 4, 4))
 
-    Returns
-    -------
-    ndarray, shape (..., 7, 4, 4)
-    """
-    q, lead = _batch(Q)
-    return _frames(robot, q).reshape(lead + (N_JOINTS + 1, 4, 4))
+
+def dh_transforms_np(robot: Robot, Q) -> np.ndarray:
+    """DH transforms ``A_i`` (DH frame i+1 in DH frame i) of a robot built from a DH
+    table, shape (..., n, 4, 4)."""
+    T = link_frames_np(robot, Q)
+    if robot.dh is None:
+        raise ValueError(f"dh_transforms_np: robot '{robot.name}' was not built from a DH table")
+    return np.linalg.inv(T[..., :-1, :, :]) @ T[..., 1:, :, :]
 
 
 def fk_np(robot: Robot, Q) -> np.ndarray:
-    """Flange pose ``T_0^6`` in the base frame, shape (..., 4, 4) [m]."""
-    return link_frames_np(robot, Q)[..., -1, :, :]
+    """Flange pose in the base frame, shape (..., 4, 4) [m]."""
+    q, lead = _batch(robot, Q)
+    return (_links(robot, q)[:, -1] @ robot.tip).reshape(lead + (4, 4))
 
 
 def point_np(robot: Robot, Q, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
@@ -121,75 +134,112 @@ def point_np(robot: Robot, Q, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
 
 
 def jacobian_np(robot: Robot, Q) -> np.ndarray:
-    """Geometric Jacobian at the flange origin, base frame, shape (..., 6, 6).
+    """Geometric Jacobian at the flange origin, base frame, shape (..., 6, n).
 
     Rows: linear velocity (3), angular velocity (3); column i is
-    ``[z_{i-1} x (p_6 - o_{i-1}); z_{i-1}]``.
+    ``[z_i x (p - o_i); z_i]`` with ``z_i`` joint i's axis and ``o_i`` its origin.
     """
-    q, lead = _batch(Q)
-    T = _frames(robot, q)
-    z, o, p = T[:, :-1, :3, 2], T[:, :-1, :3, 3], T[:, -1, None, :3, 3]
+    q, lead = _batch(robot, Q)
+    L = _links(robot, q)
+    z = np.einsum("mirc,ic->mir", L[:, :, :3, :3], robot.axes)
+    o = L[:, :, :3, 3]
+    p = (L[:, -1] @ robot.tip)[:, None, :3, 3]
     J = np.concatenate([np.cross(z, p - o), z], axis=-1)  # (M, joint, row)
-    return np.swapaxes(J, -1, -2).reshape(lead + (6, N_JOINTS))
+    return np.swapaxes(J, -1, -2).reshape(lead + (6, robot.n_joints))
 
 
 def manipulability_np(robot: Robot, Q) -> np.ndarray:
-    """Yoshikawa's measure ``|det J|`` of the flange Jacobian, shape (...)."""
-    return np.abs(np.linalg.det(jacobian_np(robot, Q)))
+    """Yoshikawa's measure ``sqrt(det(J J^T))`` (``|det J|`` for n = 6;
+    ``sqrt(det(J^T J))`` for n < 6) of the flange Jacobian, shape (...)."""
+    J = jacobian_np(robot, Q)
+    n = robot.n_joints
+    if n == 6:
+        return np.abs(np.linalg.det(J))
+    G = J @ np.swapaxes(J, -1, -2) if n > 6 else np.swapaxes(J, -1, -2) @ J
+    return np.sqrt(np.maximum(np.linalg.det(G), 0.0))
 
 
-def _link_offsets(robot: Robot) -> np.ndarray:
-    """Origin i-1 -> origin i in frame i, ``[a, d sin(alpha), d cos(alpha)]``, (6, 3)."""
-    sa, ca = _twists(robot)
-    return np.stack([robot.a, robot.d * sa, robot.d * ca], axis=-1)
+def _rt(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R^T v`` for R (M, 3, 3) or (3, 3), v (M, 3)."""
+    return np.einsum("...ji,...j->...i", R, v)
+
+
+def _shift(w, wd, acc, p):
+    """Specific force at the fixed point p (same frame): ``acc + w' x p + w x (w x p)``."""
+    return acc + np.cross(wd, p) + np.cross(w, np.cross(w, p))
 
 
 def _forward(robot: Robot, q, qd, qdd, gravity: bool) -> dict:
-    """Outward recursion of Newton-Euler; arrays over (M, link, ...) in link frames."""
-    M = q.shape[0]
-    R = _dh(robot, q)[..., :3, :3]  # (M, 6, 3, 3): frame i in frame i-1
-    P = _link_offsets(robot)
+    """Outward recursion of Newton-Euler, in link frames, arrays (M, n, ...)."""
+    M, n = q.shape
+    A = _local(robot, q)
+    R = A[..., :3, :3]  # (M, n, 3, 3): link i in link i-1
     w, wd = np.zeros((M, 3)), np.zeros((M, 3))
     acc = np.tile([0.0, 0.0, robot.gravity if gravity else 0.0], (M, 1))
-    out = {k: np.empty((M, N_JOINTS, 3)) for k in ("omega", "omegad", "acc")}
-    for i in range(N_JOINTS):
-        Rt = lambda v: np.einsum("nji,nj->ni", R[:, i], v)  # noqa: E731  R_i^T v
-        zq = qd[:, i, None] * _Z
-        w_new = Rt(w + zq)
-        wd = Rt(wd + qdd[:, i, None] * _Z + np.cross(w, zq))
-        w = w_new
-        acc = np.cross(wd, P[i]) + np.cross(w, np.cross(w, P[i])) + Rt(acc)
+    out = {k: np.empty((M, n, 3)) for k in ("omega", "omegad", "acc")}
+    for i in range(n):
+        a = robot.axes[i]
+        p = robot.origins[i][:3, 3]
+        acc = _rt(R[:, i], _shift(w, wd, acc, p))
+        w_in = _rt(R[:, i], w)
+        w = w_in + qd[:, i, None] * a
+        wd = _rt(R[:, i], wd) + qdd[:, i, None] * a + np.cross(w_in, qd[:, i, None] * a)
         out["omega"][:, i], out["omegad"][:, i], out["acc"][:, i] = w, wd, acc
     out["R"] = R
     return out
 
 
 def link_kinematics_np(robot: Robot, Q, QD, QDD, gravity: bool = True) -> dict:
-    """Angular velocity, angular acceleration and linear acceleration of each link.
+    """Angular velocity, angular acceleration and specific force of the links and the flange.
 
     Parameters
     ----------
     robot : Robot
-    Q, QD, QDD : array_like, shape (..., 6)
+    Q, QD, QDD : array_like, shape (..., n)
         Joint positions [rad], velocities [rad/s], accelerations [rad/s^2]
         (broadcast against each other).
     gravity : bool
         With gravity the base is accelerated upward by ``g`` (the Newton-Euler trick),
-        so ``acc`` is the specific force ``a - g`` an accelerometer at origin i reads.
+        so accelerations are the specific force ``a - g`` an accelerometer reads.
 
     Returns
     -------
     dict
-        ``omega`` [rad/s], ``omegad`` [rad/s^2], ``acc`` [m/s^2]: shape (..., 6, 3),
-        entry i for link/frame i+1, expressed in that frame (as
-        ``dynamics.rnea_terms``); ``R``: shape (..., 6, 3, 3), rotation of frame i+1 in
-        frame i; ``R0``: shape (..., 6, 3, 3), rotation of frame i+1 in the base frame.
-        The flange (frame 6) is entry ``[..., 5, :]``.
+        ``flange_omega`` [rad/s], ``flange_omegad`` [rad/s^2], ``flange_acc`` [m/s^2]:
+        shape (..., 3), the flange's, in the flange frame, at its origin (as
+        ``dynamics.rnea_terms``); ``link_omega``, ``link_omegad``, ``link_acc``:
+        (..., n, 3), link i in link frame i at its origin; ``link_R0``: (..., n, 3, 3),
+        link i's rotation in the base frame. For a DH robot also the pre-chain keys
+        ``omega``, ``omegad``, ``acc`` (..., n, 3) in DH frame i+1 (the flange is entry
+        ``[..., n-1, :]``), ``R`` (rotation of DH frame i+1 in DH frame i) and ``R0``
+        (DH frame i+1 in the base frame), (..., n, 3, 3).
     """
-    q, qd, qdd, lead = _batch3(Q, QD, QDD)
-    out = _forward(robot, q, qd, qdd, gravity)
-    out["R0"] = _frames(robot, q)[:, 1:, :3, :3]
+    q, qd, qdd, lead = _batch3(robot, Q, QD, QDD)
+    kin = _forward(robot, q, qd, qdd, gravity)
+    w, wd, acc = kin["omega"], kin["omegad"], kin["acc"]
+    Rt, pt = robot.tip[:3, :3], robot.tip[:3, 3]
+    out = {"flange_omega": _rt(Rt, w[:, -1]), "flange_omegad": _rt(Rt, wd[:, -1]),
+           "flange_acc": _rt(Rt, _shift(w[:, -1], wd[:, -1], acc[:, -1], pt)),
+           "link_omega": w, "link_omegad": wd, "link_acc": acc,
+           "link_R0": _links(robot, q)[..., :3, :3]}
+    if robot.dh is not None:
+        out.update(_dh_lists(robot, q, w, wd, acc))
     return {k: v.reshape(lead + v.shape[1:]) for k, v in out.items()}
+
+
+def _dh_lists(robot: Robot, q, w, wd, acc) -> dict:
+    """Pre-chain outputs for a DH robot: link i's quantities in DH frame i+1 = link i @ M_i."""
+    dh, n = robot.dh, robot.n_joints
+    om, omd, ac = np.empty_like(w), np.empty_like(w), np.empty_like(w)
+    for i in range(n):
+        M = dh_fixed(dh["a"][i], dh["alpha"][i], dh["d"][i])
+        om[:, i] = _rt(M[:3, :3], w[:, i])
+        omd[:, i] = _rt(M[:3, :3], wd[:, i])
+        ac[:, i] = _rt(M[:3, :3], _shift(w[:, i], wd[:, i], acc[:, i], M[:3, 3]))
+    T = link_frames_np(robot, q)
+    R0 = T[:, 1:, :3, :3]
+    R = np.swapaxes(T[:, :-1, :3, :3], -1, -2) @ R0
+    return {"omega": om, "omegad": omd, "acc": ac, "R": R, "R0": R0}
 
 
 def rnea_np(robot: Robot, Q, QD, QDD, friction: bool = True, gravity: bool = True) -> np.ndarray:
@@ -198,39 +248,39 @@ def rnea_np(robot: Robot, Q, QD, QDD, friction: bool = True, gravity: bool = Tru
     Parameters
     ----------
     robot : Robot
-    Q, QD, QDD : array_like, shape (..., 6)
+    Q, QD, QDD : array_like, shape (..., n)
         Joint positions [rad], velocities [rad/s], accelerations [rad/s^2].
     friction : bool
         Add eq. (12), ``f_c sign(qd) + f_d qd``.
     gravity : bool
-        Include gravity (9.81 m/s^2 along -z of the base for the PUMA 560).
+        Include gravity (``robot.gravity`` along -z of the base).
 
     Returns
     -------
-    ndarray, shape (..., 6)
+    ndarray, shape (..., n)
         Joint torques [N m], including the motor inertia term ``I_m qdd``.
     """
-    q, qd, qdd, lead = _batch3(Q, QD, QDD)
+    q, qd, qdd, lead = _batch3(robot, Q, QD, QDD)
     kin = _forward(robot, q, qd, qdd, gravity)
-    R, P = kin["R"], _link_offsets(robot)
-    sa, ca = _twists(robot)
-    f, n = np.zeros((q.shape[0], 3)), np.zeros((q.shape[0], 3))
+    R = kin["R"]
+    M, n = q.shape
+    f, nm = np.zeros((M, 3)), np.zeros((M, 3))
     tau = np.empty_like(q)
-    for i in reversed(range(N_JOINTS)):
+    for i in reversed(range(n)):
         w, wd, acc = kin["omega"][:, i], kin["omegad"][:, i], kin["acc"][:, i]
-        s, I = robot.com[i], robot.inertia[i]
-        F = robot.mass[i] * (np.cross(wd, s) + np.cross(w, np.cross(w, s)) + acc)
+        c, I = robot.com[i], robot.inertia[i]
+        F = robot.mass[i] * _shift(w, wd, acc, c)
         Nm = wd @ I.T + np.cross(w, w @ I.T)
-        if i < N_JOINTS - 1:  # force and moment of link i+1 on link i, into frame i
-            f = np.einsum("nij,nj->ni", R[:, i + 1], f)
-            n = np.einsum("nij,nj->ni", R[:, i + 1], n)
-        n = n + np.cross(P[i], f) + np.cross(P[i] + s, F) + Nm
+        if i < n - 1:  # force and moment of link i+1 on link i, into link frame i
+            f = np.einsum("mij,mj->mi", R[:, i + 1], f)
+            nm = np.einsum("mij,mj->mi", R[:, i + 1], nm) + np.cross(robot.origins[i + 1][:3, 3], f)
+        nm = nm + np.cross(c, F) + Nm
         f = f + F
-        tau[:, i] = n[:, 1] * sa[i] + n[:, 2] * ca[i]  # n . z_{i-1}, in frame i
+        tau[:, i] = nm @ robot.axes[i]
     tau = tau + robot.motor_inertia * qdd
     if friction:
         tau = tau + robot.fc * np.sign(qd) + robot.fd * qd
-    return tau.reshape(lead + (N_JOINTS,))
+    return tau.reshape(lead + (n,))
 
 
 # ---------------------------------------------------------------------- a task's trajectory

@@ -62,7 +62,7 @@ def _bang_bang_task():
     goal[0] += 1.0
     big = np.full(6, 1e6)
     robot = replace(base.robot, qd_max=big, qdd_max=big, tau_max=big,
-                    q_max=np.full(6, 10.0))
+                    q_lower=np.full(6, -10.0), q_upper=np.full(6, 10.0))
     spec = TrajectorySpec(segments=4, weight_pattern=(1.0,), n_samples=101, t_bounds=(1.0, 20.0))
     return replace(base, robot=robot, goal=goal, obstacles=(), trajectory=spec,
                    gripper=Gripper(f_min=-1e6, f_max=1e6))

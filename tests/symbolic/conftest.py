@@ -27,10 +27,9 @@ def make_random_robot(rng: np.random.Generator) -> Robot:
         inertia.append(Rq @ P @ Rq.T)
     inertia = np.array(inertia)
     inertia = 0.5 * (inertia + np.swapaxes(inertia, 1, 2))
-    return Robot(
-        name="random",
-        a=rng.uniform(-0.5, 0.5, 6), alpha=alpha, d=rng.uniform(-0.5, 0.5, 6),
-        theta=rng.uniform(-np.pi, np.pi, 6),
+    return Robot.from_dh(
+        "random", rng.uniform(-0.5, 0.5, 6), alpha, rng.uniform(-0.5, 0.5, 6),
+        rng.uniform(-np.pi, np.pi, 6),
         mass=mass, com=rng.uniform(-0.2, 0.2, (6, 3)), inertia=inertia,
         motor_inertia=rng.uniform(0.05, 1.0, 6),
         fc=rng.uniform(0.0, 0.1, 6), fd=rng.uniform(0.0, 0.01, 6),

@@ -22,7 +22,9 @@ from scipy.integrate import simpson
 
 from symbolic.dynamics import inverse_dynamics, mass_matrix, rnea_terms
 from symbolic.lagrange import lagrange_terms
-from symbolic.numeric import fk_np, jacobian_np, link_frames_np, link_kinematics_np, rnea_np
+from symbolic.numeric import (chain_frames_np, fk_np, jacobian_np, link_frames_np,
+                              link_kinematics_np, rnea_np)
+from symbolic.robot import Robot
 
 TOL = 1e-9  # N m, between formulations
 N_STATES = 50
@@ -59,15 +61,18 @@ def call_mapped(f, *args):
 
 def link_jacobians(robot, Q):
     """COM linear Jacobians ``Jv`` (N, 6 links, 3, 6), angular ``Jw`` (N, 6, 3, 6),
-    base-frame inertias (N, 6, 3, 3) and COM positions (N, 6, 3)."""
-    T = link_frames_np(robot, Q)
+    base-frame inertias (N, 6, 3, 3) and COM positions (N, 6, 3), from the link frames
+    (joint i's axis ``axes[i]`` through the origin of link frame i, which also holds
+    link i's centre of mass and inertia)."""
+    T = chain_frames_np(robot, Q)
     n = Q.shape[0]
-    z, o = T[:, :6, :3, 2], T[:, :6, :3, 3]
+    z = np.einsum("nirc,ic->nir", T[:, :, :3, :3], robot.axes)
+    o = T[:, :, :3, 3]
     Jv, Jw = np.zeros((n, 6, 3, 6)), np.zeros((n, 6, 3, 6))
     Ib, c = np.zeros((n, 6, 3, 3)), np.zeros((n, 6, 3))
     for i in range(6):
-        R = T[:, i + 1, :3, :3]
-        c[:, i] = T[:, i + 1, :3, 3] + R @ robot.com[i]
+        R = T[:, i, :3, :3]
+        c[:, i] = T[:, i, :3, 3] + R @ robot.com[i]
         for k in range(i + 1):
             Jw[:, i, :, k] = z[:, k]
             Jv[:, i, :, k] = np.cross(z[:, k], c[:, i] - o[:, k])
@@ -266,10 +271,10 @@ def test_flange_kinematics_against_fd_in_time(robot):
 # --- Robot validation -----------------------------------------------------------------
 
 @pytest.mark.parametrize("field,value,match", [
-    ("a", np.zeros(5), "'a'"),
-    ("alpha", np.zeros(7), "'alpha'"),
-    ("d", [0.0] * 4, "'d'"),
-    ("theta", np.full(6, np.nan), "'theta'"),
+    ("axes", np.zeros((5, 3)), "'axes'"),
+    ("origins", np.zeros((6, 4, 3)), "'origins'"),
+    ("tip", np.eye(3), "'tip'"),
+    ("q_lower", np.full(6, np.nan), "'q_lower"),
     ("com", np.zeros((5, 3)), "'com'"),
     ("inertia", np.zeros((6, 2)), "'inertia'"),
     ("tau_max", np.ones(3), "'tau_max'"),
@@ -277,6 +282,20 @@ def test_flange_kinematics_against_fd_in_time(robot):
 def test_robot_rejects_wrong_lengths(puma, field, value, match):
     with pytest.raises(ValueError, match=match):
         replace(puma, **{field: value})
+
+
+@pytest.mark.parametrize("field,value,match", [
+    ("a", np.zeros(5), "'a'"),
+    ("alpha", np.zeros(7), "'alpha'"),
+    ("d", [0.0] * 4, "'d'"),
+    ("theta", np.full(6, np.nan), "'theta"),
+])
+def test_from_dh_rejects_wrong_lengths(field, value, match):
+    from symbolic.robot import puma560_table
+    t = puma560_table()
+    t[field] = value
+    with pytest.raises(ValueError, match=match):
+        Robot.from_dh(t.pop("name"), t.pop("a"), t.pop("alpha"), t.pop("d"), t.pop("theta"), **t)
 
 
 @pytest.mark.parametrize("field", ["mass", "motor_inertia", "fc", "fd"])
@@ -298,13 +317,22 @@ def test_robot_rejects_bad_inertia(puma):
         replace(puma, inertia=I)
 
 
-@pytest.mark.parametrize("field", ["q_max", "qd_max", "qdd_max", "jerk_max", "tau_max"])
+@pytest.mark.parametrize("field", ["qd_max", "qdd_max", "jerk_max", "tau_max"])
 @pytest.mark.parametrize("bad", [0.0, -1.0])
 def test_robot_rejects_nonpositive_limits(puma, field, bad):
     v = getattr(puma, field).copy()
     v[4] = bad
     with pytest.raises(ValueError, match=re.escape(f"'{field}[4]'")):
         replace(puma, **{field: v})
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0])
+def test_from_dh_rejects_nonpositive_q_max(bad):
+    from symbolic.robot import puma560_table
+    t = puma560_table()
+    t["q_max"] = [1.0, 1.0, 1.0, 1.0, bad, 1.0]
+    with pytest.raises(ValueError, match=re.escape("'q_max[4]'")):
+        Robot.from_dh(t.pop("name"), t.pop("a"), t.pop("alpha"), t.pop("d"), t.pop("theta"), **t)
 
 
 def test_robot_rejects_negative_gravity(puma):
