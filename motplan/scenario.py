@@ -14,17 +14,27 @@ Rules (``examples/README.md`` and the example files show the schema):
 - Every key is optional except ``task.start`` and ``task.goal`` (no motion has a
   sensible default; the built-in paper task states its own). Defaults are the paper's
   (DESIGN sections 2 and 6, :mod:`symbolic.task`).
-- ``[robot]``, one of two forms (n joints, every per-joint array of length n):
+- ``[robot]``, one of three forms (n joints, every per-joint array of length n):
 
+  - a URDF: ``urdf = "path"`` (relative to the scenario file's folder), ``base_link``
+    (default: the root link), ``tip_link`` (required when several leaves lie below the
+    base); :mod:`symbolic.urdf` gives the rules (xacro is not supported, revolute and
+    continuous joints only). ``[robot.limits]`` must give ``qdd_max`` and
+    ``jerk_max`` (a URDF has none); any URDF limit may be overridden there
+    (``q_lower``, ``q_upper`` or the symmetric ``q_max``, ``qd_max``, ``tau_max``), and
+    ``motor_inertia`` (default 0), ``fc``, ``fd``, ``gravity``, ``name`` (default: the
+    URDF's robot name) in ``[robot]``. A URDF error is one line naming the scenario
+    file, the key (``robot.urdf``, ``robot.tip_link``, ...), the URDF file and the
+    element;
   - a standard DH table: ``preset = "puma560"``, with any description key overriding
     the preset's value; or no preset and a full description (``a alpha d theta mass
     com inertia motor_inertia fc fd``, inertials in the DH frames as in the paper's
     Table II; n = len(a)) with ``[robot.limits]``. With no ``[robot]`` table, or one
     that gives none of the description keys, the preset is ``puma560``;
-  - the resolved chain: ``origins`` (n 4x4),
+  - the resolved chain (what the echo writes for a URDF robot): ``origins`` (n 4x4),
     ``axes``, ``tip``, ``mass``, ``com``, ``inertia`` (link frames), ``motor_inertia``,
-    ``fc``, ``fd``, ``joint_names``, and ``urdf_source`` (where it was read from, for
-    the record; not read).
+    ``fc``, ``fd``, ``joint_names``, and ``urdf_source`` (where it was read from; not
+    read again).
 
   Joint ranges are ``q_lower``/``q_upper`` (one-sided allowed) or the symmetric
   ``q_max``, in ``[robot.limits]`` with ``qd_max``, ``qdd_max``, ``jerk_max``,
@@ -40,8 +50,8 @@ Rules (``examples/README.md`` and the example files show the schema):
 
 ``Scenario.raw`` is the resolved scenario (SI units, every default filled in, boxes
 resolved to centre and size, the robot written out in full: a DH robot as its DH table
-and DH-frame inertials, a chain as its arrays; limits as ``q_lower``, ``q_upper``,
-...), JSON-serialisable, and
+and DH-frame inertials, a URDF robot as its resolved chain plus ``urdf_source``, so
+the echo needs no URDF file; limits as ``q_lower``, ``q_upper``, ...), JSON-serialisable, and
 ``scenario_from_dict(s.raw, ...) == s``; its optional-and-unset values
 (``algorithms.nsga2.mutation_prob``, ``refine.reference``) are ``None``, which
 :func:`scenario_from_dict` accepts for those keys. Scenarios compare equal when their
@@ -62,6 +72,7 @@ import numpy as np
 from symbolic import grasp
 from symbolic.codegen import DEFAULT_FLAGS
 from symbolic.robot import GRAVITY, Robot, puma560_table
+from symbolic.urdf import UrdfError, read_urdf
 from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
 
 from .errors import UserError, did_you_mean, kind_of, parse_toml, read_toml
@@ -79,6 +90,7 @@ _CHAIN_ARRAYS = ("origins", "axes", "tip", "mass", "com", "inertia", "motor_iner
 _CHAIN = ("origins", "axes", "tip", "joint_names", "urdf_source")
 _ROBOT_FORMS = {  # the [robot] keys of each way to describe the robot
     "dh": ("preset", "name", "gravity", "limits", *_DESCRIPTION),
+    "urdf": ("urdf", "base_link", "tip_link", "name", "gravity", "limits", "motor_inertia", "fc", "fd"),
     "origins": ("name", "gravity", "limits", *_CHAIN_ARRAYS, "joint_names", "urdf_source"),
 }
 _ROBOT_KEYS = tuple(dict.fromkeys(k for keys in _ROBOT_FORMS.values() for k in keys))
@@ -410,17 +422,20 @@ class _Builder:
 
     # ------------------------------------------------------------------ robot
     def robot(self, t: _Table):
-        """``[robot]``: a resolved chain (``origins``) or a DH table / preset (module docstring)."""
-        chain = t.has("origins")
-        form = "origins" if chain else None
+        """``[robot]``: a URDF (``urdf``), a resolved chain (``origins``, as the echo of a
+        URDF robot writes it) or a DH table / preset (module docstring)."""
+        urdf, chain = t.has("urdf"), t.has("origins")
+        form = "urdf" if urdf else "origins" if chain else None
         for key in t.data:
             k = key[:-4] if key.endswith("_deg") and key[:-4] in t.angles else key
             if k not in _ROBOT_FORMS[form or "dh"]:
                 why = (f"not used with robot.{form} (the chain comes from it)" if form
-                       else "only used with robot.origins")
+                       else f"only used with robot.{'origins' if k in _CHAIN else 'urdf'}")
                 raise UserError(self.file, t.sub(key), why)
         lim = t.table("limits", _LIMIT_KEYS, _LIMIT_KEYS[:-1])
-        if chain:
+        if urdf:
+            robot, raw = self._robot_urdf(t, lim)
+        elif chain:
             robot, raw = self._robot_chain(t, lim)
         else:
             robot, raw = self._robot_dh(t, lim)
@@ -492,6 +507,43 @@ class _Builder:
         raw = {**({"preset": preset} if preset else {}), "name": name,
                **{k: v.tolist() for k, v in robot.dh.items()},
                **{k: _plain(vals[k]) for k in _DESCRIPTION if k in vals}, "gravity": gravity}
+        return robot, raw
+
+    def _robot_urdf(self, t: _Table, lim: _Table):
+        rel = t.text("urdf")
+        path = Path(rel) if self.file.startswith("<") else Path(self.file).parent / rel
+        base_link, tip_link = t.text("base_link", None), t.text("tip_link", None)
+        try:
+            chain = read_urdf(path, base_link, tip_link)
+        except UrdfError as exc:
+            key = next((f"robot.{k}" for k in ("base_link", "tip_link")
+                        if (exc.element or "").startswith(k)), t.used.get("urdf", t.sub("urdf")))
+            raise UserError(self.file, key, str(exc)) from None
+        n = chain.n_joints
+        missing = [k for k in ("qdd_max", "jerk_max") if not lim.has(k)]
+        if missing:
+            raise UserError(self.file, lim.sub(missing[0]),
+                            "required key is missing: a URDF has no acceleration or jerk limits "
+                            "(give qdd_max and jerk_max, in rad/s^2 and rad/s^3, or with _deg)")
+        self._one_range_form(lim)
+        over = {k: t.array(k, (n,), ge=0.0) for k in ("motor_inertia", "fc", "fd") if t.has(k)}
+        keys = {k: t.used.get(k, t.sub(k)) for k in ("motor_inertia", "fc", "fd", "gravity", "name")}
+        lvals = {k: lim.array(k, (n,), **({} if k in ("q_lower", "q_upper") else {"gt": 0.0}))
+                 for k in _LIMIT_KEYS if lim.has(k)}
+        lkeys = {k: lim.used.get(k, lim.sub(k)) for k in _LIMIT_KEYS}
+        if "q_max" in lvals:
+            lkeys["q_lower"] = lkeys["q_upper"] = lkeys["q_max"]
+        gravity = t.number("gravity", GRAVITY, ge=0.0)
+        name = self._name(t, chain.name)
+        try:
+            robot = _build(chain.robot, self.file, {**keys, **lkeys}, "robot",
+                           gravity=gravity, name=name, **over, **lvals)
+        except UrdfError as exc:  # a value the URDF lacks and no override gives
+            raise UserError(self.file, t.used.get("urdf", t.sub("urdf")), str(exc)) from None
+        raw = {"name": name, "gravity": gravity, "joint_names": list(robot.joint_names),
+               **{k: getattr(robot, k).tolist() for k in _CHAIN_ARRAYS},
+               "urdf_source": {"path": str(Path(path).resolve()), "base_link": chain.base_link,
+                               "tip_link": chain.tip_link}}
         return robot, raw
 
     def _robot_chain(self, t: _Table, lim: _Table):
