@@ -2,7 +2,7 @@
 
 Two formulations are offered:
 
-- ``"rnea"``: the recursive Newton-Euler algorithm in link frames (Luh, Walker and
+- ``"rnea"``: the recursive Newton-Euler algorithm along the chain (Luh, Walker and
   Paul 1980), the fast path used by the compiled model;
 - ``"lagrange"``: the Lagrange-Euler form of the paper's eqs. (8)-(11),
   ``tau = D(q) qdd + h(q, qd) + G(q)`` (``symbolic.lagrange``), the reference.
@@ -10,21 +10,25 @@ Two formulations are offered:
 Both add the reflected motor inertia on the diagonal (``I_m qdd``) and, when asked,
 the friction of eq. (12), ``f_c sign(qd) + f_d qd``.
 
-The recursion, for link i with ``R_i = R(origins[i]) Rot(a_i, q_i)`` (link i in link
-i-1), ``p_i`` the origin of link i in link i-1 and ``a_i = axes[i]`` (the same vector in
-link i's frame, as the joint turns about it)::
+The recursion walks the chain as its sequence of elements ``origins[0], joint 0,
+origins[1], ..., joint n-1, tip`` carrying the angular velocity ``w``, angular
+acceleration ``w'`` and specific force ``a`` (the base is given an upward acceleration
+``g``, the usual trick, so ``a`` is ``a - g``) of the current frame, in that frame::
 
-    w_i   = R_i^T w_{i-1} + a_i qd_i
-    w'_i  = R_i^T w'_{i-1} + a_i qdd_i + (R_i^T w_{i-1}) x a_i qd_i
-    a_i   = R_i^T (a_{i-1} + w'_{i-1} x p_i + w_{i-1} x (w_{i-1} x p_i))
-    f_i   = m_i a_ci + R_{i+1} f_{i+1}
-    n_i   = I_i w'_i + w_i x I_i w_i + c_i x m_i a_ci + R_{i+1} n_{i+1} + p_{i+1} x R_{i+1} f_{i+1}
-    tau_i = n_i . a_i
+    fixed (R, p):  a <- R^T (a + w' x p + w x (w x p)),  w <- R^T w,  w' <- R^T w'
+    joint (axis u, Rot = Rot(u, q)):
+                   a <- Rot^T a,  w <- Rot^T w + u qd,  w' <- Rot^T w' + u qdd + (Rot^T w) x u qd
 
-with ``a_ci = a_i + w'_i x c_i + w_i x (w_i x c_i)`` and the base given an upward
-acceleration ``g`` (the usual trick: every ``a`` is then the specific force ``a - g``).
-Rotations are applied as two factors, the snapped fixed one and the joint's plane
-rotation, never multiplied out symbolically.
+and back, with the force ``f`` and moment ``m`` (about the frame's origin) the rest of
+the chain exerts: a body adds ``F = m_i a_c`` and ``N + c x F`` (``a_c`` its centre's
+specific force, ``N = I w' + w x I w``); a fixed element gives ``f <- R f``,
+``m <- R m + p x R f``; a joint reads ``tau = m . u`` and gives ``f <- Rot f``,
+``m <- Rot m``. Link i's equations are written in link frame i or in the frame at its
+far end (before joint i+1, or the flange) -- whichever holds its centre of mass and
+inertia with fewer nonzero entries (:func:`_attachment`; for a DH robot the far end is
+DH frame i+1, where the paper's Table II gives them). Rotations are applied as the
+snapped fixed factor and the joint's plane rotation, never multiplied out
+symbolically, so the generated code has no dead terms.
 """
 from __future__ import annotations
 
@@ -100,8 +104,36 @@ def _shift(w, wd, acc, p: np.ndarray):
 
 
 # ---------------------------------------------------------------------- RNEA
+def _attachment(robot: Robot, i: int) -> tuple[bool, np.ndarray, np.ndarray]:
+    """Where link i's Newton-Euler equations are written: ``(far, com, inertia)``.
+
+    Near: in link frame i (``robot.com``/``inertia`` as stored). Far: in the frame at
+    the link's far end, ``link i @ origins[i+1]`` (``@ tip`` for the last link) -- for a
+    DH robot the DH frame i+1, where the paper's Table II gives the inertials. The far
+    frame is taken when the centre of mass and the inertia have fewer nonzero entries
+    there: the generated code then has fewer terms (the PUMA 560's RNEA is the DH one).
+    """
+    K = robot.origins[i + 1] if i + 1 < robot.n_joints else robot.tip
+    R, p = K[:3, :3], K[:3, 3]
+    com_far = R.T @ (robot.com[i] - p)
+    inertia_far = R.T @ robot.inertia[i] @ R
+    near = np.count_nonzero(robot.com[i]) + np.count_nonzero(robot.inertia[i])
+    far = np.count_nonzero(com_far) + np.count_nonzero(inertia_far)
+    if robot.mass[i] == 0.0:  # no force: only the inertia's pattern counts
+        near, far = np.count_nonzero(robot.inertia[i]), np.count_nonzero(inertia_far)
+    if far < near:
+        return True, com_far, inertia_far
+    return False, robot.com[i], robot.inertia[i]
+
+
 def rnea_terms(robot: Robot, q, qd, qdd, gravity: bool = True) -> dict:
-    """Recursive Newton-Euler in link frames (module docstring).
+    """Recursive Newton-Euler along the chain (module docstring).
+
+    The chain is walked as its sequence of elements, ``origins[0], joint 0, origins[1],
+    ..., joint n-1, tip``: a fixed element rotates the motion into the next frame and
+    shifts the point, a joint turns it and adds its rate. Link i's equations are
+    written in link frame i or in the frame at its far end (:func:`_attachment`), which
+    gives the same torques.
 
     Parameters
     ----------
@@ -125,47 +157,70 @@ def rnea_terms(robot: Robot, q, qd, qdd, gravity: bool = True) -> dict:
         entries are the flange's.
     """
     n = robot.n_joints
-    g0 = ca.DM([0.0, 0.0, robot.gravity if gravity else 0.0])
-    w = wd = None  # zero, kept symbolic-free until the first joint
-    acc = g0
-    joints, ws, wds, accs, F, N = [], [], [], [], [], []
-    for i in range(n):
-        J = _Joint(robot.axes[i], q[i])
-        Ro, p = robot.origins[i][:3, :3], robot.origins[i][:3, 3]
-        rt = lambda v: J.rot(_fixed_t_times(Ro, v), transpose=True)  # noqa: E731  R_i^T v
+    fixed = [robot.origins[i] for i in range(n)] + [robot.tip]  # fixed[i] precedes joint i
+    joints = [_Joint(robot.axes[i], q[i]) for i in range(n)]
+    bodies = [_attachment(robot, i) for i in range(n)]
+    # forward: w, w', specific force a - g, in the current frame (w = w' = 0 before joint 0)
+    w = wd = None
+    acc = ca.DM([0.0, 0.0, robot.gravity if gravity else 0.0])
+    ws, wds, accs, forces = [], [], [], []
+
+    def through_fixed(T, w, wd, acc):
+        R, p = T[:3, :3], T[:3, 3]
+        acc = _fixed_t_times(R, acc if w is None else _shift(w, wd, acc, p))
         if w is None:
-            acc = rt(acc)
+            return w, wd, acc
+        return _fixed_t_times(R, w), _fixed_t_times(R, wd), acc
+
+    def body(i, w, wd, acc):
+        _, c, I = bodies[i]
+        I = ca.DM(I)
+        F = robot.mass[i] * _shift(w, wd, acc, c)
+        N = ca.mtimes(I, wd) + ca.cross(w, ca.mtimes(I, w))
+        return F, (N + ca.cross(ca.DM(c), F) if np.any(c) else N)
+
+    for i in range(n):
+        w, wd, acc = through_fixed(fixed[i], w, wd, acc)
+        J = joints[i]
+        acc = J.rot(acc, transpose=True)
+        if w is None:
             w, wd = J.times(qd[i]), J.times(qdd[i])
         else:
-            acc = rt(_shift(w, wd, acc, p))
-            w_in = rt(w)
+            w_in = J.rot(w, transpose=True)
             w = w_in + J.times(qd[i])
-            wd = rt(wd) + J.times(qdd[i]) + ca.cross(w_in, J.times(qd[i]))
-        c = robot.com[i]
-        I = ca.DM(robot.inertia[i])
-        F.append(robot.mass[i] * _shift(w, wd, acc, c))
-        N.append(ca.mtimes(I, wd) + ca.cross(w, ca.mtimes(I, w)))
-        joints.append(J), ws.append(w), wds.append(wd), accs.append(acc)
+            wd = J.rot(wd, transpose=True) + J.times(qdd[i]) + ca.cross(w_in, J.times(qd[i]))
+        ws.append(w), wds.append(wd), accs.append(acc)
+        if not bodies[i][0]:
+            forces.append(body(i, w, wd, acc))
+        else:  # its equations sit in the next fixed element's frame: wait for it
+            forces.append(body(i, *through_fixed(fixed[i + 1], w, wd, acc)))
+    flange = through_fixed(fixed[n], ws[-1], wds[-1], accs[-1])
+    # backward: force f and moment nm (about the current frame's origin) that the rest
+    # of the chain exerts, in the current frame
     f = nm = None
     tau = [None] * n
-    for i in reversed(range(n)):
-        c = ca.DM(robot.com[i])
-        nm_i = N[i] + ca.cross(c, F[i]) if np.any(robot.com[i]) else N[i]
+
+    def add(f, nm, F, N):
+        return (F, N) if f is None else (f + F, nm + N)
+
+    def back_through_fixed(T, f, nm):
         if f is None:
-            f, nm = F[i], nm_i
-        else:
-            J1, Ro1, p1 = joints[i + 1], robot.origins[i + 1][:3, :3], robot.origins[i + 1][:3, 3]
-            f_in = _fixed_times(Ro1, J1.rot(f))  # R_{i+1} f_{i+1}
-            n_in = _fixed_times(Ro1, J1.rot(nm))
-            nm = nm_i + n_in + (ca.cross(ca.DM(p1), f_in) if np.any(p1) else 0)
-            f = F[i] + f_in
+            return f, nm
+        R, p = T[:3, :3], T[:3, 3]
+        f = _fixed_times(R, f)
+        nm = _fixed_times(R, nm)
+        return f, (nm + ca.cross(ca.DM(p), f) if np.any(p) else nm)
+
+    for i in reversed(range(n)):
+        if bodies[i][0]:  # far: in the frame after fixed[i + 1]
+            f, nm = add(f, nm, *forces[i])
+        f, nm = back_through_fixed(fixed[i + 1], f, nm)
+        if not bodies[i][0]:
+            f, nm = add(f, nm, *forces[i])
         tau[i] = joints[i].dot(nm)
-    Rt, pt = robot.tip[:3, :3], robot.tip[:3, 3]
-    out = {"tau": ca.vertcat(*tau),
-           "flange_omega": _fixed_t_times(Rt, ws[-1]),
-           "flange_omegad": _fixed_t_times(Rt, wds[-1]),
-           "flange_acc": _fixed_t_times(Rt, _shift(ws[-1], wds[-1], accs[-1], pt)),
-           "link_omega": ws, "link_omegad": wds, "link_acc": accs}
+        f, nm = joints[i].rot(f), joints[i].rot(nm)
+    out = {"tau": ca.vertcat(*tau), "flange_omega": flange[0], "flange_omegad": flange[1],
+           "flange_acc": flange[2], "link_omega": ws, "link_omegad": wds, "link_acc": accs}
     if robot.dh is not None:
         out.update(_dh_lists(robot, q, ws, wds, accs))
     return out

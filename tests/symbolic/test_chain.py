@@ -329,3 +329,41 @@ def test_link_frames_put_z_on_the_joint_axes(chain):
                                    rtol=0, atol=1e-12)
         np.testing.assert_allclose(F[k, :n, :3, 3], L[k, :, :3, 3], rtol=0, atol=1e-12)
         np.testing.assert_allclose(F[k, n], fk_np(chain, Q[k]), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("where", ["near", "far"])
+def test_rnea_is_the_same_in_either_attachment_frame(chain, monkeypatch, where):
+    """Link i's equations in link frame i or at its far end (dynamics._attachment, which
+    picks per link): forcing either one everywhere gives the numpy (link-frame) torques."""
+    import symbolic.dynamics as dyn
+    pick = dyn._attachment
+
+    def forced(robot, i):
+        far, _, _ = pick(robot, i)
+        if (where == "far") == far:
+            return pick(robot, i)
+        K = robot.origins[i + 1] if i + 1 < robot.n_joints else robot.tip
+        if where == "near":
+            return False, robot.com[i], robot.inertia[i]
+        R, p = K[:3, :3], K[:3, 3]
+        return True, R.T @ (robot.com[i] - p), R.T @ robot.inertia[i] @ R
+
+    monkeypatch.setattr(dyn, "_attachment", forced)
+    n = chain.n_joints
+    Q, QD, QDD = _states(n, 7)
+    f = inverse_dynamics(chain, "rnea")
+    q, qd, qdd = (ca.SX.sym(k, n) for k in ("q", "qd", "qdd"))
+    rn = rnea_terms(chain, q, qd, qdd)
+    fl = ca.Function("fl", [q, qd, qdd], [rn["flange_omega"], rn["flange_omegad"], rn["flange_acc"]])
+    kin_np = link_kinematics_np(chain, Q, QD, QDD)
+    tau_np = rnea_np(chain, Q, QD, QDD)
+    for k in range(len(Q)):
+        np.testing.assert_allclose(f(Q[k], QD[k], QDD[k]).full().ravel(), tau_np[k], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(fl(Q[k], QD[k], QDD[k])[2].full().ravel(), kin_np["flange_acc"][k],
+                                   rtol=0, atol=1e-12)
+
+
+def test_puma_writes_links_3_and_4_at_their_far_ends(puma):
+    """Where Table II's DH-frame inertials are sparser than in the link frames."""
+    from symbolic.dynamics import _attachment
+    assert [_attachment(puma, i)[0] for i in range(6)] == [False, False, True, True, False, False]
