@@ -288,7 +288,7 @@ def physics_np(task: Task, rec: dict, t) -> dict:
     """Per-sample arrays of the trajectory ``rec`` at times ``t`` (M,) [s], numpy only.
 
     Same keys and shapes as :meth:`symbolic.problem.TrajectoryProblem.sample`: ``t``
-    (M,); ``q``, ``qd``, ``qdd``, ``jerk``, ``tau`` (M, 6); ``forces`` (M, 2) [N];
+    (M,); ``q``, ``qd``, ``qdd``, ``jerk``, ``tau`` (M, n); ``forces`` (M, 2) [N];
     ``load`` (M, 3) [N]; ``grasp_torque``, ``manip``, ``power_sq`` (M,); ``tool`` (M, 3)
     [m]; ``re``, ``clearance`` (M, n_obstacles * n_points), obstacle-major.
     """
@@ -300,7 +300,7 @@ def physics_np(task: Task, rec: dict, t) -> dict:
     robot, dyn = task.robot, task.dynamics_robot
     tau = rnea_np(dyn, q, qd, qdd)
     kin = link_kinematics_np(dyn, q, qd, qdd)
-    spec = grasp.object_specific_force(kin["omega"][:, 5], kin["omegad"][:, 5], kin["acc"][:, 5],
+    spec = grasp.object_specific_force(kin["flange_omega"], kin["flange_omegad"], kin["flange_acc"],
                                        task.payload_com, np.cross)
     load = task.payload_mass * spec
     f1, f2 = grasp.finger_forces(task.gripper, load.T)
@@ -325,12 +325,14 @@ def physics_np(task: Task, rec: dict, t) -> dict:
 
 
 def constraint_values(task: Task, ph: dict) -> np.ndarray:
-    """Normalised constraint values at every sample, (M, 32) (DESIGN section 4):
-    ``|y_j| / y_j^max - 1`` for q, qd, qdd, jerk, tau, then ``|F_k - c| / h - 1``."""
-    lim = task.robot.limits
+    """Normalised constraint values at every sample, (M, 5 n + 2) (DESIGN section 4):
+    ``|y_j| / y_j^max - 1`` for qd, qdd, jerk, tau, ``|q_j - q_mid_j| / q_half_j - 1`` for
+    the joint range (notes/CHAIN_SPEC.md; ``|q_j| / q_max_j - 1`` for a symmetric range),
+    then ``|F_k - c| / h - 1``."""
+    lim, mid = task.robot.limits, {"q": task.robot.q_mid}  # the range's centre (0 if symmetric)
     grip = task.gripper
     c, h = (grip.f_min + grip.f_max) / 2, (grip.f_max - grip.f_min) / 2
-    parts = [np.abs(ph[k]) / lim[k] - 1.0 for k in QUANTITIES]
+    parts = [np.abs(ph[k] - mid.get(k, 0.0)) / lim[k] - 1.0 for k in QUANTITIES]
     parts.append(np.abs(ph["forces"] - c) / h - 1.0)
     return np.concatenate(parts, axis=1)
 
