@@ -353,7 +353,7 @@ class Robot:
         com, inertia : array_like, shape (n, 3) and (n, 3, 3) or (n, 3)
             Centre of mass and inertia about it, **in DH frame i** (the paper's Table
             II convention); converted to link frame i: ``com = R(M_i) com_dh + p(M_i)``,
-        ``inertia = R(M_i) I_dh R(M_i)^T``.
+            ``inertia = R(M_i) I_dh R(M_i)^T``.
         q_lower, q_upper or q_max : array_like, shape (n,)
             The joint range, ``[q_lower, q_upper]`` or the symmetric ``[-q_max, q_max]``.
         Other parameters as in :class:`Robot`.
