@@ -129,7 +129,7 @@ class TrajectoryModel:
         J = geometric_jacobian_from_frames(frames)
         w = manipulability_expr(J) if self.smooth is None else ca.sqrt(ca.det(J) ** 2 + 1e-12)
         # grasp: load L = m (a_G - g) in the flange frame
-        spec = grasp.object_specific_force(rn["omega"][5], rn["omegad"][5], rn["acc"][5],
+        spec = grasp.object_specific_force(rn["flange_omega"], rn["flange_omegad"], rn["flange_acc"],
                                            ca.DM(task.payload_com), ca.cross)
         load = task.payload_mass * spec
         fabs = ca.fabs if self.smooth is None else _smooth_abs(1e-3)
