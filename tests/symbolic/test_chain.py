@@ -2,7 +2,7 @@
 
 References, by test:
 - values recorded from the DH-only code before the chain (motplan main at commit
-  4a7ac17, ``data/record_puma560_before_chain.py`` -> ``data/puma560_before_chain.json``):
+  b74fc1a, ``data/record_puma560_before_chain.py`` -> ``data/puma560_before_chain.json``):
   the PUMA 560's flange pose, Jacobian, |det J|, torques, mass matrix and flange
   motion at seeded random states, and the paper task's and the work cell's objectives
   and constraints, all to 1e-12 (relative for the objectives);
@@ -30,7 +30,7 @@ from symbolic.robot import Robot, puma560_table, transform
 
 REF = json.loads((Path(__file__).parent / "data" / "puma560_before_chain.json").read_text())
 # SX instruction counts of the DH-only code (commit 4a7ac17), measured with the same
-# construction as below: physics 883 (recorded in the JSON), core 782.
+# construction as below: core 782; physics is recorded in the JSON (commit b74fc1a).
 CORE_BEFORE = 782
 
 

@@ -147,29 +147,50 @@ def _bernstein(y, yd, t, a, b):
     return c.min(axis=0), c.max(axis=0)
 
 
-def test_model_obstacle_penalty_is_that_of_the_eccentricity_bound(paper_problem):
-    # z3 = sum of 1/(min r_e)^2 over obstacles entered, with min r_e the lower bound of
-    # r_e over every interval between nodes (eqs. 22/24; symbolic/model.py); the bound is
-    # rebuilt here from the tool path at the nodes, r_e's time derivative by central
-    # differences (not CasADi's AD) and the Bezier control values.
+def _hermite_dense(y, yd, t, a, b, n=2001):
+    """The cubic Hermite interpolant of values ``y`` and time derivatives ``yd`` on every
+    interval ``(a[k], b[k])``, at ``n`` points each, (K, n)."""
+    s = np.linspace(0.0, 1.0, n)[None, :]
+    h = (t[b] - t[a])[:, None]
+    return ((2 * s ** 3 - 3 * s ** 2 + 1) * y[a][:, None] + (s ** 3 - 2 * s ** 2 + s) * h * yd[a][:, None]
+            + (-2 * s ** 3 + 3 * s ** 2) * y[b][:, None] + (s ** 3 - s ** 2) * h * yd[b][:, None])
+
+
+def test_obstacle_penalty_and_certified_eccentricity(paper_problem):
+    # z3 (eqs. 22/24) = sum of 1/(min r_e)^2 over obstacles entered, min r_e the minimum
+    # of r_e's cubic Hermite interpolant between the search nodes (symbolic/model.py);
+    # rebuilt here from the tool path at the nodes, r_e's time derivative by finite
+    # differences (not CasADi's AD) and the interpolant sampled densely. The certificate's
+    # r_e bound (the Bezier hull on the check grid) lies below the true minimum (numpy,
+    # 200 points per check interval) and within 1e-3 of it.
+    from symbolic.numeric import point_np
     p = paper_problem
     x = p.param.straight_line(6.0)
     f, _ = p.evaluate_one(x)
-    grid = p.model.grid
     T = x[0]
-    from symbolic.numeric import point_np
-    t = T * grid.u
-    lo = []
-    for o in p.task.obstacles:
-        def re(tt, span, o=o):
-            q = p.param.motion(x, tt / T, span)["q"]
-            return obstacles.eccentricity(o, point_np(p.task.robot, q, p.task.tool_offset).T, tt)
-        d = _fd(re, t, grid.span, grid.nodes_per_span)
-        lo.append(_bernstein(re(t, grid.span)[:, None], d[:, None], t, grid.a, grid.b)[0].min())
-    at_nodes = [obstacles.eccentricity(o, p.sample(x)["tool"].T, t).min() for o in p.task.obstacles]
-    assert np.all(np.asarray(lo) <= np.asarray(at_nodes) + 1e-12)  # a bound below the nodes
-    assert f[2] == pytest.approx(obstacles.penalty_numpy(np.maximum(lo, 0)).sum(), rel=1e-7)
+
+    def rows(grid):
+        t = T * grid.u
+        out = []
+        for o in p.task.obstacles:
+            def re(tt, span, o=o):
+                q = p.param.motion(x, tt / T, span)["q"]
+                return obstacles.eccentricity(o, point_np(p.task.robot, q, p.task.tool_offset).T, tt)
+            out.append((re, re(t, grid.span), _fd(re, t, grid.span, grid.nodes_per_span)))
+        return t, out
+
+    grid = p.model.grid
+    t, res = rows(grid)
+    hermite_min = [_hermite_dense(v, d, t, grid.a, grid.b).min() for _, v, d in res]
+    assert f[2] == pytest.approx(obstacles.penalty_numpy(hermite_min).sum(), rel=1e-6)
     assert f[2] > 0  # DESIGN 2: prism 2's sphere contains the start region
+    _, re_cert = p.certify(x[None])
+    cg = p.model.check_grid
+    tc, resc = rows(cg)
+    for o, (re, _, _) in enumerate(resc):
+        tt = np.concatenate([np.linspace(tc[i], tc[j], 200) for i, j in zip(cg.a, cg.b)])
+        true = re(tt, np.repeat(cg.span[cg.a], 200)).min()
+        assert true - 1e-3 * max(true, 1.0) <= re_cert[0, o] <= true + 1e-12
 
 
 def _single_joint_task(nodes=6):

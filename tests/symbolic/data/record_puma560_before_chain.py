@@ -1,7 +1,8 @@
 """Record the DH-only code's PUMA 560 values for tests/symbolic/test_chain.py.
 
-Run once on motplan main at commit 4a7ac17 (before the serial chain, issue 13), from
-the repository root: ``python tests/symbolic/data/record_puma560_before_chain.py
+Run once on motplan main at commit b74fc1a (the DH-only code, before the serial chain of
+issue 13, with the node grid of issue 11; first recorded at 4a7ac17 before that grid
+changed the objectives and constraints), from the repository root: ``python tests/symbolic/data/record_puma560_before_chain.py
 tests/symbolic/data/puma560_before_chain.json``. Kept as the provenance of the JSON.
 """
 import json, subprocess, sys
@@ -24,7 +25,7 @@ M = mass_matrix(dyn)
 q, qd, qdd = (ca.SX.sym(k, 6) for k in ("q", "qd", "qdd"))
 rn = rnea_terms(dyn, q, qd, qdd)
 fl = ca.Function("fl", [q, qd, qdd], [rn["omega"][5], rn["omegad"][5], rn["acc"][5]])
-out = {"source": "recorded by /tmp/urdf13/record.py from motplan main at commit "
+out = {"source": "recorded by tests/symbolic/data/record_puma560_before_chain.py from motplan main at commit "
        + subprocess.check_output(["git", "rev-parse", "HEAD"], text=True).strip()
        + " (the DH-only code before issue 13), seeded numpy Generator 20261215",
        "q": Q.tolist(), "qd": QD.tolist(), "qdd": QDD.tolist(), "states": []}
