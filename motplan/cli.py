@@ -8,7 +8,8 @@
     motplan verify RUN_DIR        re-check every pick densely with the numpy path
     motplan campaign SPEC         many runs (scenarios x algorithms x seeds) on Dask, with statistics
 
-Exit codes: 0 success; 1 a check failed (verify found a violation) or the
+Exit codes: 0 success; 1 a check failed (verify found a problem, export refused a motion
+that fails the dense check) or the
 environment failed (the C compiler, or a compile cache that other users could write:
 one line naming it); 2 bad input (one line on stderr naming the file, the key and the
 reason; nothing written; a damaged or obsolete checkpoint is bad input too).
@@ -113,6 +114,7 @@ def cmd_run(args) -> int:
             args.refine_threads = o.get("refine_threads", 1)
     else:
         sc = load_scenario(args.scenario)
+        sc.preflight()  # what no motion can fix: one line and exit 2 before any search
         algs = tuple(sc.algorithms.get("run", ("nsga2", "mode")))
         if args.algorithm:
             algs = ("nsga2", "mode") if args.algorithm == "both" else (args.algorithm,)
@@ -140,8 +142,10 @@ def cmd_run(args) -> int:
         print(f"motplan: {exc}", file=sys.stderr)
         return exc.exit_code
     prog.done()
-    from .summary import summary_markdown
+    from .summary import summary_markdown, verdict_lines
     print(summary_markdown(result))
+    for line in verdict_lines(result):
+        print(line)
     rest = "writing the folder" + ("" if args.no_plots else " and drawing the figures")
     print(f"run folder: {out}  ({time.perf_counter() - t0:.1f} s in all: the run "
           f"{result['time_total']:.1f} s, then {rest})")
@@ -194,6 +198,7 @@ def cmd_export(args) -> int:
                         f"{args.algorithm!r} is not in this run "
                         f"({', '.join(data['algorithms'])})")
     try:
+        _refuse_unverified(data, args)
         ex = export_trajectory(Path(args.run_dir), args.out, args.algorithm, args.which, args.rate)
     except ValueError as exc:
         raise UserError(None, None, str(exc)) from None
@@ -201,6 +206,25 @@ def cmd_export(args) -> int:
         print(f"motplan: note: {ex.note}", file=sys.stderr)
     print(ex.path)
     return 0
+
+
+class NotVerified(Exception):
+    """The motion to export fails the dense verification (exit code 1)."""
+
+
+def _refuse_unverified(data: dict, args) -> None:
+    """Export only a motion that passes ``motplan verify``'s dense check, unless --force."""
+    from .export import select_solution
+    from .runfolder import task_from_result
+    from .verify import check_solution
+    sel = select_solution(data, args.algorithm, args.which)
+    rep = check_solution(task_from_result(data), sel.solution)
+    if rep["violations"] and not args.force:
+        v = max(rep["violations"], key=lambda v: v["value"])
+        more = f" (and {len(rep['violations']) - 1} more)" if len(rep["violations"]) > 1 else ""
+        raise NotVerified(f"{args.run_dir}: {sel.algorithm} {sel.which}: {v['name']} exceeds its "
+                          f"limit by {v['value']:+.4g} at t = {v['time']:.4f} s{more}; not "
+                          f"exported (--force exports it anyway)")
 
 
 def cmd_verify(args) -> int:
@@ -291,13 +315,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_plot, parser=p)
     p = sub.add_parser("export", help="the chosen trajectory sampled at a controller rate (CSV)",
                        description="Write t, q1..q6, qd1..qd6, qdd1..qdd6 (s, rad, rad/s, "
-                       "rad/s^2) rebuilt from the trajectory's NURBS record.")
+                       "rad/s^2) rebuilt from the trajectory's NURBS record. A motion that "
+                       "fails motplan verify's dense check is refused (exit code 1, naming "
+                       "the constraint and the time) unless --force.")
     p.add_argument("run_dir")
     p.add_argument("--algorithm", help="nsga2 or mode (default: the higher mu_avg)")
     p.add_argument("--which", choices=("refined", "pick"), default="refined",
                    help="the refined trajectory (default; falls back to the pick) or the pick")
     p.add_argument("--rate", type=_number(float, 0, strict=True), default=1000.0, help="samples per second (default 1000)")
     p.add_argument("--out", help="CSV path (default: RUN_DIR/trajectory_<alg>_<which>.csv)")
+    p.add_argument("--force", action="store_true",
+                   help="export even a motion that fails the dense verification (motplan "
+                   "verify); without it such a motion is refused with exit code 1")
     p.set_defaults(func=cmd_export)
     p = sub.add_parser("verify", help="re-check every pick densely with the numpy path",
                        description="Re-evaluate every reported trajectory at FACTOR times the "
@@ -321,6 +350,9 @@ def main(argv=None) -> int:
     except UserError as exc:
         print(f"motplan: error: {exc}", file=sys.stderr)
         return 2
+    except NotVerified as exc:
+        print(f"motplan: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("motplan: interrupted", file=sys.stderr)
         return 130

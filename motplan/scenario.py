@@ -145,6 +145,17 @@ class Scenario:
 
     __hash__ = None
 
+    def preflight(self) -> None:
+        """Raise :class:`UserError` (file, key, reason) if the task cannot be solved by
+        any motion (:func:`symbolic.preflight.preflight`): a start or goal the robot
+        cannot hold at rest or that lies inside an obstacle, a duration limit shorter
+        than the joint limits allow."""
+        from symbolic.preflight import preflight
+        found = preflight(self.task, self.collision["margin"], self.collision["allow_ends_inside"])
+        if found:
+            more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
+            raise UserError(self.source, found[0].key, found[0].reason + more)
+
     def problem(self, compiled: bool = True, **kwargs):
         """The scenario's :class:`symbolic.problem.TrajectoryProblem` (codegen settings applied)."""
         from symbolic.problem import TrajectoryProblem

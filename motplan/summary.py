@@ -160,3 +160,20 @@ def summary_markdown(result: dict) -> str:
     parts.append("\nHV: hypervolume of the feasible front, objectives normalised over the "
                  "union of the algorithms' fronts (z6 negated), reference point 1.1.")
     return "\n".join(parts) + "\n"
+
+
+def verdict_lines(result: dict) -> list[str]:
+    """One line per reported motion: its dense certificate's verdict, worst constraint
+    and where (:meth:`symbolic.certify.Certificate.line`)."""
+    from symbolic.certify import Certificate
+    out = []
+    for name, rec in result["algorithms"].items():
+        for which in ("pick", "refined"):
+            sol = rec.get(which)
+            if not isinstance(sol, dict) or not isinstance(sol.get("certificate"), dict):
+                continue
+            label = f"{LABELS.get(name, name)} {which}"
+            if which == "refined" and not sol.get("accepted"):
+                label += " (not accepted, the pick is kept)"
+            out.append(f"{label}: {Certificate.from_dict(sol['certificate']).line()}")
+    return out

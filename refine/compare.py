@@ -1,14 +1,15 @@
 """Pure evolutionary against refined results: one table (used by ``motplan compare``).
 
 For each algorithm's fuzzy pick and its refinement: the six objectives, the largest
-normalised constraint value, mu_avg on that algorithm's evolutionary front ranges,
+normalised constraint bound over the whole motion (the dense certificate) and where it
+is, mu_avg on that algorithm's evolutionary front ranges,
 whether one dominates the other, and the time each took.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from symbolic.model import MAXIMIZE, OBJECTIVES
+from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVES
 
 from .scalarize import mu_avg
 
@@ -26,32 +27,49 @@ def dominance(fa, fb, maximize=MAXIMIZE) -> str:
     return "non-dominated"
 
 
+def _worst(sol: dict) -> tuple[float, str]:
+    """The largest certified (dense) constraint bound and ``"name at t = .. s"``; from
+    the solution's certificate, or its ``g`` for a record without one."""
+    cert = sol.get("certificate")
+    if isinstance(cert, dict):
+        g = np.asarray(cert["g"], float)
+        k = int(np.argmax(g))
+        return float(g[k]), f"{CONSTRAINTS[k]} at t = {float(cert['time'][k]):.3f} s"
+    g = np.asarray(sol["g"], float)
+    k = int(np.argmax(g))
+    return float(g[k]), CONSTRAINTS[k]
+
+
 def compare_rows(algorithms: dict) -> list[dict]:
     """Rows from a run's ``result["algorithms"]`` (see motplan.runner)."""
     rows = []
     for name, rec in algorithms.items():
         zmin, zmax = rec["zmin"], rec["zmax"]
         pick = rec["pick"]
+        gmax, where = _worst(pick)
         rows.append({"algorithm": name, "solution": "pick", "f": pick["f"],
-                     "max_constraint": float(np.max(pick["g"])),
+                     "max_constraint": gmax, "worst": where,
                      "mu_avg": mu_avg(pick["f"], zmin, zmax, MAXIMIZE),
                      "relation": "", "time": rec["time_total"]})
         ref = rec.get("refined")
         if ref:
             rel = dominance(ref["f"], pick["f"]) if ref["accepted"] else "kept pick"
+            gmax, where = _worst(ref)
             rows.append({"algorithm": name, "solution": "refined", "f": ref["f"],
-                         "max_constraint": float(np.max(ref["g"])),
+                         "max_constraint": gmax, "worst": where,
                          "mu_avg": mu_avg(ref["f"], zmin, zmax, MAXIMIZE),
                          "relation": f"{rel} ({ref['status']})", "time": ref["time"]})
     return rows
 
 
 def markdown_table(rows: list[dict]) -> str:
-    head = ["algorithm", "solution", *OBJECTIVES, "max g", "mu_avg", "vs pick", "time [s]"]
+    """``max g`` is the largest constraint bound over the whole motion (the dense
+    certificate), ``worst`` which constraint and when."""
+    head = ["algorithm", "solution", *OBJECTIVES, "max g", "worst", "mu_avg", "vs pick", "time [s]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         cells = [r["algorithm"], r["solution"], *(f"{v:.6g}" for v in r["f"]),
-                 f"{r['max_constraint']:.3g}", f"{r['mu_avg']:.4f}", r["relation"],
+                 f"{r['max_constraint']:.3g}", r["worst"], f"{r['mu_avg']:.4f}", r["relation"],
                  f"{r['time']:.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)

@@ -65,6 +65,13 @@ class Certificate:
                 "re_min": self.re_min.tolist(), "re_time": self.re_time.tolist(),
                 "violations": self.violations}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "Certificate":
+        """The inverse of :meth:`to_dict` (a run folder's record)."""
+        return cls(np.asarray(d["g"], float), np.asarray(d["time"], float),
+                   np.asarray(d["re_min"], float), np.asarray(d["re_time"], float),
+                   list(d.get("violations", [])))
+
 
 def _hermite(va, vb, da, db, h):
     """Cubic Hermite interpolants at :data:`SUB` (rows x len(SUB)); ``h`` the duration."""

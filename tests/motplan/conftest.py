@@ -5,7 +5,7 @@ Every test drives ``motplan`` as a subprocess, ``[sys.executable, "-m", "motplan
 subprocesses inherit ``MOTPLAN_CACHE`` from ``tests/conftest.py`` (one temporary
 library cache per test session), so a scenario's model is compiled once per session.
 
-One small scenario (the paper's task with 4 nodes per span, populations of 20 for 5
+One small scenario (the paper's task with 6 nodes per span (the default), populations of 20 for 5
 generations, 30 IPOPT iterations) is written once and run once per session
 (:func:`cli_run`); the compare/plot/export/verify/resume tests read that run folder.
 
@@ -36,7 +36,7 @@ PAPER_TOML = REPO / "examples" / "puma560_paper.toml"
 # the small budget shared by the CLI tests (one compiled library for all of them)
 SMALL = {
     "name": "cli_small",
-    "trajectory": {"nodes": 4, "check_nodes": 17},
+    "trajectory": {"nodes": 6, "check_nodes": 17},
     "algorithms": {"nsga2": {"pop_size": 20, "n_gen": 5}, "mode": {"pop_size": 20, "n_gen": 5}},
     "refine": {"max_iter": 30},
 }

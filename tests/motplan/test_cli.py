@@ -5,7 +5,7 @@ trajectory record); ``motplan/cli.py``'s exit codes (0 success, 1 a failed check
 2 bad input, 128 + signal number when interrupted).
 
 The run folder of the session fixture ``cli_run`` (conftest.py; the paper task with
-30 samples, populations of 20 for 5 generations, both algorithms, IPOPT refinement and
+6 nodes per span, populations of 20 for 5 generations, both algorithms, IPOPT refinement and
 the figures) is the one run that draws figures; every other ``run`` here uses
 ``--no-plots``. All scenarios share the task of ``cli_run`` except for bounds that do
 not enter the generated C (durations, budgets), so one compiled library serves them all.
@@ -25,8 +25,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from motplan.runfolder import FORMAT_VERSION
 from motplan.runner import CHECKPOINT
 from motplan.scenario import load_scenario
+from symbolic.grid import lobatto_grid
 from symbolic.model import CONSTRAINTS, OBJECTIVES
 from symbolic.trajectory import Parameterisation, motion_from_record
 
@@ -70,7 +72,7 @@ def test_run_prints_the_tables_and_writes_the_run_folder(cli_run):
 def test_result_json_is_complete(cli_run):
     res = cli_run.result
     sc = load_scenario(cli_run.scenario)
-    assert res["format_version"] == 1 and res["complete"] is True and "interrupted" not in res
+    assert res["format_version"] == FORMAT_VERSION and res["complete"] is True and "interrupted" not in res
     assert res["scenario"] == json.loads(json.dumps(sc.raw))  # the resolved scenario echo
     assert res["scenario_source"] == str(cli_run.scenario)
     assert res["seed"] == 1
@@ -79,7 +81,7 @@ def test_result_json_is_complete(cli_run):
     assert res["constraints"] == list(CONSTRAINTS) and len(res["maximize"]) == 6
     assert res["compiled"] is True and res["library"] and Path(res["library"]).is_file()
     assert Path(res["library"]).parent == Path(os.environ["MOTPLAN_CACHE"])  # the shared cache
-    assert res["task"]["n_samples"] == 30 and len(res["task"]["obstacles"]) == 3
+    assert res["task"]["n_samples"] == 48 and len(res["task"]["obstacles"]) == 3
     assert res["time_total"] > 0 and res["time_build"] >= 0
     assert res["hv_normalisation"] is None or res["hv_normalisation"]["reference"] > 1
     param = Parameterisation.from_task(sc.task)
@@ -97,10 +99,12 @@ def test_result_json_is_complete(cli_run):
         assert k >= 1 and X.shape == (k, n_var) and F.shape == (k, 6) and G.shape == (k, 32)
         assert np.all(np.isfinite(F)) and np.all(np.isfinite(G))
         assert np.all(X >= param.bounds[0]) and np.all(X <= param.bounds[1])
-        if rec["feasible"]:  # the feasible non-dominated members ...
-            assert np.all(G.max(axis=1) <= 0) and rec["n_feasible"] >= 1
+        if rec["feasible"]:  # the members certified feasible at every instant ...
+            G_dense = np.array(rec["front"]["g_dense"])
+            assert np.all(G.max(axis=1) <= 0) and np.all(G_dense.max(axis=1) <= 0)
+            assert rec["n_feasible"] >= 1 and rec["rejected"]["count"] >= 0
         else:  # ... or, with none feasible, the least-violating ones
-            assert np.all(G.max(axis=1) > 0) and rec["n_feasible"] == 0
+            assert rec["n_feasible"] == 0 or np.all(np.array(rec["front"]["g_dense"]).max(axis=1) > 0)
         assert len(rec["zmin"]) == len(rec["zmax"]) == 6
         pick = rec["pick"]
         i = pick["index"]
@@ -119,7 +123,9 @@ def test_result_json_is_complete(cli_run):
                 "objective_after"} <= set(ref)
         for sol in (pick, ref):
             assert len(sol["x"]) == n_var and len(sol["f"]) == 6 and len(sol["g"]) == 32
-            assert sol["max_constraint"] == max(sol["g"])
+            cert = sol["certificate"]  # the dense verdict on the whole motion
+            assert len(cert["g"]) == 32 and sol["max_constraint"] == max(cert["g"])
+            assert cert["feasible"] == (max(cert["g"]) <= 0) == (not cert["violations"])
             assert 0.0 <= sol["mu_avg"] <= 1.0
             # the section-3 record is exactly the decision vector's
             assert sol["trajectory"] == param.to_record(np.array(sol["x"]))
@@ -134,12 +140,13 @@ def test_record_reproduces_the_saved_samples(cli_run):
     for alg, which, sol in _solutions(res):
         rec = sol["trajectory"]
         t = S[f"{alg}_{which}_t"]
-        assert t.shape == (30,)
-        np.testing.assert_allclose(t, rec["duration"] * np.linspace(0, 1, 30), rtol=0, atol=1e-12)
-        m = motion_from_record(rec, t)
+        grid = lobatto_grid(np.array(rec["knots"]), 6)  # the search's nodes: 6 per span
+        assert t.shape == (48,)
+        np.testing.assert_allclose(t, rec["duration"] * grid.u, rtol=0, atol=1e-12)
+        m = motion_from_record(rec, t, grid.span)
         for k in ("q", "qd", "qdd", "jerk"):
             saved = S[f"{alg}_{which}_{k}"]
-            assert saved.shape == (30, 6), k
+            assert saved.shape == (48, 6), k
             err = np.max(np.abs(m[k] - saved))
             assert err <= 1e-9, f"{alg} {which} {k}: |rebuilt - saved| = {err:.3g}"
         assert np.all(np.abs(S[f"{alg}_{which}_qd"][[0, -1]]) < 1e-12)  # rest to rest
@@ -167,8 +174,10 @@ def test_compare_tabulates_picks_and_refinements(cli, cli_run):
         for cell, v in zip(r[2:8], sol["f"]):
             assert float(cell) == pytest.approx(v, rel=1e-5, abs=1e-300)
         assert float(r[8]) == pytest.approx(sol["max_constraint"], rel=1e-2, abs=1e-3)
+        k = int(np.argmax(sol["certificate"]["g"]))  # the worst constraint, and when
+        assert r[9] == f"{CONSTRAINTS[k]} at t = {sol['certificate']['time'][k]:.3f} s"
         if which == "refined":
-            assert sol["status"] in r[10]
+            assert sol["status"] in r[11]
 
 
 def test_plot_redraws_the_figures_of_run(cli, cli_run, tmp_path):
@@ -219,7 +228,7 @@ def test_export_writes_the_trajectory_at_the_controller_rate(cli, cli_run, tmp_p
     assert not any(p.name.endswith(".csv") for p in cli_run.path.iterdir())  # only --out written
 
 
-def test_export_default_path_and_infeasible_note(cli, cli_run, tmp_path):
+def test_export_default_path_and_refusal_of_an_unverified_motion(cli, cli_run, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(cli_run.path, run, ignore=shutil.ignore_patterns("figures"))
     proc = cli.run("export", run)
@@ -227,40 +236,69 @@ def test_export_default_path_and_infeasible_note(cli, cli_run, tmp_path):
     path = Path(proc.stdout.strip())
     assert path.parent == run and path.is_file()
     assert path.name in {f"trajectory_{a}_{w}.csv" for a in ALGS for w in ("refined", "pick")}
-    # each pick that violates its constraints is exported with a note, not refused
-    for alg in ALGS:
-        pick = cli_run.result["algorithms"][alg]["pick"]
-        proc = cli.run("export", run, "--algorithm", alg, "--which", "pick", "--rate", 10)
-        cli.assert_ok(proc)
-        assert Path(proc.stdout.strip()) == run / f"trajectory_{alg}_pick.csv"
-        assert ("violates its constraints" in proc.stderr) == (pick["max_constraint"] > 1e-9)
+    # plant a motion that breaks its jerk limit (the pick made to last 3 s, a quarter or
+    # less of its duration: jerk x 64 or more): export refuses it with exit 1, naming the
+    # constraint and the time, and writes nothing; --force exports it
+    res = json.loads((run / "result.json").read_text())
+    rec = res["algorithms"]["nsga2"]["pick"]["trajectory"]
+    assert rec["duration"] >= 12.0
+    rec["duration"] = 3.0
+    (run / "result.json").write_text(json.dumps(res))
+    out = run / "fast.csv"
+    proc = cli.run("export", run, "--algorithm", "nsga2", "--which", "pick", "--out", out)
+    assert proc.returncode == 1, cli.describe(proc)
+    line, = proc.stderr.strip().splitlines()
+    assert "nsga2 pick: jerk" in line and "exceeds its limit by" in line and "at t = " in line
+    assert "--force" in line and not out.exists() and proc.stdout == ""
+    proc = cli.run("export", run, "--algorithm", "nsga2", "--which", "pick", "--out", out, "--force")
+    cli.assert_ok(proc)
+    assert out.is_file()
 
 
 # ---------------------------------------------------------------------- verify
-def test_verify_rechecks_every_solution(cli, cli_run):
-    proc = cli.run("verify", cli_run.path, "--factor", 2)
-    assert proc.returncode in (0, 1), cli.describe(proc)
+def test_verify_rechecks_every_solution_and_passes_a_certified_run(cli, cli_run):
+    # every motion of the session's run is certified feasible (checked here from its
+    # certificates), so verify's independent dense check must say OK with exit code 0
+    assert all(sol["certificate"]["feasible"] for _, _, sol in _solutions(cli_run.result))
+    proc = cli.run("verify", cli_run.path, "--factor", 4)
+    cli.assert_ok(proc)
     assert proc.stderr == ""
     out = proc.stdout
     assert out.startswith(f"motplan verify: {cli_run.path}\n")
     for alg, which, sol in _solutions(cli_run.result):
         assert f"\n{alg} {which}" in out
-    # the numpy re-evaluation agrees with the compiled model at the optimisation's samples
-    cc = [ln for ln in out.splitlines() if "cross-check at the 30 optimisation samples" in ln]
+    # the numpy re-evaluation agrees with the compiled model at the search's nodes
+    cc = [ln for ln in out.splitlines() if "cross-check at the 48 search nodes" in ln]
     assert len(cc) == 4 and all(ln.endswith("OK") for ln in cc), cc
-    last = out.strip().splitlines()[-1]
-    assert last.startswith("result: OK" if proc.returncode == 0 else "result: PROBLEMS")
-    # a pick infeasible at its own samples is necessarily a violation the dense check sees
-    if any(s["max_constraint"] > 1e-6 for _, _, s in _solutions(cli_run.result)):
-        assert proc.returncode == 1 and "VIOLATIONS:" in out
+    assert out.count("certificate: every reported bound holds") == 4
+    assert out.strip().splitlines()[-1] == "result: OK -- 0 violation(s), 0 problem(s)"
+
+
+def test_verify_fails_a_motion_that_breaks_a_limit(cli, cli_run, tmp_path):
+    # the other branch: the same run with one pick made to last 3 s (a quarter or less of
+    # its duration: jerk x 64 or more) and its certificate left as it was: exit 1, the
+    # violation and the false certificate listed
+    run = tmp_path / "run"
+    shutil.copytree(cli_run.path, run, ignore=shutil.ignore_patterns("figures"))
+    res = json.loads((run / "result.json").read_text())
+    assert res["algorithms"]["mode"]["pick"]["trajectory"]["duration"] >= 12.0
+    res["algorithms"]["mode"]["pick"]["trajectory"]["duration"] = 3.0
+    (run / "result.json").write_text(json.dumps(res))
+    proc = cli.run("verify", run, "--factor", 4)
+    assert proc.returncode == 1, cli.describe(proc)
+    out = proc.stdout
+    assert "VIOLATIONS:" in out and "mode pick: jerk" in out
+    assert "certified bound below the dense worst value" in out
+    assert out.strip().splitlines()[-1].startswith("result: PROBLEMS")
 
 
 # ---------------------------------------------------------------------- infeasible task
 def test_an_infeasible_task_is_reported_not_an_error(cli, tmp_path):
-    # 110 deg on joint 1 in at most 1 s is far beyond the 60 deg/s^3 jerk limit (the
+    # 110 deg on joint 1 in at most 4.2 s: not excluded by the pre-flight bound (a
+    # bang-bang jerk needs 3.885 s), but no motion of the search is that fast (the
     # duration bounds are not part of the generated C: the session's library is reused)
     toml = cli.write_scenario(tmp_path / "rushed.toml", cli.small_dict(
-        name="rushed", trajectory={"duration_min": 0.5, "duration_max": 1.0}))
+        name="rushed", trajectory={"duration_min": 3.0, "duration_max": 4.2}))
     out = tmp_path / "run"
     proc = cli.run("run", toml, "--out", out, "--no-plots", "--quiet")
     cli.assert_ok(proc)
@@ -277,7 +315,7 @@ def test_an_infeasible_task_is_reported_not_an_error(cli, tmp_path):
         assert 1 <= len(binding) <= 5
         assert all(b["constraint"] in CONSTRAINTS and b["value"] > 0 for b in binding)
         assert [b["value"] for b in binding] == sorted((b["value"] for b in binding), reverse=True)
-        assert binding[0]["value"] == max(rec["pick"]["g"])
+        assert binding[0]["value"] == max(rec["pick"]["certificate"]["g"])
         assert any(b["constraint"].startswith("jerk") for b in binding)
         assert rec["pick"]["max_constraint"] > 0
         assert f"**{label}: no feasible trajectory found.**" in proc.stdout
@@ -402,7 +440,7 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(cli, long_toml, lon
         assert stderr == (f"motplan: interrupted by signal {int(sig)}; resume with "
                           f"`motplan run --resume {out}`\n")
         part = json.loads((out / "result.json").read_text())
-        assert part["format_version"] == 1 and part["complete"] is False
+        assert part["format_version"] == FORMAT_VERSION and part["complete"] is False
         intr = part["interrupted"]
         assert intr["signal"] == "SIGINT" and intr["algorithm"] == "mode"
         assert 0 <= intr["n_gen"] < 400 and intr["n_eval"] == 60 * (intr["n_gen"] + 1)

@@ -19,14 +19,16 @@ START = [0.1745, 0.1745, 0.80, 0.0873, 0.1745, 0.1047]
 BAD_SCENARIOS = {
     "malformed-toml": ('name = "x"\n[task\nstart = [0.1, 0.2]\n',
                        ["invalid TOML", "line 2"]),
-    "unknown-key": ({"trajectory": {"sampels": 30}},
-                    ["trajectory.sampels", "unknown key", 'did you mean "samples"?']),
+    "unknown-key": ({"trajectory": {"nodez": 6}},
+                    ["trajectory.nodez", "unknown key", 'did you mean "nodes"?']),
+    "retired-key": ({"trajectory": {"samples": 100}},
+                    ["trajectory.samples", "replaced by trajectory.nodes"]),
     "unknown-table": ({"algoritms": {"seed": 2}},
                       ["algoritms", "unknown key", 'did you mean "algorithms"?']),
     "unknown-nested-key": ({"task": {"gripper": {"f_mx": 10.0}}},
                            ["task.gripper.f_mx", "unknown key", 'did you mean "f_max"?']),
-    "wrong-type-integer": ({"trajectory": {"samples": "many"}},
-                           ["trajectory.samples", 'expected an integer, got a string ("many")']),
+    "wrong-type-integer": ({"trajectory": {"nodes": "many"}},
+                           ["trajectory.nodes", 'expected an integer, got a string ("many")']),
     "wrong-type-float-for-int": ({"algorithms": {"mode": {"pop_size": 20.5}}},
                                  ["algorithms.mode.pop_size", "expected an integer, got a number"]),
     "wrong-type-boolean": ({"refine": {"enabled": 1}},
@@ -61,6 +63,23 @@ BAD_SCENARIOS = {
                            ["trajectory.duration_min", "must be < duration_max"]),
     "unknown-algorithm": ({"algorithms": {"run": ["nsga2", "moda"]}},
                           ["algorithms.run[1]", 'unknown algorithm "moda"', 'did you mean "mode"?']),
+    # pre-flight (symbolic/preflight.py): what no motion can fix, before any search;
+    # references: the paper task's start is inside prism 2's sphere (DESIGN 2), holding it
+    # at rest takes 110.2 N m on joint 2 (numpy RNEA, test_preflight.py), a 1 kg object
+    # at rest with mu = 0.5 needs m g / (2 mu) = 9.81 N per finger with the contact line
+    # vertical, more when it is tilted (DESIGN 5), joint 1's 110 deg need
+    # (32 D / J)^(1/3) = 3.885 s under the jerk limit (DESIGN 2)
+    "preflight-start-inside-obstacle": ({"collision": {"allow_ends_inside": False}},
+                                        ["task.start", "inside obstacle 'prism2'",
+                                         "allow_ends_inside"]),
+    "preflight-torque-at-rest": ({"robot": {"limits": {"tau_max": [77, 100, 66, 13, 12, 13]}}},
+                                 ["task.start", "joint 2 needs 110.2 N m", "tau_max = 100 N m"]),
+    "preflight-grip-at-rest": ({"task": {"gripper": {"f_max": 5.0}}},
+                               ["task.start", "finger 1 needs", "N to hold the object at rest",
+                                "above f_max = 5 N"]),
+    "preflight-too-short": ({"trajectory": {"duration_min": 1.0, "duration_max": 3.0}},
+                            ["trajectory.duration_max", "joint 1 moves 110 deg",
+                             "no less than 3.885 s", "(and 4 more)"]),
 }
 
 
@@ -191,11 +210,11 @@ def _make_folder(kind, base, cli_run):
         shutil.copy(cli_run.path / "samples.npz", d / "samples.npz")
         data = json.loads((cli_run.path / "result.json").read_text())
         if kind == "format-version-2":
-            data["format_version"] = 2
-            frag = "format_version: 2 is not supported (this motplan reads version 1)"
+            data["format_version"] = 1  # an earlier motplan's run folder
+            frag = "format_version: 1 is not supported (this motplan reads version 2)"
         elif kind == "format-version-string":
-            data["format_version"] = "1"
-            frag = "format_version: '1' is not supported"
+            data["format_version"] = "2"
+            frag = "format_version: '2' is not supported"
         else:
             del data["format_version"]
             frag = "format_version: None is not supported"

@@ -21,7 +21,7 @@ SMALL = {"nsga2": {"pop_size": 16, "n_gen": 8}, "mode": {"pop_size": 16, "n_gen"
 def small_scenario():
     sc = load_scenario(None)
     raw = json.loads(json.dumps(sc.raw))
-    raw["trajectory"]["samples"] = 21
+    raw["trajectory"].update(nodes=3, check_nodes=9)
     for k, v in SMALL.items():
         raw["algorithms"][k].update(v)
     return scenario_from_dict(raw, "<small test scenario>")

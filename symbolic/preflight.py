@@ -1,0 +1,118 @@
+"""Checks of a task before any search: what no motion can fix.
+
+A task whose start cannot be held against gravity within the torque limit, whose
+gripper drops the object at rest, whose start or goal lies inside an obstacle, or whose
+longest allowed duration is shorter than a joint's kinematic limits allow, has no
+feasible motion; the search would spend its whole budget to report that. Each check
+here costs a few numpy evaluations at rest (milliseconds) and says which limit, which
+joint, the value and the bound.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import grasp, obstacles
+from .numeric import link_frames_np, link_kinematics_np, rnea_np
+from .task import Task
+
+GOAL_TIMES = 41  # arrival times tried in [T_min, T_max] for the goal against moving obstacles
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One reason a task cannot be solved: the scenario key it concerns and why."""
+
+    key: str
+    reason: str
+
+
+def _at_rest(task: Task, q: np.ndarray) -> dict:
+    """Torques and finger forces holding configuration ``q`` still."""
+    dyn = task.dynamics_robot
+    z = np.zeros_like(q)
+    tau = rnea_np(dyn, q, z, z)
+    kin = link_kinematics_np(dyn, q, z, z)
+    spec = grasp.object_specific_force(kin["flange_omega"], kin["flange_omegad"],
+                                       kin["flange_acc"], task.payload_com, np.cross)
+    f = grasp.finger_forces(task.gripper, task.payload_mass * spec)
+    return {"tau": tau, "forces": np.array(f, float)}
+
+
+def _points(task: Task, q: np.ndarray) -> np.ndarray:
+    """Base-frame positions (n_points, 3) of the collision points at ``q``."""
+    frames = link_frames_np(task.robot, q)
+    return np.array([frames[i, :3, :3] @ off + frames[i, :3, 3]
+                     for i, off in obstacles.collision_offsets(task.robot, task.tool_offset,
+                                                               task.collision_points)])
+
+
+def _inside(task: Task, q, times, margin: float) -> list[tuple[str, float]]:
+    """``(obstacle, clearance)`` of every obstacle the configuration ``q`` is within
+    ``margin`` of at all of ``times``."""
+    pts = _points(task, q)
+    out = []
+    for obs in task.obstacles:
+        need = (1.0 + margin / float(np.min(obs.semi_axes))) ** 2
+        re = np.array([[obstacles.eccentricity(obs, p, t) for p in pts] for t in times])
+        if np.all(re.min(axis=1) < need):
+            out.append((obs.name, float(obstacles.clearance(obs, re.min()))))
+    return out
+
+
+def _shortest(D, v, a, j) -> np.ndarray:
+    """Lower bounds on the duration of a rest-to-rest move of ``D`` under each limit
+    alone: ``D / v``, ``2 sqrt(D / a)`` (bang-bang acceleration) and
+    ``(32 D / j)^(1/3)`` (bang-bang jerk, DESIGN 2); their maximum is necessary."""
+    return np.maximum(np.maximum(D / v, 2 * np.sqrt(D / a)), np.cbrt(32 * D / j))
+
+
+def preflight(task: Task, margin: float = 0.0, allow_ends_inside: bool = False) -> list[Finding]:
+    """Everything that makes ``task`` unsolvable before any search (module docstring).
+
+    Parameters
+    ----------
+    task : Task
+    margin : float
+        Clearance [m] the start and goal must keep from obstacles.
+    allow_ends_inside : bool
+        Accept a start or goal inside an obstacle (the paper's task has one).
+
+    Returns
+    -------
+    list of Finding
+        Empty when nothing is found.
+    """
+    robot, grip = task.robot, task.gripper
+    lim = robot.limits
+    out = []
+    for key, q in (("task.start", task.start), ("task.goal", task.goal)):
+        rest = _at_rest(task, q)
+        for j in np.nonzero(np.abs(rest["tau"]) > lim["tau"])[0]:
+            out.append(Finding(key, f"joint {j + 1} needs {abs(rest['tau'][j]):.4g} N m to hold "
+                                    f"this configuration at rest, above its torque limit "
+                                    f"tau_max = {lim['tau'][j]:.4g} N m"))
+        for k, f in enumerate(rest["forces"]):
+            if not grip.f_min <= f <= grip.f_max:
+                side = "below f_min" if f < grip.f_min else "above f_max"
+                bound = grip.f_min if f < grip.f_min else grip.f_max
+                out.append(Finding(key, f"finger {k + 1} needs {f:.4g} N to hold the object at "
+                                        f"rest here, {side} = {bound:.4g} N"))
+    if not allow_ends_inside:
+        lo, hi = task.trajectory.t_bounds
+        for key, q, times in (("task.start", task.start, [0.0]),
+                              ("task.goal", task.goal, np.linspace(lo, hi, GOAL_TIMES))):
+            for name, cl in _inside(task, q, times, margin):
+                out.append(Finding(key, f"inside obstacle '{name}' (clearance {cl:+.4g} m, "
+                                        f"margin {margin:g} m); set collision.allow_ends_inside "
+                                        f"= true if that is intended"))
+    D = np.abs(task.goal - task.start)
+    need = _shortest(D, lim["qd"], lim["qdd"], lim["jerk"])
+    t_max = task.trajectory.t_bounds[1]
+    for j in np.nonzero(need > t_max)[0]:
+        out.append(Finding("trajectory.duration_max",
+                           f"joint {j + 1} moves {np.degrees(D[j]):.4g} deg, which its velocity, "
+                           f"acceleration and jerk limits allow in no less than {need[j]:.4g} s, "
+                           f"longer than duration_max = {t_max:g} s"))
+    return out
