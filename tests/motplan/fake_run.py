@@ -29,7 +29,7 @@ from symbolic.task import Task, TrajectorySpec, paper_task
 DEFAULT_DURATIONS = (6.0, 7.0, 8.0, 9.0, 10.0)
 
 
-def small_task(nodes: int = 4, check_nodes: int = 17, **changes) -> Task:
+def small_task(nodes: int = 6, check_nodes: int = 17, **changes) -> Task:
     """The paper task with fewer nodes (fast to evaluate); ``changes`` replace fields."""
     task = paper_task()
     return replace(task, trajectory=TrajectorySpec(nodes=nodes, check_nodes=check_nodes), **changes)
@@ -75,7 +75,7 @@ def make_run(folder, task: Task | None = None, algorithms=("nsga2", "mode"), ref
     folder : path
         Created if missing.
     task : Task, optional
-        Default :func:`small_task` (paper task, 4 nodes per span).
+        Default :func:`small_task` (paper task, 6 nodes per span, 17 to certify).
     algorithms : sequence of str
     refined : bool
         Write a refinement (accepted) per algorithm, else ``null``.

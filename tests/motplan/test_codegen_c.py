@@ -318,8 +318,8 @@ int main(void) {
 
 def test_two_models_link_into_one_program(cli, codegen_dir, python_problem, tmp_path):
     out, _ = codegen_dir
-    # the second model: another scenario (name, number of samples, payload)
-    data = cli.small_dict(name="second-model", trajectory={"samples": 25},
+    # the second model: another scenario (name, number of nodes, payload)
+    data = cli.small_dict(name="second-model", trajectory={"nodes": 5},
                           task={"payload_mass": 0.7})
     toml = cli.write_scenario(tmp_path / "second.toml", data)
     out2 = tmp_path / "second"

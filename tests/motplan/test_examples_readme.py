@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+import motplan.scenario as scenario_module  # constants computed from others (_ROBOT_KEYS)
+
 REPO = Path(__file__).resolve().parents[2]
 README = REPO / "examples" / "README.md"
 
@@ -44,12 +46,14 @@ def _strings(node, consts) -> set:
     if isinstance(node, ast.Starred):
         return _strings(node.value, consts)
     if isinstance(node, ast.Name):
-        v = consts[node.id]
+        v = consts[node.id] if node.id in consts else getattr(scenario_module, node.id)
         return set(v.values()) if isinstance(v, dict) and all(isinstance(x, str) for x in v.values()) \
             else set().union(*map(set, v.values())) if isinstance(v, dict) else set(v)
     if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
-        v = consts[node.value.id]  # ALGORITHM_PARAMS[alg]: any of the values
-        return set().union(*map(set, v.values()))
+        v = consts[node.value.id]
+        if isinstance(v, (tuple, list)):  # _LIMIT_KEYS[:-1]: the slice of the constant
+            return set(eval(compile(ast.Expression(node), "<keys>", "eval"), {node.value.id: v}))
+        return set().union(*map(set, v.values()))  # ALGORITHM_PARAMS[alg]: any of the values
     raise AssertionError(f"cannot read the keys of {ast.dump(node)}")
 
 

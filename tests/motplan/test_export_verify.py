@@ -18,6 +18,7 @@ from fake_run import make_run, small_task
 from motplan.export import CSV_COLUMNS, ExportNote, export_csv, export_trajectory, select_solution
 from motplan.runfolder import load_result
 from motplan.verify import format_report, verify_run
+from symbolic.grid import lobatto_grid
 from symbolic.model import CONSTRAINTS
 from symbolic.trajectory import Parameterisation
 
@@ -35,6 +36,7 @@ def _read_csv(path):
 # ---------------------------------------------------------------------- export
 @pytest.mark.filterwarnings("ignore::motplan.export.ExportNote")  # the fake solutions are infeasible
 def test_csv_grid_and_agreement_with_samples(run, tmp_path):
+    from symbolic.trajectory import motion_from_record
     res = load_result(run)
     for alg in ("nsga2", "mode"):
         for which in ("pick", "refined"):
@@ -42,17 +44,22 @@ def test_csv_grid_and_agreement_with_samples(run, tmp_path):
             header, data = _read_csv(out)
             assert header == ",".join(CSV_COLUMNS)
             assert header.startswith("t,q1,q2,q3,q4,q5,q6,qd1,") and header.endswith(",qdd6")
-            T = res["algorithms"][alg][which]["trajectory"]["duration"]
+            rec = res["algorithms"][alg][which]["trajectory"]
+            T = rec["duration"]
             assert data.shape[1] == 19
             assert data[0, 0] == 0.0 and data[-1, 0] == T
             np.testing.assert_allclose(np.diff(data[:, 0]), 1e-3, rtol=0, atol=1e-12)
-            # fake_run's sample times T u_k lie on the 1 kHz grid
+            # the CSV's numbers are the record's numpy NURBS, and so are the run's samples
+            # (the compiled model's, at the search nodes, each from its knot span's side)
+            m = motion_from_record(rec, data[:, 0])
+            assert np.max(np.abs(data[:, 1:7] - m["q"])) < 1e-15
             with np.load(run / "samples.npz", allow_pickle=False) as z:
                 ts = z[f"{alg}_{which}_t"]
-                rows = np.rint(ts * 1000).astype(int)
-                np.testing.assert_allclose(data[rows, 0], ts, rtol=0, atol=1e-12)
-                for k, cols in (("q", slice(1, 7)), ("qd", slice(7, 13)), ("qdd", slice(13, 19))):
-                    assert np.max(np.abs(data[rows, cols] - z[f"{alg}_{which}_{k}"])) < 1e-9, k
+                grid = lobatto_grid(np.array(rec["knots"]), res["task"]["trajectory"]["nodes"])
+                np.testing.assert_allclose(ts, T * grid.u, rtol=0, atol=1e-12)
+                mn = motion_from_record(rec, ts, grid.span)
+                for k in ("q", "qd", "qdd", "jerk"):
+                    assert np.max(np.abs(mn[k] - z[f"{alg}_{which}_{k}"])) < 1e-9, k
             # rest at both ends, exactly
             assert np.all(data[[0, -1], 7:] == 0.0)
 
@@ -114,19 +121,19 @@ def test_bad_input_is_a_clear_value_error(run, tmp_path):
 
 
 # ---------------------------------------------------------------------- verify
-def test_numpy_path_reproduces_reported_g_at_the_samples(run):
+def test_numpy_path_reproduces_the_compiled_model_at_the_nodes(run):
     rep = verify_run(run, factor=1)
     assert len(rep["solutions"]) == 4
-    assert rep["max_g_discrepancy"] < 1e-8 and rep["crosscheck_ok"]
     for s in rep["solutions"]:
-        assert s["crosscheck"]["max_rel_f_diff"] < 1e-8
-        for c in s["constraints"]:
-            assert abs(c["at_samples"] - c["reported"]) < 1e-8
+        cc = s["crosscheck"]
+        assert cc["ok"] and cc["n_nodes"] == 48  # 8 spans x 6 nodes (fake_run.small_task)
+        assert cc["max_rel_physics_diff"] < 1e-10 and cc["max_rel_f_diff"] < 1e-10
+        assert s["certificate_ok"]  # every certified bound holds on the dense grid
     dense = verify_run(run, factor=10)
     for s in dense["solutions"]:
-        assert s["n_dense"] == 10 * 20 + 1
-        for c in s["constraints"]:  # the dense grid contains the samples
-            assert c["worst"] >= c["at_samples"] - 1e-12
+        assert s["per_span"] == 51 and s["n_dense"] == 8 * 51  # 10 x 5 intervals + 1, per span
+        for c in s["constraints"]:  # the dense worst value never exceeds the certified bound
+            assert c["worst"] <= c["certified"] + 1e-9
         assert [o["name"] for o in s["objectives"]][0] == "z1_time"
         assert len(s["clearance"]) == 3
     json.dumps(dense)  # JSON-ready
@@ -138,8 +145,8 @@ def test_whole_arm_collision_points_cross_check(tmp_path):
     task = replace(small_task(), collision_points="arm")
     folder = make_run(tmp_path / "arm", task, algorithms=("nsga2",), refined=False, durations=(8.0, 9.0))
     rep = verify_run(folder, factor=1)
-    assert rep["max_g_discrepancy"] < 1e-8
-    assert rep["solutions"][0]["crosscheck"]["max_rel_f_diff"] < 1e-8  # z3 over all points
+    cc = rep["solutions"][0]["crosscheck"]
+    assert cc["ok"] and cc["max_rel_physics_diff"] < 1e-10
     with np.load(folder / "samples.npz", allow_pickle=False) as z:
         assert z["nsga2_pick_re"].shape[1] > 3
 
@@ -149,7 +156,8 @@ def test_compiled_code_agrees_with_numpy_path(paper_problem, tmp_path):
     folder = make_run(tmp_path / "c", problem=paper_problem, algorithms=("nsga2",), refined=False,
                       durations=(8.0, 10.0))
     rep = verify_run(folder, factor=1)
-    assert rep["max_g_discrepancy"] < 1e-8
+    cc = rep["solutions"][0]["crosscheck"]
+    assert cc["ok"] and cc["max_rel_physics_diff"] < 1e-10 and cc["n_nodes"] == 48
 
 
 def test_too_short_motion_is_reported_with_times(tmp_path):
@@ -160,40 +168,30 @@ def test_too_short_motion_is_reported_with_times(tmp_path):
     names = {v["name"] for v in rep["violations"]}
     assert {"qdd1", "jerk1", "jerk2"} <= names
     assert not rep["ok"]
-    g = dict(zip(CONSTRAINTS, load_result(folder)["algorithms"]["nsga2"]["pick"]["g"]))
+    cert = load_result(folder)["algorithms"]["nsga2"]["pick"]["certificate"]
+    g = dict(zip(CONSTRAINTS, cert["g"]))
     for v in rep["violations"]:
         assert v["value"] > 0 and 0.0 <= v["time"] <= 1.5
-        assert v["value"] >= g[v["name"]] - 1e-12
+        assert v["value"] <= g[v["name"]] + 1e-9  # the certificate bounds it (and says so)
     text = format_report(rep)
     assert "VIOLATIONS" in text and "jerk1" in text
 
 
-def test_violation_between_samples_is_caught(tmp_path):
-    """Five samples; joint 1's free control points solve ``jerk_1(T u_k) = 0`` at all
-    five sample times, so the optimisation sees no jerk on joint 1 at all while the
-    motion has jerk peaks of about 1.8 rad/s^3 > 1.047 between the samples."""
-    task = small_task(n_samples=5)
-    par = Parameterisation.from_task(task)
-    u = par.sample_u(5)
-    B = par.basis(u)[3]  # third derivative of the rational basis, (5, n_ctrl)
-    fixed = B[:, :3].sum(axis=1) * task.start[0] + B[:, -3:].sum(axis=1) * task.goal[0]
-    x = par.straight_line(10.0)
-    V = x[1:].reshape(par.n_free, 6)
-    V[:, 0] = np.linalg.solve(B[:, 3:-3], -fixed)
-    x[1:] = V.ravel()
-    folder = make_run(tmp_path / "b", task, algorithms=("nsga2",), refined=False, xs={"nsga2": x[None]})
-    g = load_result(folder)["algorithms"]["nsga2"]["pick"]["g"]
-    assert g[CONSTRAINTS.index("jerk1")] == pytest.approx(-1.0, abs=1e-9)  # invisible at the samples
-    rep = verify_run(folder, factor=10)
-    (v,) = [v for v in rep["violations"] if v["name"] == "jerk1"]
-    assert v["missed_by_samples"]
-    assert np.min(np.abs(v["time"] - 10.0 * u)) > 0.1  # between samples
-    # independent dense reference: the parameterisation's own numpy motion on 20001 points
-    ud = np.linspace(0, 1, 20001)
-    ref = np.abs(par.motion(x, ud)["jerk"][:, 0]).max() / task.robot.jerk_max[0] - 1
-    assert ref > 0.5
-    assert v["value"] == pytest.approx(ref, abs=1e-3)
-    assert "between the optimisation's samples" in format_report(rep)
+def test_objective_off_by_a_percent_is_a_problem(tmp_path):
+    # verify judges every reported objective against its dense integral (0.1 %): a z2
+    # reported 1 % low makes the run's verdict PROBLEMS, naming the objective
+    task = small_task()
+    x = Parameterisation.from_task(task).straight_line(14.0)  # slow and smooth: feasible
+    folder = make_run(tmp_path / "o", task, algorithms=("nsga2",), refined=False, xs={"nsga2": x[None]})
+    assert verify_run(folder, factor=4)["ok"]
+    path = folder / "result.json"
+    res = json.loads(path.read_text())
+    res["algorithms"]["nsga2"]["pick"]["f"][1] *= 0.99
+    path.write_text(json.dumps(res))
+    rep = verify_run(folder, factor=4)
+    assert not rep["ok"] and not rep["violations"]
+    assert [p for p in rep["problems"] if "objective" in p] == [
+        p for p in rep["problems"] if p.startswith("nsga2 pick: objective z2_energy")] != []
 
 
 def test_bad_factor(run):

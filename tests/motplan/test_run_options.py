@@ -85,7 +85,7 @@ def test_paper_rows_for_the_built_in_paper_task():
 
 def test_paper_rows_for_a_scenario_whose_task_is_the_papers():
     # another name, other obstacle names, another discretisation: still the paper's task
-    sc = _variant(**{"name": "my_copy", "trajectory.samples": 31, "trajectory.segments": 6,
+    sc = _variant(**{"name": "my_copy", "trajectory.nodes": 7, "trajectory.segments": 6,
                      "trajectory.duration_max": 25.0})
     raw = json.loads(json.dumps(sc.raw))
     raw["obstacles"] = list(reversed(raw["obstacles"]))

@@ -90,7 +90,7 @@ def test_refine_settings_fit_the_refine_stage(builtin):
     stage = pytest.importorskip("refine.stage")
     opts = stage.RefineOptions(**builtin.refine)
     default = stage.RefineOptions()
-    for k in ("enabled", "objective", "max_iter", "friction_eps", "margin", "feas_tol", "ipopt"):
+    for k in ("enabled", "objective", "max_iter", "friction_eps", "margin", "ipopt"):
         assert getattr(opts, k) == getattr(default, k), k
 
 
@@ -184,7 +184,7 @@ def test_custom_robot_builds_a_problem_that_evaluates():
     data = {"robot": custom_robot(),
             "task": {"start_deg": [0, -30, 20, 0, 40, 0], "goal_deg": [90, -10, 10, 30, 60, 45]},
             "obstacles": [{"name": "ball", "center": [0.4, 0.4, 0.2], "radius": 0.1}],
-            "trajectory": {"samples": 11, "segments": 5}}
+            "trajectory": {"nodes": 4, "check_nodes": 9, "segments": 5}}
     sc = scenario_from_dict(data, "custom.toml")
     r = sc.task.robot
     assert r.name == "arm6" and "preset" not in sc.raw["robot"]
@@ -306,9 +306,12 @@ BAD = [
      "not positive semi-definite"),
     # trajectory
     (_set("trajectory.segments", 3), "trajectory.segments", "must be >= 4"),
-    (_set("trajectory.samples", 2), "trajectory.samples", "must be >= 3"),
-    (_set("trajectory.integration", "simpson"), "trajectory.samples", "odd number of samples"),
-    (_set("trajectory.integration", "simson"), "trajectory.integration", 'did you mean "simpson"'),
+    (_set("trajectory.nodes", 2), "trajectory.nodes", "must be >= 3"),
+    (_set("trajectory.check_nodes", 5), "trajectory.check_nodes", "must be >= nodes (6)"),
+    (_set("trajectory.samples", 100), "trajectory.samples", "replaced by trajectory.nodes"),
+    (_set("trajectory.integration", "simpson"), "trajectory.integration", "no longer used"),
+    (_set("task.gripper.planar", "yes"), "task.gripper.planar", "expected true or false"),
+    (_set("collision.allow_ends_inside", 1), "collision.allow_ends_inside", "expected true or false"),
     (_set("trajectory.duration_min", 25.0), "trajectory.duration_min", "must be < duration_max"),
     (_set("trajectory.duration_min", 0.0), "trajectory.duration_min", "must be > 0"),
     (_set("trajectory.weights", [1, 0, 1]), "trajectory.weights[1]", "must be > 0"),
@@ -331,7 +334,7 @@ BAD = [
     (_set("refine.weights", [0.0] * 6), "refine.weights", "at least one weight"),
     (_set("refine.max_iter", 0), "refine.max_iter", "must be >= 1"),
     (_set("refine.friction_eps", 0.0), "refine.friction_eps", "must be > 0"),
-    (_set("refine.feas_tol", -1e-6), "refine.feas_tol", "must be > 0"),
+    (_set("refine.feas_tol", 1e-6), "refine.feas_tol", "no longer used"),
     (_set("refine.reference", [1, 2, 3]), "refine.reference", "6 numbers"),
     # both forms, missing keys
     (_set("task.start_deg", [0] * 6), "task.start_deg", "give either 'start' or 'start_deg', not both"),
@@ -357,13 +360,13 @@ def test_bad_input_names_file_key_and_reason(mutate, key, fragment):
 
 
 def test_symbolic_value_errors_map_to_keys():
-    keys = {"q_max": "robot.limits.q_max_deg", "n_samples": "trajectory.samples"}
+    keys = {"q_max": "robot.limits.q_max_deg", "nodes": "trajectory.nodes"}
     e = _convert(ValueError("robot field 'mass[2]': must be >= 0, got -1"), "f", {}, "robot")
     assert (e.key, e.reason) == ("robot.mass[2]", "must be >= 0, got -1")
     e = _convert(ValueError("robot field 'q_max[1]': limit must be > 0"), "f", keys, "robot")
     assert e.key == "robot.limits.q_max_deg[1]"
-    e = _convert(ValueError("trajectory field 'n_samples': must be >= 3"), "f", keys, "trajectory")
-    assert e.key == "trajectory.samples"
+    e = _convert(ValueError("trajectory field 'nodes': must be >= 3"), "f", keys, "trajectory")
+    assert e.key == "trajectory.nodes"
     e = _convert(ValueError("obstacle 'ball' field 'semi_axes': must be > 0"), "f",
                  {"semi_axes": "obstacles[0].radius"}, "obstacles[0]")
     assert (e.key, e.reason) == ("obstacles[0].radius", "must be > 0")
@@ -514,7 +517,15 @@ def test_workcell_straight_path_hits_obstacles_and_ends_are_clear(workcell_probl
     p = workcell_problem
     x = p.param.straight_line(10.0)
     f, g = p.evaluate_one(x)
-    assert f[2] == pytest.approx(30.28, abs=0.01)  # the file's comment: 1/0.225^2 + 1/0.308^2
+    # the penalty of the obstacles' smallest eccentricities, against a dense reference: the
+    # tool path by the numpy FK at 200,001 times (r_e minima 0.2230 and 0.3042, z3 = 30.91;
+    # the file's comment, 30.28, was read off 100 samples, which miss the bottom of the dips)
+    from symbolic import obstacles
+    from symbolic.numeric import point_np
+    m = p.param.motion(x, np.linspace(0.0, 1.0, 200001))
+    tool = point_np(p.task.robot, m["q"], p.task.tool_offset).T
+    re_min = [obstacles.eccentricity(o, tool, m["t"]).min() for o in p.task.obstacles]
+    assert f[2] == pytest.approx(obstacles.penalty_numpy(re_min).sum(), rel=0.02)
     assert g.max() <= 0  # otherwise feasible
     re = p.sample(x)["re"]
     assert np.all(re[0] > 1.5) and np.all(re[-1] > 1.5)  # start and goal well clear

@@ -18,14 +18,14 @@ ASSIGNMENTS = [i for i, ln in enumerate(LINES) if _ASSIGN.match(ln) and not ln.l
 # key-specific out-of-range values (each is invalid whatever else the file says)
 OUT_OF_RANGE = {
     "payload_mass": ["0.0", "-1.0"], "f_max": ["-5.0"], "f_min": ["-1.0", "1e9"],
-    "segments": ["3", "0", "-2"], "samples": ["2", "0"], "pop_size": ["3", "0", "-10"],
+    "segments": ["3", "0", "-2"], "nodes": ["2", "0"], "check_nodes": ["2", "-1"], "pop_size": ["3", "0", "-10"],
     "n_gen": ["0", "-1"], "duration_min": ["0.0", "-3.0", "1e6"], "duration_max": ["-1.0", "0.0"],
     "crossover_prob": ["1.5", "-0.1"], "CR": ["2.0", "-0.5"], "F": ["-1.0"],
     "radius": ["0.0", "-0.3"], "semi_axes": ["[0.1, -0.2, 0.3]", "[0.0, 1.0, 1.0]"],
     "start": ["[9.0, 0.0, 0.0, 0.0, 0.0, 0.0]", "[0.0, 0.0, 0.0, 0.0, 0.0, -20.0]"],
     "goal": ["[0.0, 9.0, 0.0, 0.0, 0.0, 0.0]"], "mu": ["[0.0, 0.5]", "[-0.5, 0.5]"],
     "max_iter": ["0", "-3"], "objective": ['"best"', '"pareto"'], "points": ['"everything"'],
-    "integration": ['"euler"'], "preset": ['"puma999"'], "weights": ["[1.0, -2.0, 2.0, 1.0]", "[]"],
+    "planar": ['"no"', "1"], "preset": ['"puma999"'], "weights": ["[1.0, -2.0, 2.0, 1.0]", "[]"],
 }
 WRONG_TYPE = ['"text"', "true", "{ a = 1 }", "[[1, 2], [3]]", "nan", "inf", "-inf",
               "1979-05-27T07:32:00Z"]
