@@ -99,7 +99,7 @@ def main():
     N = task.trajectory.n_samples
     rng = np.random.default_rng(0)
     print(f"# motplan evaluate benchmark: PUMA 560 paper task, {problem.n_var} variables, "
-          f"{N} samples, 6 objectives, 32 constraints; flags {' '.join(DEFAULT_FLAGS)}")
+          f"{N} nodes, 6 objectives, 32 constraints; flags {' '.join(DEFAULT_FLAGS)}")
     print(f"# model build + codegen + compile (or cache hit): {t_build:.2f} s; pid {os.getpid()}")
     try:
         from symbolic.numeric import rnea_np
@@ -117,7 +117,8 @@ def main():
         rows = [("buffer (TrajectoryProblem)", t_buf), ("plain C loop", t_c),
                 ("numpy arguments", t_np_args)]
         if rnea_np is not None:
-            motions = [problem.param.motion(x, problem.model.u) for x in X[:20]]
+            grid = problem.model.grid
+            motions = [problem.param.motion(x, grid.u, grid.span) for x in X[:20]]
             Q = np.concatenate([m["q"] for m in motions])
             QD = np.concatenate([m["qd"] for m in motions])
             QDD = np.concatenate([m["qdd"] for m in motions])

@@ -83,7 +83,7 @@ class Refinement:
         return d
 
 
-NLP_FLAGS = ("-O1", "-fPIC", "-shared")
+NLP_FLAGS = ("-O1", "-fPIC", "-shared", "-fno-semantic-interposition")
 NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
 

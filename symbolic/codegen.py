@@ -34,7 +34,13 @@ from pathlib import Path
 
 import casadi as ca
 
-DEFAULT_FLAGS = ("-O3", "-fPIC", "-shared")
+# -fno-semantic-interposition: CasADi's generated helpers (casadi_fmax, casadi_fmin,
+# casadi_fabs, ...) are global functions, which -fPIC otherwise forbids the compiler to
+# inline; the constraint bounds call them thousands of times per trajectory. Measured on
+# the paper task: 17,300-17,600 against 25,200-26,300 evaluations/s on one core (the
+# same library, three alternations), as fast as a statically linked build.
+REQUIRED_FLAGS = ("-fPIC", "-shared", "-fno-semantic-interposition")
+DEFAULT_FLAGS = ("-O3", *REQUIRED_FLAGS)
 _warned_no_cc = False
 
 

@@ -83,7 +83,7 @@ def test_builtin_algorithm_and_refine_settings_are_the_papers(builtin):
     assert builtin.seed == 1
     assert builtin.refine["objective"] == "fuzzy" and builtin.refine["margin"] == 0.01
     assert builtin.refine["reference"] is None and builtin.refine["ipopt"] == {}
-    assert {"-fPIC", "-shared"} <= set(builtin.codegen["flags"])
+    assert {"-fPIC", "-shared", "-fno-semantic-interposition"} <= set(builtin.codegen["flags"])
 
 
 def test_refine_settings_fit_the_refine_stage(builtin):
