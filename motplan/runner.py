@@ -105,18 +105,24 @@ def _solution(problem, x, f, g, zmin, zmax, cert=None) -> dict:
     from refine.scalarize import mu_avg
     from symbolic.certify import certificate
     cert = certificate(problem, x)[0].to_dict() if cert is None else cert
-    return {"x": np.asarray(x).tolist(), "f": np.asarray(f).tolist(), "g": np.asarray(g).tolist(),
+    f = np.array(f, float)
+    f[2] = cert["z3"]  # the penalty on the check grid (TrajectoryModel.certify)
+    return {"x": np.asarray(x).tolist(), "f": f.tolist(), "g": np.asarray(g).tolist(),
             "mu_avg": mu_avg(f, zmin, zmax, MAXIMIZE), "max_constraint": float(np.max(cert["g"])),
             "certificate": cert, "trajectory": problem.param.to_record(x)}
 
 
-def certified_front(problem, res) -> np.ndarray | None:
-    """The dense constraint bounds (k, 32) of the final front's members when the search
-    found feasible ones (:meth:`symbolic.problem.TrajectoryProblem.certify`), else None.
-    Only members whose every bound is <= 0 are reported as the feasible front."""
-    if not res.feasible or len(res.X) == 0:
-        return None
-    return problem.certify(res.X)[0]
+def certified_front(problem, res) -> tuple[np.ndarray | None, np.ndarray]:
+    """``(g_dense, F)``: the dense constraint bounds (k, 32) of the final front's members
+    when the search found feasible ones (:meth:`symbolic.problem.TrajectoryProblem.certify`,
+    else None), and their objectives as reported, z3 from the check grid. Only members
+    whose every bound is <= 0 are reported as the feasible front."""
+    if len(res.X) == 0:
+        return None, res.F
+    G, _, z3 = problem.certify(res.X)
+    F = np.array(res.F, float)
+    F[:, 2] = z3
+    return (G if res.feasible else None), F
 
 
 def refine_all(problem, jobs: dict, opts: RefineOptions, parallel: bool) -> dict:
@@ -277,14 +283,15 @@ def _front_split(res, g_dense) -> tuple[np.ndarray, bool]:
     return (np.flatnonzero(ok), True) if ok.any() else (np.arange(len(res.X)), False)
 
 
-def algorithm_record(problem, name, alg, res, hist, bounds, g_dense=None) -> tuple[dict, tuple]:
+def algorithm_record(problem, name, alg, res, hist, bounds, dense=None) -> tuple[dict, tuple]:
     """The ``result.json`` record of one algorithm's run, and its pick ``(x, zmin, zmax)``.
 
-    ``g_dense`` (k, 32): :func:`certified_front`'s bounds of the final front; the
+    ``dense``: :func:`certified_front`'s ``(g_dense, F)`` of the final front; the
     reported front is the members certified feasible, the fuzzy pick is chosen among
     them, and the others are listed under ``rejected``."""
+    g_dense, F_all = dense if dense is not None else (None, res.F)
     idx, feasible = _front_split(res, g_dense)
-    X, F, G = res.X[idx], res.F[idx], res.G[idx]
+    X, F, G = res.X[idx], F_all[idx], res.G[idx]
     if feasible or g_dense is None:
         fp = fuzzy_pick(F, MAXIMIZE)
         i = int(fp.index)
@@ -298,7 +305,7 @@ def algorithm_record(problem, name, alg, res, hist, bounds, g_dense=None) -> tup
     if g_dense is not None:
         front["g_dense"] = g_dense[idx].tolist()
         out = np.setdiff1d(np.arange(len(res.X)), idx) if feasible else np.zeros(0, int)
-        rejected = {"count": int(out.size), "x": res.X[out].tolist(), "f": res.F[out].tolist(),
+        rejected = {"count": int(out.size), "x": res.X[out].tolist(), "f": F_all[out].tolist(),
                     "g_dense": g_dense[out].tolist()}
     rec = {
         "params": alg.params(), "n_eval": int(res.n_eval), "n_gen": int(res.n_gen),
@@ -376,8 +383,8 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
     runs, stopped = _run_algorithms(problem, scenario, opts, ckpt, resumed or {}, signals)
     finished = {n: v for n, v in runs.items() if n != stopped}
     dense = {n: certified_front(problem, r) for n, (_, r, _) in finished.items()}
-    split = {n: _front_split(r, dense[n]) for n, (_, r, _) in finished.items()}
-    bounds = _hv_bounds([r.F[split[n][0]] for n, (_, r, _) in finished.items() if split[n][1]])
+    split = {n: _front_split(r, dense[n][0]) for n, (_, r, _) in finished.items()}
+    bounds = _hv_bounds([dense[n][1][split[n][0]] for n in finished if split[n][1]])
     out_algs, samples, picks = {}, {}, {}
     for name, (alg, res, hist) in finished.items():
         out_algs[name], picks[name] = algorithm_record(problem, name, alg, res, hist, bounds,

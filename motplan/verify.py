@@ -19,12 +19,9 @@ another method -- dense sampling and zooming instead of interpolation bounds:
   the quantity's scale), and the objectives computed from them by the same Lobatto
   rule must equal the reported ones to :data:`CROSSCHECK_TOL`.
 - Objectives against the dense integrals (composite Simpson per span on the dense
-  grid): z1 exactly; z2, z4, z5 to :data:`OBJECTIVE_TOL` (relative); z3, the penalty
-  of each obstacle's smallest eccentricity (the minimum of its cubic Hermite
-  interpolant between the search nodes), to :data:`PENALTY_TOL`: a short, deep dip
-  between two nodes is not a cubic (measured: 0.7 % on the work cell's straight
-  motion, which passes 0.22 of a semi-axis from the fixture's centre). z6, the time
-  average of |det J|, is shown but not judged:
+  grid): z1 exactly; z2, z3, z4, z5 to :data:`OBJECTIVE_TOL` (relative; z3 is the
+  penalty of each obstacle's smallest eccentricity, which the run takes from the check
+  grid). z6, the time average of |det J|, is shown but not judged:
   |det J| has a kink wherever det J changes sign, so its Lobatto average is exact to
   about 1e-2 only (measured: at most 1.4 % over the 321 front members of a paper run).
 - The certificate: each reported bound must be at least the dense worst value (it
@@ -50,7 +47,6 @@ from .runfolder import check_record, load_result, load_samples, solutions, task_
 TOL = 1e-9
 CROSSCHECK_TOL = 1e-8
 OBJECTIVE_TOL = 1e-3
-PENALTY_TOL = 2e-2  # z3 (module docstring)
 ZOOM_ROUNDS = 2
 ZOOM_POINTS = 21
 COMPARED = ("tau", "forces", "load", "re", "manip")  # compiled vs numpy at the nodes
@@ -205,8 +201,6 @@ def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | Non
         rel = abs(f_rep[k] - f_d[k]) / max(abs(f_d[k]), 1e-12)
         if k == 0:
             judged, ok = True, f_rep[k] == f_d[k]
-        elif k == 2:
-            judged, ok = True, rel <= PENALTY_TOL
         elif k == 5:
             judged, ok = False, True
         else:

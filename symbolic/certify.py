@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import obstacles
 from .model import CONSTRAINTS
 
 SUB = np.linspace(0.0, 1.0, 21)  # where an interval's interpolant is looked at
@@ -32,6 +33,8 @@ class Certificate:
     re_min : ndarray, shape (n_obstacles,)
         Lower bound of each obstacle's eccentricity (r_e > 1: clear of it).
     re_time : ndarray, shape (n_obstacles,)
+    z3 : float
+        The obstacle penalty on the check grid (what the run reports).
     violations : list of dict
         ``{"name", "value", "time"}`` of every constraint whose bound is > 0.
     """
@@ -40,6 +43,7 @@ class Certificate:
     time: np.ndarray
     re_min: np.ndarray
     re_time: np.ndarray
+    z3: float = 0.0
     violations: list = field(default_factory=list)
 
     @property
@@ -63,14 +67,14 @@ class Certificate:
     def to_dict(self) -> dict:
         return {"feasible": self.feasible, "g": self.g.tolist(), "time": self.time.tolist(),
                 "re_min": self.re_min.tolist(), "re_time": self.re_time.tolist(),
-                "violations": self.violations}
+                "z3": float(self.z3), "violations": self.violations}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Certificate":
         """The inverse of :meth:`to_dict` (a run folder's record)."""
         return cls(np.asarray(d["g"], float), np.asarray(d["time"], float),
                    np.asarray(d["re_min"], float), np.asarray(d["re_time"], float),
-                   list(d.get("violations", [])))
+                   float(d.get("z3", 0.0)), list(d.get("violations", [])))
 
 
 def _hermite(va, vb, da, db, h):
@@ -112,7 +116,7 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
     model = problem.model
     grid = model.check_grid
     out = problem.library.functions["check_detail"](np.asarray(x, float))
-    W, R, V, D, t = (np.asarray(v) for v in out)
+    W, R, Rh, V, D, t = (np.asarray(v) for v in out)
     t = t.ravel()
     a, b = grid.a, grid.b
     h = t[b] - t[a]
@@ -134,6 +138,8 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
                     points.append((place(c, k)[0], int(grid.span[a[k]])))
     npts = len(model.points)
     n_obs = model.n_obs
+    hmin = [max(float(Rh[o * npts:(o + 1) * npts].min()), 0.0) for o in range(n_obs)]
+    z3 = float(np.sum(obstacles.penalty_numpy(hmin))) if n_obs else 0.0
     re_min, re_time = np.empty(n_obs), np.empty(n_obs)
     for o in range(n_obs):
         block = R[o * npts:(o + 1) * npts]
@@ -151,4 +157,4 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
                 s = SUB[int(np.argmin(H))]
                 points.append((grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]]),
                                int(grid.span[a[k]])))
-    return Certificate(g, times, re_min, re_time, viol), points
+    return Certificate(g, times, re_min, re_time, z3, viol), points

@@ -13,7 +13,7 @@ Layers (STYLE 6, DESIGN 8):
   Bezier control values of the cubic Hermite interpolant (:mod:`symbolic.grid`);
 - ``trajectory``: MX Function ``x -> (f, g)`` on the search grid (NURBS basis matrices
   as constants, ``node`` mapped over the nodes, then ``reduce``); ``certify``: the same
-  bounds on the dense check grid, ``x -> (g, re_min)``;
+  bounds on the dense check grid, ``x -> (g, re_min, z3)``;
 - ``evaluate`` / ``certify_batch``: those mapped over a chunk of decision vectors.
 
 Objectives (minimised unless noted): z1 = T [s]; z2 = int sum (tau_i qd_i)^2 dt
@@ -335,10 +335,14 @@ class TrajectoryModel:
 
     @cached_property
     def certify(self) -> ca.Function:
-        """``x -> (g, re_min)``: the constraint bounds and each obstacle's smallest
-        eccentricity on the dense check grid."""
-        x, (_, g, re_min) = self._over(self.check_grid)
-        fn = ca.Function("certify", [x], [g, re_min], ["x"], ["g", "re_min"])
+        """``x -> (g, re_min, z3)``: the constraint bounds, each obstacle's certified
+        smallest eccentricity and the penalty z3 on the dense check grid. The run reports
+        this z3: on the search grid a short, deep dip of r_e between two nodes is not a
+        cubic (a work-cell pick passing 6e-4 of a semi-axis from the fixture's centre
+        gave 1.8e8 against 2.67e6 densely); the check grid's intervals are ten times
+        shorter."""
+        x, (f, g, re_min) = self._over(self.check_grid)
+        fn = ca.Function("certify", [x], [g, re_min, f[2]], ["x"], ["g", "re_min", "z3"])
         assert not fn.has_free()
         return fn
 
@@ -350,8 +354,9 @@ class TrajectoryModel:
         x = ca.MX.sym("x", self.param.n_var)
         T, motion, t = self.joint_motion_mx(x, self.check_grid)
         V, D, _ = self.node.map(self.check_grid.n_nodes)(*motion, t)
-        W, R, _ = self.interval_bounds(V, D, T, self.check_grid)
-        fn = ca.Function("check_detail", [x], [W, R, V, D, t], ["x"], ["W", "R", "V", "D", "t"])
+        W, R, Rh = self.interval_bounds(V, D, T, self.check_grid)
+        fn = ca.Function("check_detail", [x], [W, R, Rh, V, D, t], ["x"],
+                         ["W", "R", "Rh", "V", "D", "t"])
         assert not fn.has_free()
         return fn
 
@@ -362,10 +367,10 @@ class TrajectoryModel:
         return ca.Function("evaluate", [X], [F, G], ["X"], ["F", "G"])
 
     def certify_chunk(self, chunk: int) -> ca.Function:
-        """``certify`` over ``chunk`` decision vectors: X -> G (32 x chunk), RE."""
+        """``certify`` over ``chunk`` decision vectors: X -> G (32 x chunk), RE, Z3."""
         X = ca.MX.sym("X", self.param.n_var, chunk)
-        G, RE = self.certify.map(chunk)(X)
-        return ca.Function("certify_batch", [X], [G, RE], ["X"], ["G", "RE"])
+        G, RE, Z3 = self.certify.map(chunk)(X)
+        return ca.Function("certify_batch", [X], [G, RE, Z3], ["X"], ["G", "RE", "Z3"])
 
     @cached_property
     def samples(self) -> ca.Function:

@@ -76,11 +76,13 @@ class TrajectoryProblem:
         X = self._check_X(X, "evaluate")
         return self._batch["evaluate"](X, (self.n_obj, self.n_constr))
 
-    def certify(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """Constraint bounds (P, 32) and each obstacle's smallest eccentricity
-        (P, n_obstacles) of decision vectors X on the dense check grid."""
+    def certify(self, X) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Constraint bounds (P, 32), each obstacle's certified smallest eccentricity
+        (P, n_obstacles) and the obstacle penalty z3 (P,) of decision vectors X on the
+        dense check grid (:attr:`symbolic.model.TrajectoryModel.certify`)."""
         X = self._check_X(X, "certify")
-        return self._batch["certify_batch"](X, (self.n_constr, self.model.n_obs))
+        G, RE, Z3 = self._batch["certify_batch"](X, (self.n_constr, self.model.n_obs, 1))
+        return G, RE, Z3[:, 0]
 
     def evaluate_one(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(f (6,), g (32,)) of one decision vector, through the ``trajectory`` Function."""

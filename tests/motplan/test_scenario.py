@@ -519,13 +519,17 @@ def test_workcell_straight_path_hits_obstacles_and_ends_are_clear(workcell_probl
     f, g = p.evaluate_one(x)
     # the penalty of the obstacles' smallest eccentricities, against a dense reference: the
     # tool path by the numpy FK at 200,001 times (r_e minima 0.2230 and 0.3042, z3 = 30.91;
-    # the file's comment, 30.28, was read off 100 samples, which miss the bottom of the dips)
+    # the file's comment, 30.28, was read off 100 samples, which miss the bottom of the
+    # dips). The search grid's interpolant is within 2 % (a short deep dip between two
+    # nodes is not a cubic: 0.7 % here); the check grid's z3, the one a run reports, 1e-4.
     from symbolic import obstacles
     from symbolic.numeric import point_np
     m = p.param.motion(x, np.linspace(0.0, 1.0, 200001))
     tool = point_np(p.task.robot, m["q"], p.task.tool_offset).T
     re_min = [obstacles.eccentricity(o, tool, m["t"]).min() for o in p.task.obstacles]
-    assert f[2] == pytest.approx(obstacles.penalty_numpy(re_min).sum(), rel=0.02)
+    ref = obstacles.penalty_numpy(re_min).sum()
+    assert f[2] == pytest.approx(ref, rel=0.02)
+    assert p.certify(x[None])[2][0] == pytest.approx(ref, rel=1e-4)
     assert g.max() <= 0  # otherwise feasible
     re = p.sample(x)["re"]
     assert np.all(re[0] > 1.5) and np.all(re[-1] > 1.5)  # start and goal well clear

@@ -184,7 +184,7 @@ def test_obstacle_penalty_and_certified_eccentricity(paper_problem):
     hermite_min = [_hermite_dense(v, d, t, grid.a, grid.b).min() for _, v, d in res]
     assert f[2] == pytest.approx(obstacles.penalty_numpy(hermite_min).sum(), rel=1e-6)
     assert f[2] > 0  # DESIGN 2: prism 2's sphere contains the start region
-    _, re_cert = p.certify(x[None])
+    _, re_cert, _ = p.certify(x[None])
     cg = p.model.check_grid
     tc, resc = rows(cg)
     for o, (re, _, _) in enumerate(resc):
