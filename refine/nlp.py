@@ -24,8 +24,11 @@ and every pick of a task; an unused slot has infinite bounds. Per point:
 - obstacles: eccentricity ``r_e >= lower`` at every point, ``lower`` set per solve
   (``(1 + margin / min axis)^2`` for a clearance margin in m).
 
-Every upper bound is tightened by ``MARGIN`` (normalised) so that IPOPT's own
-constraint tolerance cannot leave a point a hair beyond a limit.
+Every bound is tightened by ``MARGIN`` (normalised, 1e-6): IPOPT's own constraint
+tolerance cannot leave a point a hair beyond a limit, and the exchange ends once what
+remains between the constraint points is below it (it shrinks by a factor of about 20
+a round: on a minimum-time motion with 3 nodes per span, 0.14, 0.037, 2.3e-3, 5e-5,
+3.6e-7).
 
 Objective: a scalarisation (refine.scalarize, memberships saturated by a smooth clip)
 of z1, z2, z4, z5, z6 by the search grid's quadrature, computed with the smoothed
@@ -47,7 +50,7 @@ from symbolic.task import Task
 from .scalarize import RHO, soft_clip
 
 N_SCAL = 24  # zmin offset (6), scale (6), weights (6), normalised reference (6)
-MARGIN = 1e-7  # normalised: every upper bound is 1 - MARGIN (see module docstring)
+MARGIN = 1e-6  # normalised: every upper bound is 1 - MARGIN (see module docstring)
 
 
 @dataclass

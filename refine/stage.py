@@ -41,7 +41,7 @@ class RefineOptions:
     ipopt: dict = field(default_factory=dict)
     compile: bool = False
     threads: int = 1  # threads of the NLP's per-point evaluations (same result; build_nlp)
-    exchange_rounds: int = 4  # restarts with added constraint points (module docstring)
+    exchange_rounds: int = 6  # restarts with added constraint points (module docstring)
     slots: int = 12  # constraint points the exchange can add
 
     def __post_init__(self):

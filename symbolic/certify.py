@@ -7,15 +7,26 @@ dense check grid, :mod:`symbolic.grid`); this module reads them per interval
 (``check_detail``) to say *where* each constraint is worst, and which instants the
 refinement must add as constraint points when a bound is exceeded between its nodes.
 Within an interval, the place is the maximum of the interpolant, found on 21 points.
+
+Where the Bezier hull of an interval exceeds a limit, the interval's value is replaced
+by the interpolant's exact extremum (the roots of its derivative): the hull exceeds the
+interpolant by O(h^2 y''), which on the check grid is about 4e-4 of a jerk limit (a
+refined motion that touches a limit exactly would otherwise never be certified), while
+the interpolant differs from the motion by O(h^4 y^(4)), about 1e-8 of the limit there
+(motplan verify's tolerance; it re-checks by dense sampling). Every bound includes
+:data:`symbolic.model.CERT_ALLOWANCE` for that error. The finger rows of the planar
+grasp (kinked where L_z = 0) keep the hull.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import obstacles
-from .model import CONSTRAINTS
+from .model import CERT_ALLOWANCE, CONSTRAINTS
+from .numeric import coulomb_sign_np
 
 SUB = np.linspace(0.0, 1.0, 21)  # where an interval's interpolant is looked at
 
@@ -86,6 +97,44 @@ def _hermite(va, vb, da, db, h):
             + h11 * h * db[:, None])
 
 
+def _cubic_extrema(y0, y1, m0, m1):
+    """Largest and smallest value over s in [0, 1] of the cubic Hermite with end values
+    ``y0, y1`` and end slopes ``m0, m1`` (per unit s), arrays alike: the end values and
+    the values at the clipped roots of the derivative (numerically stable formula)."""
+    a = 2 * y0 + m0 - 2 * y1 + m1
+    b = -3 * y0 - 2 * m0 + 3 * y1 - m1  # H = a s^3 + b s^2 + m0 s + y0
+    disc = np.maximum(b * b - 3 * a * m0, 0.0)
+    q = -(b + np.where(b >= 0, 1.0, -1.0) * np.sqrt(disc))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r1 = np.where(np.abs(a) > 1e-300, q / (3 * np.where(a == 0, 1.0, a)), 0.5)
+        r2 = np.where(np.abs(q) > 1e-300, m0 / np.where(q == 0, 1.0, q), 0.5)
+    cands = [y0, y1]
+    for r in (r1, r2):
+        s = np.clip(np.nan_to_num(r, nan=0.5), 0.0, 1.0)
+        cands.append(((a * s + b) * s + m0) * s + y0)
+    c = np.stack(cands)
+    return c.max(axis=0), c.min(axis=0)
+
+
+def _exact(model, c: int, va, vb, da, db, h) -> float:
+    """Constraint ``c``'s value (normalised ``max |y|``, as ``w`` of the model's
+    ``interval``) over one interval from the interpolant's exact extrema."""
+    def ext(r):
+        return _cubic_extrema(va[r], vb[r], h * da[r], h * db[r])
+    if c < 24 or (c >= 30 and model.force_rows[0] == "cone"):
+        hi, lo = ext(c)
+        return float(max(hi, -lo))
+    if c < 30:  # torque: the smooth part plus f_c sign(qd), sign from qd's extrema
+        j = c - 24
+        dyn, lim = model.task.dynamics_robot, model.task.robot.limits
+        fcn, qd_max = float(dyn.fc[j] / lim["tau"][j]), float(lim["qd"][j])
+        hi, lo = ext(24 + j)
+        qhi, qlo = ext(6 + j)
+        return float(max(hi + fcn * coulomb_sign_np(qhi * qd_max),
+                         -(lo + fcn * coulomb_sign_np(qlo * qd_max))))
+    return math.inf  # planar finger rows: no exact form here, the hull stands
+
+
 def _worst_place(model, c: int, va, vb, da, db, h) -> float:
     """Where in an interval (in [0, 1]) constraint ``c`` is worst."""
     if c < 30:
@@ -120,7 +169,10 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
     t = t.ravel()
     a, b = grid.a, grid.b
     h = t[b] - t[a]
-    g = W.max(axis=1) - 1.0
+    W = W.copy()
+    for c, k in zip(*np.nonzero(W > 1.0)):  # the hull exceeds: the interpolant's own extremum
+        W[c, k] = min(W[c, k], _exact(model, c, V[:, a[k]], V[:, b[k]], D[:, a[k]], D[:, b[k]], h[k]))
+    g = W.max(axis=1) - 1.0 + CERT_ALLOWANCE
     times, viol, points = np.empty(32), [], []
 
     def place(c, k):
@@ -134,7 +186,7 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
         if g[c] > 0:
             viol.append({"name": CONSTRAINTS[c], "value": float(g[c]), "time": float(times[c])})
             for k in order[:per_constraint]:
-                if W[c, k] - 1.0 > 0:
+                if W[c, k] - 1.0 + CERT_ALLOWANCE > 0:
                     points.append((place(c, k)[0], int(grid.span[a[k]])))
     npts = len(model.points)
     n_obs = model.n_obs

@@ -52,6 +52,11 @@ MAXIMIZE = (False, False, False, False, False, True)
 QUANTITIES = ("q", "qd", "qdd", "jerk", "tau")
 CONSTRAINTS = tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(6)) + ("F1", "F2")
 INTEGRANDS = ("power_sq", "jerk_sq", "qdd_sq", "manip")
+# Added to every certified constraint bound: the cubic Hermite interpolant through the
+# check grid's nodes differs from the motion by O(h^4 y^(4)); measured at most 1.5e-7 of a
+# limit with 33 check nodes per span on a seeded random motion (65 nodes, the default:
+# about 16 times less), so a certified bound <= 0 holds for the motion itself.
+CERT_ALLOWANCE = 5e-7
 
 
 def _smooth_abs(eps):
@@ -335,14 +340,16 @@ class TrajectoryModel:
 
     @cached_property
     def certify(self) -> ca.Function:
-        """``x -> (g, re_min, z3)``: the constraint bounds, each obstacle's certified
+        """``x -> (g, re_min, z3)``: the constraint bounds (plus :data:`CERT_ALLOWANCE`),
+        each obstacle's certified
         smallest eccentricity and the penalty z3 on the dense check grid. The run reports
         this z3: on the search grid a short, deep dip of r_e between two nodes is not a
         cubic (a work-cell pick passing 6e-4 of a semi-axis from the fixture's centre
         gave 1.8e8 against 2.67e6 densely); the check grid's intervals are ten times
         shorter."""
         x, (f, g, re_min) = self._over(self.check_grid)
-        fn = ca.Function("certify", [x], [g, re_min, f[2]], ["x"], ["g", "re_min", "z3"])
+        fn = ca.Function("certify", [x], [g + CERT_ALLOWANCE, re_min, f[2]], ["x"],
+                         ["g", "re_min", "z3"])
         assert not fn.has_free()
         return fn
 

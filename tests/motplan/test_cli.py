@@ -461,3 +461,26 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(cli, long_toml, lon
     assert {"result.json", "samples.npz", "summary.md"} <= {f.name for f in out.iterdir()}
     if sig == signal.SIGINT:  # (SIGKILL may leave a temporary file of a write it cut short)
         assert not [f.name for f in out.iterdir() if f.name.startswith(".")]
+
+
+# ---------------------------------------------------------------------- objectives
+def test_reported_objectives_are_the_true_integrals(cli_run):
+    # DESIGN 4 / issue 11: z2, z4, z5 of every reported motion within 0.1 % of a
+    # 20,000-sample reference: numpy physics (symbolic.numeric) on 2,500 points per knot
+    # span, each span from its own side (the jerk jumps at the knots), trapezoid rule
+    from motplan.runfolder import task_from_result
+    from symbolic.numeric import physics_np
+    task = task_from_result(cli_run.result)
+    for alg, which, sol in _solutions(cli_run.result):
+        rec = sol["trajectory"]
+        knots = np.array(rec["knots"])
+        T = rec["duration"]
+        z = np.zeros(3)
+        for s in np.nonzero(np.diff(knots) > 0)[0]:
+            u = np.linspace(knots[s], knots[s + 1], 2500)
+            ph = physics_np(task, rec, T * u, np.full(u.size, s))
+            for k, y in enumerate((ph["power_sq"], np.sum(ph["jerk"] ** 2, axis=1),
+                                   np.sum(ph["qdd"] ** 2, axis=1))):
+                z[k] += np.trapezoid(y, T * u)
+        np.testing.assert_allclose(np.array(sol["f"])[[1, 3, 4]], z, rtol=1e-3,
+                                   err_msg=f"{alg} {which}")
