@@ -20,7 +20,7 @@ import numpy as np
 import evolution
 from evolution import MODE, NSGA2, fuzzy_pick, minimize
 from evolution.loop import history_entry
-from refine.stage import RefineOptions, refine_pick
+from refine.stage import RefineOptions, prepare, refine_pick
 from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 
@@ -128,6 +128,8 @@ def certified_front(problem, res) -> tuple[np.ndarray | None, np.ndarray]:
 def refine_all(problem, jobs: dict, opts: RefineOptions, parallel: bool) -> dict:
     """Refine each ``{name: (x, zmin, zmax)}``; in parallel processes (fork) if asked."""
     names = list(jobs)
+    if names:
+        prepare(problem, opts)  # once, in this process: the forked workers inherit it
     if parallel and len(names) > 1 and hasattr(os, "fork"):
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor

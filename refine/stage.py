@@ -40,9 +40,10 @@ class RefineOptions:
     margin: float = 0.01
     ipopt: dict = field(default_factory=dict)
     compile: bool = False
-    threads: int = 1  # threads of the NLP's per-point evaluations (same result; build_nlp)
+    expand: bool = True  # the NLP as one SX graph (solver module docstring)
+    threads: int = 1  # threads of the per-point evaluations when not expanded (build_nlp)
     exchange_rounds: int = 6  # restarts with added constraint points (module docstring)
-    slots: int = 12  # constraint points the exchange can add
+    slots: int = 8  # constraint points the exchange can add
 
     def __post_init__(self):
         if self.objective not in METHODS:
@@ -117,19 +118,30 @@ def solvers(problem) -> dict:
 
 def _solver(problem, opts: RefineOptions):
     task = problem.task
-    key = (opts.objective, opts.friction_eps, opts.max_iter, opts.compile, opts.threads,
-           opts.slots, tuple(sorted((k, repr(v)) for k, v in opts.ipopt.items())))
+    key = (opts.objective, opts.friction_eps, opts.max_iter, opts.compile, opts.expand,
+           opts.threads, opts.slots, tuple(sorted((k, repr(v)) for k, v in opts.ipopt.items())))
     cache = solvers(problem)
     if key not in cache:
         nlp = build_nlp(task, opts.objective, opts.friction_eps, threads=opts.threads,
                         n_slots=opts.slots)
         # tol 1e-6 on a scalarised objective of order 0.1-1; the constraints are
-        # normalised, and the exact model decides feasibility afterwards.
+        # normalised, and the certificate decides feasibility afterwards. The start is a
+        # feasible or nearly feasible point close to the optimum (a front member), so the
+        # barrier starts small and the start is kept where it is: mu_init 1e-4,
+        # bound_push = bound_frac = 1e-6, adaptive barrier update. Measured on the paper
+        # task's NSGA-II pick (seed 1): 15 iterations and a better optimum (objective
+        # 0.1346) against 59 + 62 iterations over two exchange rounds (0.1393) with
+        # IPOPT's defaults (mu_init 0.1 first drives the objective from 0.22 up to 0.64).
         ipopt = {"print_level": 0, "sb": "yes", "max_iter": int(opts.max_iter), "tol": 1e-6,
                  "constr_viol_tol": 1e-9, "acceptable_tol": 1e-4, "acceptable_iter": 5,
-                 "acceptable_constr_viol_tol": 1e-9}
+                 "acceptable_constr_viol_tol": 1e-9, "mu_init": 1e-4, "bound_push": 1e-6,
+                 "bound_frac": 1e-6, "mu_strategy": "adaptive"}
+        # (IPOPT's warm start with multipliers, tried for the exchange rounds: 13 and 8
+        # iterations instead of 32 and 40 on a work-cell pick, but the first solve, which
+        # has no multipliers yet, took 45 iterations instead of 15 on the paper's pick.)
         ipopt.update(opts.ipopt)
-        sopts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+        sopts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
+                 "expand": bool(opts.expand)}
         solver = ca.nlpsol("refine", "ipopt", nlp.nlp, sopts)
         if opts.compile:
             from symbolic.codegen import find_compiler
@@ -137,6 +149,13 @@ def _solver(problem, opts: RefineOptions):
                 solver = ca.nlpsol("refine", "ipopt", str(compiled_nlp_library(nlp, solver)), sopts)
         cache[key] = (nlp, solver)
     return cache[key]
+
+
+def prepare(problem, options: RefineOptions | None = None) -> None:
+    """Build the refinement solver for ``problem`` now (it is kept on the problem): the
+    expanded NLP takes about 5 s and 350 MB to build (measured, paper task), so a run
+    builds it once, before forking the processes that refine (they inherit it)."""
+    _solver(problem, options or RefineOptions())
 
 
 def _re_lower_bounds(problem, x0, margin):
@@ -179,7 +198,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
         lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
         xs = np.append(xs, s0)
     p_scal = parameters(zmin, zmax, opts.weights, opts.reference)
-    points, rounds, iters = [], [], 0
+    points, rounds, iters, best = [], [], 0, None
     while True:
         p = np.concatenate([p_scal, slot_parameters(problem.param, points, nlp.n_slots)])
         sol = solver(x0=xs, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -191,9 +210,12 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
         rounds.append({"status": status, "iterations": int(stats.get("iter_count", 0)),
                        "points": len(points), "feasible": cert1.feasible,
                        "worst": cert1.worst[0], "value": cert1.worst[1]})
+        if status in SUCCESS and (best is None or cert1.g.max() < best[1].g.max()):
+            best = (x1, cert1)
         new = [pt for pt in new if all(abs(pt[0] - q[0]) > 1e-9 for q in points)]
+        diverging = len(rounds) > 1 and rounds[-1]["value"] > 2 * max(rounds[-2]["value"], 1e-9)
         if status not in SUCCESS or (cert1.feasible and not _re_short(cert1, re_lb, problem)) \
-                or not new or len(rounds) > opts.exchange_rounds \
+                or not new or diverging or len(rounds) > opts.exchange_rounds \
                 or len(points) + len(new) > nlp.n_slots:
             break
         # add the instants where the bounds are exceeded, and restart warm
@@ -202,6 +224,16 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
             lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
             points.append(pt)
         xs = np.asarray(sol["x"]).ravel()
+    if not cert1.feasible and best is not None and cert0.feasible:
+        # the exchange did not close the gap between constraint points: the best certified
+        # point on the way from the (feasible) pick to the closest IPOPT solution
+        found = _toward(problem, x0, best[0], re_lb, lambda f: float(scalarize(
+            f, zmin, zmax, MAXIMIZE, opts.objective, **kw)), s0)
+        if found is not None:
+            x1, cert1, alpha = found
+            rounds.append({"status": "line search", "iterations": 0, "points": len(points),
+                           "feasible": True, "worst": cert1.worst[0], "value": cert1.worst[1],
+                           "alpha": alpha})
     f1, g1 = problem.evaluate_one(x1)
     f1[2] = cert1.z3
     s1 = float(scalarize(f1, zmin, zmax, MAXIMIZE, opts.objective, **kw))
@@ -227,6 +259,29 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     mu = mu_avg(f0, zmin, zmax, MAXIMIZE)
     return Refinement(False, status, reason, x0, f0, g0, x1, s0, s1, mu, gmax0, iters,
                       time.perf_counter() - t0, opts.objective, cert0.to_dict(), rounds)
+
+
+ALPHAS = (0.95, 0.9, 0.8, 0.65, 0.5, 0.35, 0.2, 0.1)
+
+
+def _toward(problem, x0, x1, re_lb, score, s0):
+    """``(x, certificate, alpha)`` of the first ``x0 + alpha (x1 - x0)``, alpha in
+    :data:`ALPHAS`, that is certified feasible, keeps the obstacle margin and scores
+    better than ``s0``; None if there is none. Measured on the paper task's seed-3
+    NSGA-II pick: the exchange left a finger force 0.0012 beyond its limit after five
+    rounds (the force dips faster than the nodes follow where the wrist turns quickly);
+    alpha = 0.95 from the first round's solution is feasible and improves the pick."""
+    from symbolic.certify import certificate
+    for alpha in ALPHAS:
+        x = x0 + alpha * (x1 - x0)
+        cert, _ = certificate(problem, x)
+        if not cert.feasible or _re_short(cert, re_lb, problem):
+            continue
+        f, _ = problem.evaluate_one(x)
+        f[2] = cert.z3
+        if score(f) < s0:
+            return x, cert, alpha
+    return None
 
 
 def _re_short(cert, re_lb, problem) -> bool:

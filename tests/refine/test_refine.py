@@ -41,10 +41,17 @@ def test_refined_paper_pick_is_feasible_and_not_worse(paper_problem, paper_pick)
     # deterministic: the same input gives the same refined trajectory
     again = refine_pick(paper_problem, x0, zmin, zmax)
     np.testing.assert_array_equal(again.x, ref.x)
-    # and so does the threaded NLP (samples on 2 threads), bit for bit, iterate by iterate
-    threaded = refine_pick(paper_problem, x0, zmin, zmax, RefineOptions(threads=2))
-    np.testing.assert_array_equal(threaded.x_ipopt, ref.x_ipopt)
-    assert threaded.iterations == ref.iterations
+
+
+def test_threaded_nlp_gives_the_same_iterates(paper_problem, paper_pick):
+    # the NLP not expanded to SX, its per-point evaluations on 1 or 2 threads: bit for
+    # bit the same iterates (every point is computed alone, nothing summed in the map)
+    x0, zmin, zmax = paper_pick
+    one = refine_pick(paper_problem, x0, zmin, zmax, RefineOptions(expand=False, max_iter=15))
+    two = refine_pick(paper_problem, x0, zmin, zmax, RefineOptions(expand=False, threads=2,
+                                                                  max_iter=15))
+    np.testing.assert_array_equal(two.x_ipopt, one.x_ipopt)
+    assert two.iterations == one.iterations
 
 
 @pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
@@ -137,9 +144,9 @@ def test_solvers_live_as_long_as_their_problem(paper_problem):
 
     from refine.stage import _solver
     p = TrajectoryProblem(paper_problem.task)
-    nlp, solver = _solver(p, RefineOptions())
-    assert _solver(p, RefineOptions()) == (nlp, solver)  # built once per problem and options
-    assert _solver(p, RefineOptions(threads=2))[0] is not nlp
+    nlp, solver = _solver(p, RefineOptions(expand=False))
+    assert _solver(p, RefineOptions(expand=False)) == (nlp, solver)  # once per problem and options
+    assert _solver(p, RefineOptions(expand=False, threads=2))[0] is not nlp
     gone = weakref.ref(nlp)
     del p, nlp, solver
     gc.collect()
