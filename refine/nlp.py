@@ -24,11 +24,12 @@ and every pick of a task; an unused slot has infinite bounds. Per point:
 - obstacles: eccentricity ``r_e >= lower`` at every point, ``lower`` set per solve
   (``(1 + margin / min axis)^2`` for a clearance margin in m).
 
-Every bound is tightened by ``MARGIN`` (normalised, 1e-6): IPOPT's own constraint
+Every bound is tightened by ``MARGIN`` (normalised, 2e-6): IPOPT's own constraint
 tolerance cannot leave a point a hair beyond a limit, and the exchange ends once what
-remains between the constraint points is below it (it shrinks by a factor of about 20
-a round: on a minimum-time motion with 3 nodes per span, 0.14, 0.037, 2.3e-3, 5e-5,
-3.6e-7).
+remains between the constraint points, plus the certificate's allowance for the
+interpolation error (5e-7, :data:`symbolic.model.CERT_ALLOWANCE`), is below it (the
+remainder shrinks by a factor of about 20 a round: on a minimum-time motion with 3
+nodes per span, 0.14, 0.037, 2.3e-3, 5e-5, 3.6e-7).
 
 Objective: a scalarisation (refine.scalarize, memberships saturated by a smooth clip)
 of z1, z2, z4, z5, z6 by the search grid's quadrature, computed with the smoothed
@@ -50,7 +51,7 @@ from symbolic.task import Task
 from .scalarize import RHO, soft_clip
 
 N_SCAL = 24  # zmin offset (6), scale (6), weights (6), normalised reference (6)
-MARGIN = 1e-6  # normalised: every upper bound is 1 - MARGIN (see module docstring)
+MARGIN = 2e-6  # normalised: every bound is tightened by it (module docstring)
 
 
 @dataclass
@@ -176,6 +177,16 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
         slot_rows, _, _ = point_rows(sm[1], sm[2], sm[3], phs["tau"], phs["load"], K)
         g.append(ca.vec(ca.vertcat(slot_rows, phs["re"])))
         lbg.append(np.full(R * K, -np.inf)), ubg.append(np.full(R * K, np.inf))
+    # the joint motion between the nodes, which costs no physics: |qd|, |qdd|, |jerk| at
+    # three interior points of every interval. Without them the first solve of a paper
+    # task refinement left a jerk 8.7 % over its limit between nodes, for the exchange
+    # to close (slowly: each point it adds moves the bulge).
+    inner = _inner_grid(grid)
+    _, (_, qd_i, qdd_i, jerk_i, _), _ = model.joint_motion_mx(x, inner)
+    kin = ca.vertcat(*[v / ca.repmat(ca.DM(lim[k]), 1, inner.n_nodes)
+                       for k, v in zip(("qd", "qdd", "jerk"), (qd_i, qdd_i, jerk_i))])
+    g.append(ca.vec(kin))
+    lbg.append(np.full(kin.numel(), -1.0 + MARGIN)), ubg.append(np.full(kin.numel(), 1.0 - MARGIN))
 
     wq = ca.DM(grid.weights)
     z = [T, T * ca.mtimes(ph["power_sq"], wq), 0.0,
@@ -202,6 +213,19 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
     nlp = {"x": xx, "p": p, "f": obj, "g": ca.vertcat(*g)}
     return RefineNLP(nlp, xx.numel(), n_var, np.concatenate(lbg), np.concatenate(ubg),
                      R, P, K, n_re, len(model.points), method)
+
+
+INNER = (0.25, 0.5, 0.75)  # where, within each interval between nodes, the joint motion is bounded
+
+
+def _inner_grid(grid):
+    """The points at :data:`INNER` of every interval of ``grid`` (each in its span)."""
+    from symbolic.grid import Grid
+    a, b = grid.a, grid.b
+    u = (grid.u[a][:, None] + np.outer(grid.du, INNER)).ravel()
+    span = np.repeat(grid.span[a], len(INNER))
+    empty = np.zeros(0, int)
+    return Grid(u, span, np.zeros(u.size), empty, empty, len(INNER))
 
 
 def parameters(zmin, zmax, weights=None, reference=None) -> np.ndarray:

@@ -43,7 +43,7 @@ class RefineOptions:
     expand: bool = True  # the NLP as one SX graph (solver module docstring)
     threads: int = 1  # threads of the per-point evaluations when not expanded (build_nlp)
     exchange_rounds: int = 6  # restarts with added constraint points (module docstring)
-    slots: int = 8  # constraint points the exchange can add
+    slots: int = 12  # constraint points the exchange can add
 
     def __post_init__(self):
         if self.objective not in METHODS:

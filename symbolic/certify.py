@@ -97,10 +97,11 @@ def _hermite(va, vb, da, db, h):
             + h11 * h * db[:, None])
 
 
-def _cubic_extrema(y0, y1, m0, m1):
+def _cubic_extrema(y0, y1, m0, m1, where: bool = False):
     """Largest and smallest value over s in [0, 1] of the cubic Hermite with end values
     ``y0, y1`` and end slopes ``m0, m1`` (per unit s), arrays alike: the end values and
-    the values at the clipped roots of the derivative (numerically stable formula)."""
+    the values at the clipped roots of the derivative (numerically stable formula); with
+    ``where``, also the places ``s`` of both."""
     a = 2 * y0 + m0 - 2 * y1 + m1
     b = -3 * y0 - 2 * m0 + 3 * y1 - m1  # H = a s^3 + b s^2 + m0 s + y0
     disc = np.maximum(b * b - 3 * a * m0, 0.0)
@@ -108,12 +109,15 @@ def _cubic_extrema(y0, y1, m0, m1):
     with np.errstate(divide="ignore", invalid="ignore"):
         r1 = np.where(np.abs(a) > 1e-300, q / (3 * np.where(a == 0, 1.0, a)), 0.5)
         r2 = np.where(np.abs(q) > 1e-300, m0 / np.where(q == 0, 1.0, q), 0.5)
-    cands = [y0, y1]
-    for r in (r1, r2):
-        s = np.clip(np.nan_to_num(r, nan=0.5), 0.0, 1.0)
-        cands.append(((a * s + b) * s + m0) * s + y0)
-    c = np.stack(cands)
-    return c.max(axis=0), c.min(axis=0)
+    places = [np.zeros_like(y0), np.ones_like(y0)]
+    places += [np.clip(np.nan_to_num(r, nan=0.5), 0.0, 1.0) for r in (r1, r2)]
+    cands = np.stack([((a * s + b) * s + m0) * s + y0 for s in places])
+    hi, lo = cands.max(axis=0), cands.min(axis=0)
+    if not where:
+        return hi, lo
+    P = np.stack(places)
+    return hi, lo, np.take_along_axis(P, cands.argmax(axis=0)[None], 0)[0], \
+        np.take_along_axis(P, cands.argmin(axis=0)[None], 0)[0]
 
 
 def _exact(model, c: int, va, vb, da, db, h) -> float:
@@ -136,19 +140,16 @@ def _exact(model, c: int, va, vb, da, db, h) -> float:
 
 
 def _worst_place(model, c: int, va, vb, da, db, h) -> float:
-    """Where in an interval (in [0, 1]) constraint ``c`` is worst."""
-    if c < 30:
-        y = np.abs(_hermite(va[[c]], vb[[c]], da[[c]], db[[c]], h)[0])
-    elif model.force_rows[0] == "cone":
-        r = c
-        y = np.abs(_hermite(va[[r]], vb[[r]], da[[r]], db[[r]], h)[0])
-    else:
-        k = c - 30
-        r = slice(30 + 3 * k, 32 + 3 * k)
-        H = _hermite(va[r], vb[r], da[r], db[r], h)
-        F = H.max(axis=0) if model.force_rows[1 + k] >= 0 else H.min(axis=0)
-        y = np.abs(F)
-    return float(SUB[int(np.argmax(y))])
+    """Where in an interval (in [0, 1]) constraint ``c`` is worst: the interpolant's
+    exact extremum (of ``|y|``), on 21 points for the planar finger rows."""
+    if c < 32 and (c < 30 or model.force_rows[0] == "cone"):
+        hi, lo, s_hi, s_lo = _cubic_extrema(va[c], vb[c], h * da[c], h * db[c], where=True)
+        return float(s_hi if hi >= -lo else s_lo)
+    k = c - 30
+    r = slice(30 + 3 * k, 32 + 3 * k)
+    H = _hermite(va[r], vb[r], da[r], db[r], h)
+    F = H.max(axis=0) if model.force_rows[1 + k] >= 0 else H.min(axis=0)
+    return float(SUB[int(np.argmax(np.abs(F)))])
 
 
 def certificate(problem, x, re_lower=None, per_constraint: int = 2):
