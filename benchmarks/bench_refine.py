@@ -1,17 +1,23 @@
-"""Speed of the refinement stage (issue: refine/).
+"""Speed of the refinement stage (issues: refine/, 12).
 
-Runs the default task's NSGA-II search (paper budget, seed 1, as `motplan run` does),
-takes the fuzzy pick and times its IPOPT refinement: the NLP built and solved in
-memory, and (with --compiled) through the compiled, cached NLP library. Prints the
-wall time, IPOPT's iteration count and status, and the objective before and after.
+Runs the paper task's NSGA-II search (paper budget, seed 1, as `motplan run` does),
+takes the fuzzy pick and times its IPOPT refinement (the default: NLP expanded to SX,
+exchange until certified), after building the solver once (its build time is printed
+on its own: a run pays it once, for all its refinements). In the same process and on
+the same core, 10,000 evaluations of random decision vectors give the baseline the
+target is quoted against: at most 1 s, and at most 2.5 times the 10,000 evaluations.
+With --unexpanded, the NLP in CasADi's MX virtual machine is timed too.
 
-Run: ``taskset -c 0 python benchmarks/bench_refine.py [--compiled]``.
+Run: ``taskset -c 0 python benchmarks/bench_refine.py [--repeat 3] [--unexpanded]``.
 """
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -21,27 +27,38 @@ from motplan.scenario import load_scenario  # noqa: E402
 
 
 def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--unexpanded", action="store_true")
+    args = ap.parse_args()
     sc = load_scenario(None)
     problem = build_problem(sc)
     result, _ = run_scenario(sc, RunOptions(algorithms=("nsga2",), refine=False, seed=1),
                              problem=problem)
     rec = result["algorithms"]["nsga2"]
-    x0, zmin, zmax = rec["pick"]["x"], rec["zmin"], rec["zmax"]
-    modes = [False] + ([True] if "--compiled" in sys.argv else [])
+    x0, zmin, zmax = np.array(rec["pick"]["x"]), rec["zmin"], rec["zmax"]
+    X = problem.xl + np.random.default_rng(0).random((10000, problem.n_var)) * (problem.xu - problem.xl)
     print("# refinement of the paper task's NSGA-II pick (seed 1), one process")
-    print(f"{'NLP':<22} {'wall [s]':>9} {'iter':>5}  status / objective before -> after")
-    for compiled in modes:
-        opts = stage.RefineOptions(compile=compiled)
-        if compiled:  # build (or load from the cache) before timing
-            stage.refine_pick(problem, x0, zmin, zmax, opts)
-        stage.solvers(problem).clear() if not compiled else None
+    print(f"{'NLP':<12} {'build [s]':>9} {'refine [s]':>10} {'10k evals [s]':>13} {'ratio':>6} "
+          f"{'iter':>5} {'rounds':>6}  accepted / objective before -> after")
+    variants = [("expanded", stage.RefineOptions())]
+    if args.unexpanded:
+        variants.append(("MX", stage.RefineOptions(expand=False)))
+    for name, opts in variants:
         t0 = time.perf_counter()
-        ref = stage.refine_pick(problem, x0, zmin, zmax, opts)
-        dt = time.perf_counter() - t0
-        name = "compiled (cached)" if compiled else "in memory (incl. build)"
-        print(f"{name:<22} {dt:>9.2f} {ref.iterations:>5}  {ref.status} / "
-              f"{ref.objective_before:.4f} -> {ref.objective_after:.4f}")
-    print("# target: <= 10 s on one core")
+        stage.prepare(problem, opts)
+        t_build = time.perf_counter() - t0
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            problem.evaluate(X)
+            t_eval = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            ref = stage.refine_pick(problem, x0, zmin, zmax, opts)
+            dt = time.perf_counter() - t0
+            print(f"{name:<12} {t_build:>9.2f} {dt:>10.3f} {t_eval:>13.3f} {dt / t_eval:>6.2f} "
+                  f"{ref.iterations:>5} {len(ref.exchange):>6}  {ref.accepted} / "
+                  f"{ref.objective_before:.4f} -> {ref.objective_after:.4f}")
+    print("# target: <= 1 s on one core and <= 2.5 x the time of 10,000 evaluations")
 
 
 if __name__ == "__main__":
