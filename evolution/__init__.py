@@ -27,10 +27,12 @@ from .problem import ProblemInfo, check_problem
 from .result import GenerationInfo, HistoryEntry, Result
 from .sorting import (constrained_dominates, constrained_rank, constraint_violation,
                       dominance_matrix, nondominated_rank)
+from .stagnation import HVStagnation
 from .state import State
 
 __all__ = [
     "minimize", "NSGA2", "MODE", "Result", "GenerationInfo", "HistoryEntry", "State",
+    "HVStagnation",
     "fuzzy_pick", "FuzzyPick", "membership",
     "ssm", "rni", "optimiser_overhead", "algorithm_effort", "algorithm_effort_fixed_time",
     "hypervolume", "igd", "normalization_bounds",

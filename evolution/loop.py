@@ -36,13 +36,14 @@ def _wants_stop(callback, info) -> bool:
 
 
 def minimize(problem, algorithm, n_gen=None, n_eval=None, max_time=None, seed=None,
-             callback=None, history=False, initial_X=None, state=None):
+             callback=None, history=False, initial_X=None, state=None, stop=None):
     """Run ``algorithm`` on ``problem`` until a termination criterion holds.
 
     Termination: after ``n_gen`` generations (the initial population is
     generation 0 and is not counted), or before a generation that would take
     the evaluation count past ``n_eval`` (the initial population is always
-    evaluated), or once ``max_time`` wall seconds have passed (checked after
+    evaluated), or once the run's ``max_time`` seconds are spent (its ``time_total``,
+    which a resumed run carries on from its checkpoint; checked after
     each generation), or by the algorithm's own rule (MODE's all-rank-1 rule),
     or when the callback asks for it. With none of ``n_gen, n_eval, max_time``
     the algorithm's default generation limit applies (100 for both paper
@@ -72,6 +73,9 @@ def minimize(problem, algorithm, n_gen=None, n_eval=None, max_time=None, seed=No
     state : State, optional
         Continue from this state instead of a new initial population (``seed``
         and ``initial_X`` are then ignored; ``n_gen``/``n_eval`` are totals).
+    stop : callable, optional
+        ``stop(state) -> bool`` after every generation, e.g.
+        :class:`evolution.stagnation.HVStagnation` (``stop_reason == "stagnation"``).
 
     Returns
     -------
@@ -80,7 +84,6 @@ def minimize(problem, algorithm, n_gen=None, n_eval=None, max_time=None, seed=No
     if n_gen is None and n_eval is None and max_time is None:
         n_gen = algorithm.default_n_gen
     hist = [] if history else None
-    t_start = time.perf_counter()
     if state is None:
         rng = np.random.default_rng(seed)
         t0 = time.perf_counter()
@@ -105,13 +108,16 @@ def minimize(problem, algorithm, n_gen=None, n_eval=None, max_time=None, seed=No
         if n_eval is not None and state.n_eval + algorithm.pop_size > n_eval:
             reason = "n_eval"
             break
-        if max_time is not None and time.perf_counter() - t_start >= max_time:
+        if max_time is not None and state.time_total >= max_time:
             reason = "max_time"
             break
         t0 = time.perf_counter()
         algorithm.step(state)
         tg = time.perf_counter() - t0
         state.time_total += tg
+        stopping = stop is not None and stop(state)  # before the callback: it may checkpoint
         if record(tg):
             reason = "callback"
+        elif stopping:
+            reason = "stagnation"
     return make_result(state, algorithm, seed, reason, hist)

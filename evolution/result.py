@@ -107,7 +107,8 @@ class Result:
         Whatever was passed as ``seed``.
     maximize : ndarray of bool, shape (n_obj,)
     stop_reason : str
-        ``"n_gen"``, ``"n_eval"``, ``"max_time"``, ``"converged"`` or ``"callback"``.
+        ``"n_gen"``, ``"n_eval"``, ``"max_time"``, ``"converged"``, ``"stagnation"``
+        or ``"callback"``.
     history : list of HistoryEntry or None
     state : State
         Final engine state (for resuming or inspection).

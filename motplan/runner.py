@@ -25,6 +25,7 @@ from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 
 from . import __version__
+from .profiles import stop_rule
 from .runfolder import FORMAT_VERSION, write_bytes_atomic, write_json_atomic
 
 ALGORITHMS = {"nsga2": NSGA2, "mode": MODE}
@@ -262,8 +263,10 @@ def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals):
                 ckpt.write(results=done, current=name, state=info.state, history=hist)
             return False
 
-        res = minimize(problem, alg, seed=opts.seed, callback=callback, initial_X=X0,
-                       state=state)
+        stop = scenario.algorithms.get("stop") or {}
+        res = minimize(problem, alg, n_gen=alg.default_n_gen, seed=opts.seed, callback=callback,
+                       initial_X=X0, state=state, stop=stop_rule(stop, opts.seed),
+                       max_time=stop.get("max_time"))
         if signals.caught is not None:
             if ckpt is not None:
                 ckpt.write(results=done, current=name, state=res.state, history=hist)
@@ -547,7 +550,7 @@ def refine_options(cfg: dict | None, threads: int = 1) -> RefineOptions:
     """The :class:`RefineOptions` of a scenario's ``refine`` table, on ``threads``."""
     cfg = dict(cfg or {})
     keep = {k: cfg[k] for k in ("objective", "weights", "reference", "max_iter",
-                                "friction_eps", "margin", "compile", "ipopt")
+                                "friction_eps", "margin", "compile", "expand", "ipopt")
             if cfg.get(k) is not None}
     for k in ("weights", "reference"):
         if k in keep:

@@ -77,6 +77,7 @@ from symbolic.urdf import UrdfError, read_urdf
 from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
 
 from .errors import UserError, did_you_mean, kind_of, parse_toml, read_toml
+from .profiles import DEFAULT, PROFILES
 
 
 BUILTIN = "<built-in paper task>"
@@ -165,19 +166,25 @@ class Scenario:
 
 
 # ---------------------------------------------------------------------- entry points
-def load_scenario(path: str | Path | None) -> Scenario:
-    """Read and check a scenario file; ``None`` gives the built-in paper task."""
+def load_scenario(path: str | Path | None, profile: str | None = None) -> Scenario:
+    """Read and check a scenario file; ``None`` gives the built-in paper task.
+    ``profile`` (:data:`motplan.profiles.PROFILES`) replaces the file's
+    ``algorithms.profile``; keys the file sets explicitly still override the profile."""
     if path is None:
         res = importlib.resources.files("motplan").joinpath("data/puma560_paper.toml")
-        return scenario_from_dict(parse_toml(res.read_bytes(), BUILTIN), BUILTIN)
-    return scenario_from_dict(read_toml(path, "scenario file"), str(path))
+        return scenario_from_dict(parse_toml(res.read_bytes(), BUILTIN), BUILTIN, profile)
+    return scenario_from_dict(read_toml(path, "scenario file"), str(path), profile)
 
 
-def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
+def scenario_from_dict(data: dict, source: str = "<dict>", profile: str | None = None) -> Scenario:
     """Check a parsed scenario mapping (as from ``tomllib``) and build the :class:`Scenario`."""
+    if profile is not None and profile not in PROFILES:
+        raise UserError(None, "--profile", f'unknown profile "{profile}"'
+                        f"{did_you_mean(profile, PROFILES)}; expected one of "
+                        + ", ".join(f'"{p}"' for p in PROFILES))
     try:
         with np.errstate(all="ignore"):  # overflowing input is caught by the finiteness checks
-            return _Builder(source).scenario(data)
+            return _Builder(source, profile).scenario(data)
     except UserError:
         raise
     except (ValueError, TypeError, ArithmeticError) as exc:  # last resort: never a traceback
@@ -426,8 +433,9 @@ def _retired(data, file: str, table: str, keys: dict) -> None:
 
 # ---------------------------------------------------------------------- the scenario
 class _Builder:
-    def __init__(self, file: str):
+    def __init__(self, file: str, profile: str | None = None):
         self.file = file
+        self.profile = profile
 
     def scenario(self, data) -> Scenario:
         top = _Table(data, "", self.file, ("name", "description", "robot", "task", "obstacles",
@@ -450,11 +458,13 @@ class _Builder:
                                                       "payload_in_dynamics", "tool_offset", "gripper"),
                                              ("start", "goal")),
                                    robot, traj, obstacles, raw_coll["points"], name)
-        algorithms, seed, raw_alg = self.algorithms(top.table("algorithms", ("run", "seed", "nsga2", "mode",
+        algorithms, seed, raw_alg = self.algorithms(top.table("algorithms", ("run", "seed", "profile",
+                                                                           "nsga2", "mode", "stop",
                                                                            "straight_fraction")))
         refine, raw_ref = self.refine(top.table("refine", ("enabled", "objective", "weights", "reference",
-                                                           "max_iter", "friction_eps",
-                                                           "compile", "ipopt")))
+                                                           "max_iter", "friction_eps", "compile",
+                                                           "expand", "polish", "min_time_starts",
+                                                           "ipopt")), algorithms["profile"])
         refine["margin"] = raw_coll["margin"]
         codegen = self.codegen(top.table("codegen", ("flags", "compiler")))
         raw = {"name": name, "description": description, "robot": raw_robot, "task": raw_task,
@@ -754,27 +764,47 @@ class _Builder:
             if n in names[:i]:
                 raise UserError(self.file, key, f'"{n}" is listed twice')
         seed = t.integer("seed", 1, ge=0)
+        profile = t.text("profile", self.profile or DEFAULT, tuple(PROFILES))
+        if self.profile:  # motplan run --profile: the command line chooses
+            profile = self.profile
+        P = PROFILES[profile]
         a = t.table("nsga2", ("pop_size", "n_gen", "crossover_prob", "eta_c", "eta_m",
                               "mutation_prob", "eliminate_duplicates"))
-        nsga2 = {"pop_size": a.integer("pop_size", 100, ge=4), "n_gen": a.integer("n_gen", 100, ge=1),
-                 "crossover_prob": a.number("crossover_prob", 0.6, ge=0.0, le=1.0),
-                 "eta_c": a.number("eta_c", 10.0, ge=0.0), "eta_m": a.number("eta_m", 100.0, ge=0.0),
-                 "mutation_prob": a.number("mutation_prob", None, ge=0.0, le=1.0),
-                 "eliminate_duplicates": a.flag("eliminate_duplicates", True)}
+        d = P["nsga2"]
+        nsga2 = {"pop_size": a.integer("pop_size", d["pop_size"], ge=4),
+                 "n_gen": a.integer("n_gen", d["n_gen"], ge=1),
+                 "crossover_prob": a.number("crossover_prob", d["crossover_prob"], ge=0.0, le=1.0),
+                 "eta_c": a.number("eta_c", d["eta_c"], ge=0.0),
+                 "eta_m": a.number("eta_m", d["eta_m"], ge=0.0),
+                 "mutation_prob": a.number("mutation_prob", d["mutation_prob"], ge=0.0, le=1.0),
+                 "eliminate_duplicates": a.flag("eliminate_duplicates", d["eliminate_duplicates"])}
         m = t.table("mode", ("pop_size", "n_gen", "CR", "F", "stop_when_all_rank1"))
-        mode = {"pop_size": m.integer("pop_size", 500, ge=4), "n_gen": m.integer("n_gen", 100, ge=1),
-                "CR": m.number("CR", 0.9, ge=0.0, le=1.0), "F": m.number("F", 0.5, gt=0.0, le=2.0),
-                "stop_when_all_rank1": m.flag("stop_when_all_rank1", True)}
+        d = P["mode"]
+        mode = {"pop_size": m.integer("pop_size", d["pop_size"], ge=4),
+                "n_gen": m.integer("n_gen", d["n_gen"], ge=1),
+                "CR": m.number("CR", d["CR"], ge=0.0, le=1.0), "F": m.number("F", d["F"], gt=0.0, le=2.0),
+                "stop_when_all_rank1": m.flag("stop_when_all_rank1", d["stop_when_all_rank1"])}
+        st = t.table("stop", ("hv_stagnation", "window", "tol", "max_time"))
+        d = P["stop"]
+        stop = {"hv_stagnation": st.flag("hv_stagnation", d["hv_stagnation"]),
+                "window": st.integer("window", d["window"], ge=10),
+                "tol": st.number("tol", d["tol"], ge=0.0),
+                "max_time": st.number("max_time", d["max_time"], gt=0.0)}
+        if stop["window"] % 10:
+            raise st.error("window", f"must be a multiple of 10 generations (the front is "
+                                     f"recorded every 10), got {stop['window']}")
         # fraction of each initial population that are straight joint-space motions
         # (motplan.runner.initial_population); 0 = the paper's purely random start
         frac = t.number("straight_fraction", 0.1, ge=0.0, le=1.0)
-        algorithms = {"run": tuple(names), "nsga2": nsga2, "mode": mode, "straight_fraction": frac}
-        raw = {"run": list(names), "seed": seed, "straight_fraction": frac,
-               "nsga2": dict(nsga2), "mode": dict(mode)}
+        algorithms = {"run": tuple(names), "profile": profile, "nsga2": nsga2, "mode": mode,
+                      "stop": stop, "straight_fraction": frac}
+        raw = {"run": list(names), "seed": seed, "profile": profile, "straight_fraction": frac,
+               "nsga2": dict(nsga2), "mode": dict(mode), "stop": dict(stop)}
         return algorithms, seed, raw
 
     # ------------------------------------------------------------------ refine / codegen
-    def refine(self, t: _Table):
+    def refine(self, t: _Table, profile: str):
+        d = PROFILES[profile]["polish"]
         raw = {"enabled": t.flag("enabled", True),
                "objective": t.text("objective", "fuzzy", REFINE_OBJECTIVES),
                "weights": _floats(t.array("weights", (6,), (1.0,) * 6, ge=0.0)),
@@ -782,6 +812,9 @@ class _Builder:
                "max_iter": t.integer("max_iter", 200, ge=1),
                "friction_eps": t.number("friction_eps", 0.01, gt=0.0),
                "compile": t.flag("compile", False),
+               "expand": t.flag("expand", True),
+               "polish": t.integer("polish", d["members"], ge=0),
+               "min_time_starts": t.integer("min_time_starts", d["min_time_starts"], ge=0),
                "ipopt": self.ipopt(t)}
         if not any(raw["weights"]):
             raise t.error("weights", "at least one weight must be > 0")

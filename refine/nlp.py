@@ -50,7 +50,7 @@ from symbolic.task import Task
 
 from .scalarize import RHO, soft_clip
 
-N_SCAL = 24  # zmin offset (6), scale (6), weights (6), normalised reference (6)
+N_SCAL = 26  # zmin offset (6), scale (6), weights (6), normalised reference (6), a, b
 MARGIN = 2e-6  # normalised: every bound is tightened by it (module docstring)
 
 
@@ -59,10 +59,11 @@ class RefineNLP:
     """The NLP's pieces: ``nlp`` dict for nlpsol and the layout of g and p.
 
     ``g`` holds the node block (``rows`` x ``n_nodes``, column-major: point by point),
-    then the slot block (``rows`` x ``n_slots``), then the Chebyshev rows. Within a
-    point the rows are ``qd (6), qdd (6), jerk (6), tau (6), F1, F2, r_e (n_re)``.
-    ``p`` holds the scalarisation (:data:`N_SCAL`) then, per slot, ``u`` and the four
-    basis rows (``4 * n_ctrl``)."""
+    then the slot block (``rows`` x ``n_slots``), the joint motion inside the intervals,
+    then the five Chebyshev rows (``cheb_rows``). Within a point the rows are
+    ``qd (6), qdd (6), jerk (6), tau (6), F1, F2, r_e (n_re)``. ``x`` is the decision
+    vector and the epigraph variable ``s``. ``p`` holds the scalarisation
+    (:data:`N_SCAL`) then, per slot, ``u`` and the four basis rows (``4 * n_ctrl``)."""
 
     nlp: dict
     n_x: int
@@ -74,7 +75,7 @@ class RefineNLP:
     n_slots: int
     n_re: int
     n_points: int
-    method: str
+    cheb_rows: slice
 
     def block(self, k: int) -> slice:
         """The rows of point ``k`` (nodes first, then slots) in ``g``."""
@@ -104,9 +105,15 @@ def _force_rows(gripper, load, eps):
     return rows
 
 
-def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
-              force_eps: float = 1e-3, threads: int = 1, n_slots: int = 12) -> RefineNLP:
-    """Build the refinement NLP for ``task`` with scalarisation ``method``.
+def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
+              threads: int = 1, n_slots: int = 16) -> RefineNLP:
+    """Build the refinement NLP for ``task``; the scalarisation is chosen per solve by the
+    parameters (:func:`parameters`), so one solver serves the picks, the polished front
+    members and the minimum-time refinements: the objective is
+    ``a sum_i w_i clip(zn_i) / sum_i w_i + b (s + RHO sum_i w_i zn_i)`` with the epigraph
+    variable ``s`` (fixed at 0 unless ``b = 1``) and rows ``s >= w_i (zn_i - r_i)`` (inactive
+    unless ``b = 1``): ``fuzzy`` (a = 1, w = 1), ``weighted`` (a = 1) and ``chebyshev`` or
+    Pascoletti-Serafini with the reference point r (b = 1).
 
     ``threads > 1`` evaluates the per-point function (and so its derivatives, most of
     IPOPT's time) on that many threads (CasADi's ``"thread"`` map): the same numbers,
@@ -118,12 +125,12 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
     P, K = grid.n_nodes, int(n_slots)
     p_ = model.param
     n_var, n_ctrl = p_.n_var, p_.n_ctrl
-    cheb = method == "chebyshev"
-    xx = ca.MX.sym("x", n_var + (1 if cheb else 0))
+    xx = ca.MX.sym("x", n_var + 1)
     x = xx[:n_var]
     n_slot_p = 1 + 4 * n_ctrl
     p = ca.MX.sym("p", N_SCAL + K * n_slot_p)
     offset, scale, w, ref = p[0:6], p[6:12], p[12:18], p[18:24]
+    a_sum, b_cheb = p[24], p[25]
     T, (q, qd, qdd, jerk, _), t = model.joint_motion_mx(x)
     # the slots: normalised time and basis rows from the parameters
     S = ca.reshape(p[N_SCAL:], n_slot_p, K)
@@ -196,23 +203,19 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
     zn[2] = 0.0  # the penalty z3 is replaced by the obstacle constraints
     log1p_exp = lambda a: ca.log1p(ca.exp(-ca.fabs(a))) + ca.fmax(a, 0)  # noqa: E731, stable
     clipped = [soft_clip(v, log1p_exp) if i != 2 else 0.0 for i, v in enumerate(zn)]
-    if method == "fuzzy":
-        obj = sum(clipped) / 6.0
-    elif method == "weighted":
-        obj = sum(w[i] * clipped[i] for i in range(6)) / ca.sum1(w)
-    elif cheb:
-        s = xx[n_var]
-        for i in range(6):
-            if i == 2:
-                continue
-            g.append(s - w[i] * (zn[i] - ref[i]))
-            lbg.append(np.zeros(1)), ubg.append(np.full(1, np.inf))
-        obj = s + RHO * sum(w[i] * zn[i] for i in range(6))
-    else:
-        raise ValueError(f"refine objective {method!r}: use fuzzy, weighted or chebyshev")
+    s = xx[n_var]
+    first = sum(a.size for a in lbg)
+    for i in range(6):
+        if i == 2:
+            continue
+        g.append(s - w[i] * (zn[i] - ref[i]))
+        lbg.append(np.zeros(1)), ubg.append(np.full(1, np.inf))
+    cheb_rows = slice(first, first + 5)
+    obj = (a_sum * sum(w[i] * clipped[i] for i in range(6)) / ca.sum1(w)
+           + b_cheb * (s + RHO * sum(w[i] * zn[i] for i in range(6))))
     nlp = {"x": xx, "p": p, "f": obj, "g": ca.vertcat(*g)}
     return RefineNLP(nlp, xx.numel(), n_var, np.concatenate(lbg), np.concatenate(ubg),
-                     R, P, K, n_re, len(model.points), method)
+                     R, P, K, n_re, len(model.points), cheb_rows)
 
 
 INNER = (0.25, 0.5, 0.75)  # where, within each interval between nodes, the joint motion is bounded
@@ -228,17 +231,20 @@ def _inner_grid(grid):
     return Grid(u, span, np.zeros(u.size), empty, empty, len(INNER))
 
 
-def parameters(zmin, zmax, weights=None, reference=None) -> np.ndarray:
-    """The scalarisation part of the NLP parameter vector (front ranges, weights,
-    reference)."""
-    from .scalarize import normalisation
+def parameters(method, zmin, zmax, weights=None, reference=None) -> np.ndarray:
+    """The scalarisation part of the NLP parameter vector: front ranges, weights,
+    reference and which objective (:func:`build_nlp`)."""
+    from .scalarize import METHODS, normalisation
+    if method not in METHODS:
+        raise ValueError(f"refine objective {method!r}: use one of {', '.join(METHODS)}")
     offset, scale = normalisation(zmin, zmax, MAXIMIZE)
-    w = np.ones(6) if weights is None else np.asarray(weights, float)
+    w = np.ones(6) if weights is None or method == "fuzzy" else np.asarray(weights, float)
     if reference is None:
         r = np.zeros(6)
     else:
         r = (np.asarray(reference, float) - offset) * scale
-    return np.concatenate([offset, scale, w, r])
+    a, b = (0.0, 1.0) if method == "chebyshev" else (1.0, 0.0)
+    return np.concatenate([offset, scale, w, r, [a, b]])
 
 
 def slot_parameters(param, points, n_slots: int) -> np.ndarray:

@@ -43,7 +43,7 @@ class RefineOptions:
     expand: bool = True  # the NLP as one SX graph (solver module docstring)
     threads: int = 1  # threads of the per-point evaluations when not expanded (build_nlp)
     exchange_rounds: int = 6  # restarts with added constraint points (module docstring)
-    slots: int = 12  # constraint points the exchange can add
+    slots: int = 16  # constraint points the exchange can add
 
     def __post_init__(self):
         if self.objective not in METHODS:
@@ -118,12 +118,11 @@ def solvers(problem) -> dict:
 
 def _solver(problem, opts: RefineOptions):
     task = problem.task
-    key = (opts.objective, opts.friction_eps, opts.max_iter, opts.compile, opts.expand,
-           opts.threads, opts.slots, tuple(sorted((k, repr(v)) for k, v in opts.ipopt.items())))
+    key = (opts.friction_eps, opts.max_iter, opts.compile, opts.expand, opts.threads,
+           opts.slots, tuple(sorted((k, repr(v)) for k, v in opts.ipopt.items())))
     cache = solvers(problem)
-    if key not in cache:
-        nlp = build_nlp(task, opts.objective, opts.friction_eps, threads=opts.threads,
-                        n_slots=opts.slots)
+    if key not in cache:  # one solver for every scalarisation (build_nlp)
+        nlp = build_nlp(task, opts.friction_eps, threads=opts.threads, n_slots=opts.slots)
         # tol 1e-6 on a scalarised objective of order 0.1-1; the constraints are
         # normalised, and the certificate decides feasibility afterwards. The start is a
         # feasible or nearly feasible point close to the optimum (a front member), so the
@@ -159,20 +158,23 @@ def prepare(problem, options: RefineOptions | None = None) -> None:
 
 
 def _re_lower_bounds(problem, x0, margin):
-    """Per (obstacle, point) row the lower bound on r_e: the margin's, unless the start
-    or goal configuration already violates it (an obstacle around the start or goal
-    cannot be cleared): then the smaller of the two end values, so that the motion goes
-    no deeper into it than its fixed ends must."""
+    """Per (obstacle, point) row the lower bound on r_e, and what the margin needs: the
+    margin's, unless the start or goal configuration already violates it (an obstacle
+    around the start or goal cannot be cleared): then the smaller of the two end values,
+    so that the motion goes no deeper into it than its fixed ends must."""
     task = problem.task
     n_pts = len(problem.model.points)
+    if not task.obstacles:
+        return np.zeros(0), np.zeros(0)
     re = problem.sample(x0)["re"]  # (N, n_obs * n_pts); the ends are the start and goal
-    lb = []
+    lb, needs = [], []
     for o, obs in enumerate(task.obstacles):
         need = (1.0 + margin / float(np.min(obs.semi_axes))) ** 2
         for k in range(n_pts):
             col = re[:, o * n_pts + k]
             lb.append(min(need, col[0], col[-1]))
-    return np.asarray(lb)
+            needs.append(need)
+    return np.asarray(lb), np.asarray(needs)
 
 
 def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -> Refinement:
@@ -189,16 +191,26 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     s0 = float(scalarize(f0, zmin, zmax, MAXIMIZE, opts.objective, **kw))
     nlp, solver = _solver(problem, opts)
     lbg, ubg = nlp.lbg.copy(), nlp.ubg.copy()
-    re_lb = _re_lower_bounds(problem, x0, opts.margin) if nlp.n_re else np.zeros(0)
+    re_lb, re_need = _re_lower_bounds(problem, x0, opts.margin)
     for k in range(nlp.n_nodes):
         lbg[nlp.block(k)][nlp.re_rows] = re_lb
-    lbx, ubx = problem.xl.copy(), problem.xu.copy()
-    xs = np.clip(x0, lbx, ubx)
-    if nlp.method == "chebyshev":
-        lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
-        xs = np.append(xs, s0)
-    p_scal = parameters(zmin, zmax, opts.weights, opts.reference)
+    # the margin between nodes is checked (and exchanged) only where it applies: an
+    # obstacle around the start or goal cannot be left at once (at rest, and a moving one
+    # may come closer in the first instants), so its relaxed bound holds at the nodes only
+    re_lb = np.where(re_lb < re_need, -np.inf, re_lb)
+    cheb = opts.objective == "chebyshev"
+    # the epigraph variable: free for a Chebyshev objective (start: its value at x0), else 0
+    lbx = np.append(problem.xl, -np.inf if cheb else 0.0)
+    ubx = np.append(problem.xu, np.inf if cheb else 0.0)
+    xs = np.append(np.clip(x0, problem.xl, problem.xu), s0 if cheb else 0.0)
+    if not cheb:
+        lbg[nlp.cheb_rows] = -np.inf
+    p_scal = parameters(opts.objective, zmin, zmax, opts.weights, opts.reference)
     points, rounds, iters, best = [], [], 0, None
+
+    def score(f):
+        return float(scalarize(f, zmin, zmax, MAXIMIZE, opts.objective, **kw))
+
     while True:
         p = np.concatenate([p_scal, slot_parameters(problem.param, points, nlp.n_slots)])
         sol = solver(x0=xs, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -212,6 +224,17 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
                        "worst": cert1.worst[0], "value": cert1.worst[1]})
         if status in SUCCESS and (best is None or cert1.g.max() < best[1].g.max()):
             best = (x1, cert1)
+        if len(rounds) == 1 and status in SUCCESS and cert0.feasible and not cert1.feasible:
+            # a first solution a little beyond a limit between constraint points: a point
+            # just short of it on the way from the (feasible) pick is cheaper than an
+            # exchange round (each restart of IPOPT took 30-70 iterations, measured)
+            found = _toward(problem, x0, x1, re_lb, score, s0, ALPHAS_NEAR)
+            if found is not None:
+                x1, cert1, alpha = found
+                rounds.append({"status": "line search", "iterations": 0, "points": 0,
+                               "feasible": True, "worst": cert1.worst[0],
+                               "value": cert1.worst[1], "alpha": alpha})
+                break
         new = [pt for pt in new if all(abs(pt[0] - q[0]) > 1e-9 for q in points)]
         diverging = len(rounds) > 1 and rounds[-1]["value"] > 2 * max(rounds[-2]["value"], 1e-9)
         if status not in SUCCESS or (cert1.feasible and not _re_short(cert1, re_lb, problem)) \
@@ -227,8 +250,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     if not cert1.feasible and best is not None and cert0.feasible:
         # the exchange did not close the gap between constraint points: the best certified
         # point on the way from the (feasible) pick to the closest IPOPT solution
-        found = _toward(problem, x0, best[0], re_lb, lambda f: float(scalarize(
-            f, zmin, zmax, MAXIMIZE, opts.objective, **kw)), s0)
+        found = _toward(problem, x0, best[0], re_lb, score, s0, ALPHAS)
         if found is not None:
             x1, cert1, alpha = found
             rounds.append({"status": "line search", "iterations": 0, "points": len(points),
@@ -261,18 +283,19 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
                       time.perf_counter() - t0, opts.objective, cert0.to_dict(), rounds)
 
 
+ALPHAS_NEAR = (0.99, 0.97, 0.94, 0.9)
 ALPHAS = (0.95, 0.9, 0.8, 0.65, 0.5, 0.35, 0.2, 0.1)
 
 
-def _toward(problem, x0, x1, re_lb, score, s0):
+def _toward(problem, x0, x1, re_lb, score, s0, alphas):
     """``(x, certificate, alpha)`` of the first ``x0 + alpha (x1 - x0)``, alpha in
-    :data:`ALPHAS`, that is certified feasible, keeps the obstacle margin and scores
+    ``alphas``, that is certified feasible, keeps the obstacle margin and scores
     better than ``s0``; None if there is none. Measured on the paper task's seed-3
     NSGA-II pick: the exchange left a finger force 0.0012 beyond its limit after five
     rounds (the force dips faster than the nodes follow where the wrist turns quickly);
     alpha = 0.95 from the first round's solution is feasible and improves the pick."""
     from symbolic.certify import certificate
-    for alpha in ALPHAS:
+    for alpha in alphas:
         x = x0 + alpha * (x1 - x0)
         cert, _ = certificate(problem, x)
         if not cert.feasible or _re_short(cert, re_lb, problem):
@@ -285,7 +308,8 @@ def _toward(problem, x0, x1, re_lb, score, s0):
 
 
 def _re_short(cert, re_lb, problem) -> bool:
-    """Whether some obstacle comes closer than the refinement's margin allows."""
+    """Whether some obstacle comes closer than the refinement's margin allows (rows with
+    a lower bound of -inf are not checked)."""
     if not len(re_lb):
         return False
     npts = len(problem.model.points)

@@ -136,7 +136,7 @@ def _missing(tables: dict, bullets: dict) -> list:
 def test_the_code_is_read():
     sc = scenario_tables()
     assert {"", "robot", "limits", "task", "gripper", "obstacles", "trajectory", "collision",
-            "algorithms", "nsga2", "mode", "refine", "codegen"} == set(sc)
+            "algorithms", "nsga2", "mode", "stop", "refine", "codegen"} == set(sc)
     assert "straight_fraction" in sc["algorithms"][0] and "jerk_max" in sc["limits"][1]
     assert "alpha" in sc["robot"][0] and "fd" in sc["robot"][0]  # from the *_DESCRIPTION constant
     camp = campaign_tables()

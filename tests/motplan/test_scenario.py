@@ -73,24 +73,45 @@ def test_builtin_is_the_paper_task(builtin):
     assert t.gripper.f_min == 0.0 and t.gripper.f_max == 60.0 and t.payload_mass == 1.0
 
 
-def test_builtin_algorithm_and_refine_settings_are_the_papers(builtin):
+def test_builtin_algorithm_settings_follow_the_profiles(builtin):
+    # motplan/profiles.py: the built-in task runs the default profile; --profile paper
+    # (scenario_from_dict's profile) gives the paper's section-5 parameters exactly
+    from motplan.profiles import PROFILES
     assert builtin.algorithms["run"] == ("nsga2", "mode")
-    assert builtin.algorithms["nsga2"] == {"pop_size": 100, "n_gen": 100, "crossover_prob": 0.6,
-                                           "eta_c": 10.0, "eta_m": 100.0, "mutation_prob": None,
-                                           "eliminate_duplicates": True}
-    assert builtin.algorithms["mode"] == {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5,
-                                          "stop_when_all_rank1": True}
+    assert builtin.algorithms["profile"] == "default"
+    for k in ("nsga2", "mode", "stop"):
+        assert builtin.algorithms[k] == PROFILES["default"][k], k
+    paper = load_scenario(None, profile="paper")
+    assert paper.algorithms["nsga2"] == {"pop_size": 100, "n_gen": 100, "crossover_prob": 0.6,
+                                         "eta_c": 10.0, "eta_m": 100.0, "mutation_prob": None,
+                                         "eliminate_duplicates": True}
+    assert paper.algorithms["mode"] == {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5,
+                                        "stop_when_all_rank1": True}
+    assert paper.algorithms["stop"]["hv_stagnation"] is False
+    assert paper.refine["polish"] == 0 and paper.refine["min_time_starts"] == 0
+    assert paper.raw["algorithms"]["profile"] == "paper"
+    assert scenario_from_dict(paper.raw, "echo") == paper  # the echo keeps the profile
     assert builtin.seed == 1
     assert builtin.refine["objective"] == "fuzzy" and builtin.refine["margin"] == 0.01
     assert builtin.refine["reference"] is None and builtin.refine["ipopt"] == {}
     assert {"-fPIC", "-shared", "-fno-semantic-interposition"} <= set(builtin.codegen["flags"])
 
 
+def test_explicit_keys_override_the_profile():
+    sc = scenario_from_dict({"task": {"start": [0.1] * 6, "goal": [0.2] * 6},
+                             "algorithms": {"profile": "paper", "nsga2": {"pop_size": 60}}})
+    assert sc.algorithms["nsga2"]["pop_size"] == 60
+    assert sc.algorithms["nsga2"]["crossover_prob"] == 0.6  # the rest: the paper's
+    with pytest.raises(UserError, match='--profile: unknown profile "papr"'):
+        scenario_from_dict({"task": {"start": [0.1] * 6, "goal": [0.2] * 6}}, profile="papr")
+
+
 def test_refine_settings_fit_the_refine_stage(builtin):
-    stage = pytest.importorskip("refine.stage")
-    opts = stage.RefineOptions(**builtin.refine)
+    from motplan.runner import refine_options
+    from refine import stage
+    opts = refine_options(builtin.refine)
     default = stage.RefineOptions()
-    for k in ("enabled", "objective", "max_iter", "friction_eps", "margin", "ipopt"):
+    for k in ("enabled", "objective", "max_iter", "friction_eps", "margin", "expand", "ipopt"):
         assert getattr(opts, k) == getattr(default, k), k
 
 

@@ -1,0 +1,53 @@
+"""Run profiles: the algorithms' parameters, budgets, stop rules and the polishing.
+
+``paper`` is exactly the paper's setup (section 5; DESIGN 6): NSGA-II with population
+100, SBX probability 0.6 and index 10, polynomial mutation index 100, 100 generations;
+MODE DE/rand/1/bin with NP 500, CR 0.9, F 0.5, 100 generations or until all NP are rank
+1; the fuzzy picks refined, nothing else polished. Use it to reproduce Tables IV-VI.
+
+``default`` was chosen by measurement for the best front per second on the paper task
+(``benchmarks/bench_profiles.py``; hypervolume on one normalisation per seed, fronts
+certified feasible at every instant):
+
+- the paper's NSGA-II leaves its front far from converged (HV 0.35 at 10,000
+  evaluations); pymoo's default operators (SBX 0.9 / 15, PM 20) on our engine gave 0.55
+  at the same budget, and a population of 300 instead of 100 -- a six-objective front
+  needs members -- 0.83 at 50,000 evaluations against 0.54 with 100 (seeds 1-3);
+- both algorithms stop on hypervolume stagnation (:class:`evolution.HVStagnation`:
+  less than 0.2 % gain over 50 generations), which on the paper task ends NSGA-II after
+  150-230 generations (its front then starts to lose hypervolume: crowding in six
+  objectives) and MODE after 170-210, with caps of 400 generations and 15 s each;
+- MODE's all-rank-1 rule is off: with NP 500 the whole population is soon one front,
+  and the rule stopped the paper runs at generation 57, half-converged;
+- the refinement polishes a representative set of each front (its objectives' extremes
+  and points spread over it) and runs minimum-time refinements from the fastest members.
+"""
+from __future__ import annotations
+
+PROFILES = {
+    "paper": {
+        "nsga2": {"pop_size": 100, "n_gen": 100, "crossover_prob": 0.6, "eta_c": 10.0,
+                  "eta_m": 100.0, "mutation_prob": None, "eliminate_duplicates": True},
+        "mode": {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": True},
+        "stop": {"hv_stagnation": False, "window": 50, "tol": 0.002, "max_time": None},
+        "polish": {"members": 0, "min_time_starts": 0},
+    },
+    "default": {
+        "nsga2": {"pop_size": 300, "n_gen": 400, "crossover_prob": 0.9, "eta_c": 15.0,
+                  "eta_m": 20.0, "mutation_prob": None, "eliminate_duplicates": True},
+        "mode": {"pop_size": 500, "n_gen": 400, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": False},
+        "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": 15.0},
+        "polish": {"members": 8, "min_time_starts": 3},
+    },
+}
+DEFAULT = "default"
+
+
+def stop_rule(stop: dict, seed: int = 0):
+    """The :class:`evolution.HVStagnation` of a resolved ``[algorithms.stop]`` table, or
+    None (the generation budget alone)."""
+    if not stop.get("hv_stagnation"):
+        return None
+    from evolution import HVStagnation
+    return HVStagnation(window=int(stop["window"]), tol=float(stop["tol"]), samples=4000,
+                        min_gen=int(stop["window"]), seed=seed)
