@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import obstacles
-from .model import CERT_ALLOWANCE, CONSTRAINTS
+from .model import CERT_ALLOWANCE, constraint_names
 from .numeric import coulomb_sign_np
 
 SUB = np.linspace(0.0, 1.0, 21)  # where an interval's interpolant is looked at
@@ -37,9 +37,10 @@ class Certificate:
 
     Attributes
     ----------
-    g : ndarray, shape (32,)
-        Certified bound of each normalised constraint over the whole motion (<= 0 met).
-    time : ndarray, shape (32,)
+    g : ndarray, shape (5 n + 2,)
+        Certified bound of each normalised constraint over the whole motion (<= 0 met),
+        for n joints (names: :func:`symbolic.model.constraint_names`).
+    time : ndarray, shape (5 n + 2,)
         When each constraint is worst [s].
     re_min : ndarray, shape (n_obstacles,)
         Lower bound of each obstacle's eccentricity (r_e > 1: clear of it).
@@ -62,10 +63,15 @@ class Certificate:
         return not self.violations
 
     @property
+    def names(self) -> tuple:
+        """The constraints' names (their number says how many joints)."""
+        return constraint_names((len(self.g) - 2) // 5)
+
+    @property
     def worst(self) -> tuple[str, float, float]:
         """``(name, value, time)`` of the constraint closest to (or furthest past) its limit."""
         k = int(np.argmax(self.g))
-        return CONSTRAINTS[k], float(self.g[k]), float(self.time[k])
+        return self.names[k], float(self.g[k]), float(self.time[k])
 
     def line(self) -> str:
         """One line: verdict, worst constraint and where."""
@@ -125,15 +131,16 @@ def _exact(model, c: int, va, vb, da, db, h) -> float:
     ``interval``) over one interval from the interpolant's exact extrema."""
     def ext(r):
         return _cubic_extrema(va[r], vb[r], h * da[r], h * db[r])
-    if c < 24 or (c >= 30 and model.force_rows[0] == "cone"):
+    n = model.n_joints  # rows: q, qd, qdd, jerk, tau (n each), then the fingers
+    if c < 4 * n or (c >= 5 * n and model.force_rows[0] == "cone"):
         hi, lo = ext(c)
         return float(max(hi, -lo))
-    if c < 30:  # torque: the smooth part plus f_c sign(qd), sign from qd's extrema
-        j = c - 24
+    if c < 5 * n:  # torque: the smooth part plus f_c sign(qd), sign from qd's extrema
+        j = c - 4 * n
         dyn, lim = model.task.dynamics_robot, model.task.robot.limits
         fcn, qd_max = float(dyn.fc[j] / lim["tau"][j]), float(lim["qd"][j])
-        hi, lo = ext(24 + j)
-        qhi, qlo = ext(6 + j)
+        hi, lo = ext(4 * n + j)
+        qhi, qlo = ext(n + j)
         return float(max(hi + fcn * coulomb_sign_np(qhi * qd_max),
                          -(lo + fcn * coulomb_sign_np(qlo * qd_max))))
     return math.inf  # planar finger rows: no exact form here, the hull stands
@@ -142,11 +149,12 @@ def _exact(model, c: int, va, vb, da, db, h) -> float:
 def _worst_place(model, c: int, va, vb, da, db, h) -> float:
     """Where in an interval (in [0, 1]) constraint ``c`` is worst: the interpolant's
     exact extremum (of ``|y|``), on 21 points for the planar finger rows."""
-    if c < 32 and (c < 30 or model.force_rows[0] == "cone"):
+    r_f = 5 * model.n_joints  # the first finger row
+    if c < r_f + 2 and (c < r_f or model.force_rows[0] == "cone"):
         hi, lo, s_hi, s_lo = _cubic_extrema(va[c], vb[c], h * da[c], h * db[c], where=True)
         return float(s_hi if hi >= -lo else s_lo)
-    k = c - 30
-    r = slice(30 + 3 * k, 32 + 3 * k)
+    k = c - r_f
+    r = slice(r_f + 3 * k, r_f + 2 + 3 * k)
     H = _hermite(va[r], vb[r], da[r], db[r], h)
     F = H.max(axis=0) if model.force_rows[1 + k] >= 0 else H.min(axis=0)
     return float(SUB[int(np.argmax(np.abs(F)))])
@@ -174,18 +182,20 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
     for c, k in zip(*np.nonzero(W > 1.0)):  # the hull exceeds: the interpolant's own extremum
         W[c, k] = min(W[c, k], _exact(model, c, V[:, a[k]], V[:, b[k]], D[:, a[k]], D[:, b[k]], h[k]))
     g = W.max(axis=1) - 1.0 + CERT_ALLOWANCE
-    times, viol, points = np.empty(32), [], []
+    n_c, r_f = model.n_constr, 5 * model.n_joints
+    names = model.constraint_names
+    times, viol, points = np.empty(n_c), [], []
 
     def place(c, k):
         s = _worst_place(model, c, V[:, a[k]], V[:, b[k]], D[:, a[k]], D[:, b[k]], h[k])
         u = grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]])
         return u, t[a[k]] + s * h[k]
 
-    for c in range(32):
+    for c in range(n_c):
         order = np.argsort(-W[c])
         u, times[c] = place(c, order[0])
         if g[c] > 0:
-            viol.append({"name": CONSTRAINTS[c], "value": float(g[c]), "time": float(times[c])})
+            viol.append({"name": names[c], "value": float(g[c]), "time": float(times[c])})
             for k in order[:per_constraint]:
                 if W[c, k] - 1.0 + CERT_ALLOWANCE > 0:
                     points.append((place(c, k)[0], int(grid.span[a[k]])))
@@ -198,14 +208,14 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
         block = R[o * npts:(o + 1) * npts]
         i, k = np.unravel_index(int(np.argmin(block)), block.shape)
         re_min[o] = max(float(block[i, k]), 0.0)
-        r = 30 + model.n_force_rows + o * npts + i
+        r = r_f + model.n_force_rows + o * npts + i
         H = _hermite(V[[r], a[k]], V[[r], b[k]], D[[r], a[k]], D[[r], b[k]], h[k])[0]
         re_time[o] = t[a[k]] + SUB[int(np.argmin(H))] * h[k]
     if re_lower is not None and R.size:
         for row in range(R.shape[0]):
             below = np.nonzero(R[row] < re_lower[row])[0]
             for k in below[np.argsort(R[row, below])][:per_constraint]:
-                r = 30 + model.n_force_rows + row
+                r = r_f + model.n_force_rows + row
                 H = _hermite(V[[r], a[k]], V[[r], b[k]], D[[r], a[k]], D[[r], b[k]], h[k])[0]
                 s = SUB[int(np.argmin(H))]
                 points.append((grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]]),

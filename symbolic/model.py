@@ -19,13 +19,15 @@ Layers (STYLE 6, DESIGN 8):
 Objectives (minimised unless noted): z1 = T [s]; z2 = int sum (tau_i qd_i)^2 dt
 [W^2 s]; z3 = obstacle penalty (eqs. 22/24) from each obstacle's smallest eccentricity
 (its lower bound over the intervals); z4 = int sum jerk_i^2 dt [rad^2/s^5]; z5 = int
-sum qdd_i^2 dt [rad^2/s^3]; z6 = time average of |det J| (maximised).
+sum qdd_i^2 dt [rad^2/s^3]; z6 = time average of the manipulability sqrt(det(J J^T))
+(maximised; |det J| for n = 6).
 
-Constraints, each <= 0 when met (joint-major within each quantity: g[0:6] = q,
-g[6:12] = qd, ...): for y in q, qd, qdd, jerk, tau, an upper bound of
-``max_t |y_j - mid_j| / half_j - 1`` over the whole motion (mid 0 and half the limit for
-the symmetric limits; the joint range's middle and half-width for q); then for the two
-fingers ``max_t |F_k - Fc| / Fh - 1``, with ``Fc``/``Fh`` the centre and half-width of
+Constraints, 5 n + 2 for n joints (:func:`constraint_names`), each <= 0 when met
+(joint-major within each quantity: g[0:n] = q, g[n:2n] = qd, ...): for y in q, qd, qdd,
+jerk, tau, an upper bound of ``max_t |y_j - mid_j| / half_j - 1`` over the whole motion
+(mid 0 and half the limit for the symmetric limits; the joint range's middle and
+half-width for q, so a one-sided range [q_lower, q_upper] is normalised by itself);
+then for the two fingers ``max_t |F_k - Fc| / Fh - 1``, with ``Fc``/``Fh`` the centre and half-width of
 ``[Fg_min, Fg_max]``. The bound is over every instant, not only the nodes: a limit that
 is exceeded between two nodes shows in ``g``. Coulomb friction ``f_c sign(qd)`` jumps
 where a joint reverses, so the torque bound adds it from the joint speed's own bound
@@ -50,7 +52,17 @@ OBJECTIVES = ("z1_time", "z2_energy", "z3_obstacle", "z4_jerk", "z5_accel", "z6_
 OBJECTIVE_UNITS = ("s", "W^2 s", "-", "rad^2/s^5", "rad^2/s^3", "-")
 MAXIMIZE = (False, False, False, False, False, True)
 QUANTITIES = ("q", "qd", "qdd", "jerk", "tau")
-CONSTRAINTS = tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(6)) + ("F1", "F2")
+
+
+def constraint_names(n: int) -> tuple:
+    """The 5 n + 2 constraint names of an n-joint robot, in the order of ``g``:
+    ``q1..qn, qd1..qdn, qdd1.., jerk1.., tau1.., F1, F2``."""
+    return tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(n)) + ("F1", "F2")
+
+
+# The PUMA 560's (6 joints) names, for code written before any n: a model's own names are
+# TrajectoryModel.constraint_names, a run folder's result.json["constraints"].
+CONSTRAINTS = constraint_names(6)
 INTEGRANDS = ("power_sq", "jerk_sq", "qdd_sq", "manip")
 # Added to every certified constraint bound: the cubic Hermite interpolant through the
 # check grid's nodes differs from the motion by O(h^4 y^(4)); measured at most 1.5e-7 of a
@@ -80,6 +92,16 @@ def _hermite_min(y0, y1, m0, m1):
     return ca.fmin(ca.fmin(y0, y1), ca.fmin(H(c1), H(c2)))
 
 
+def _smooth_manipulability(J):
+    """The refinement's smooth manipulability: ``sqrt(det(J)^2 + 1e-12)`` for a square
+    J (n = 6), else ``sqrt(det(G) + 1e-12)`` with ``G = J J^T`` (n > 6) or ``J^T J``."""
+    m, n = J.shape
+    if m == n:
+        return ca.sqrt(ca.det(J) ** 2 + 1e-12)
+    G = ca.mtimes(J, J.T) if n > m else ca.mtimes(J.T, J)
+    return ca.sqrt(ca.fmax(ca.det(G), 0.0) + 1e-12)
+
+
 @dataclass
 class TrajectoryModel:
     """Symbolic model of one task. ``smooth`` (None or eps) switches on the refinement's
@@ -107,6 +129,19 @@ class TrajectoryModel:
     def n_samples(self) -> int:
         return self.grid.n_nodes
 
+    @property
+    def n_joints(self) -> int:
+        return self.task.robot.n_joints
+
+    @cached_property
+    def constraint_names(self) -> tuple:
+        """Names of the 5 n + 2 constraints, in the order of ``g`` (:func:`constraint_names`)."""
+        return constraint_names(self.n_joints)
+
+    @property
+    def n_constr(self) -> int:
+        return 5 * self.n_joints + 2
+
     @cached_property
     def points(self) -> list:
         return obstacles.collision_offsets(self.task.robot, self.task.tool_offset,
@@ -132,7 +167,7 @@ class TrajectoryModel:
         tau = tau_s + ca.DM(dyn.fc) * coulomb  # eq. (12) friction in full
         frames = link_frames(robot, q)
         J = geometric_jacobian_from_frames(frames)
-        w = manipulability_expr(J) if self.smooth is None else ca.sqrt(ca.det(J) ** 2 + 1e-12)
+        w = manipulability_expr(J) if self.smooth is None else _smooth_manipulability(J)
         # grasp: load L = m (a_G - g) in the flange frame
         spec = grasp.object_specific_force(rn["flange_omega"], rn["flange_omegad"], rn["flange_acc"],
                                            ca.DM(task.payload_com), ca.cross)
@@ -155,7 +190,8 @@ class TrajectoryModel:
 
     @cached_property
     def physics(self) -> ca.Function:
-        q, qd, qdd = (ca.SX.sym(k, 6) for k in ("q", "qd", "qdd"))
+        n = self.n_joints
+        q, qd, qdd = (ca.SX.sym(k, n) for k in ("q", "qd", "qdd"))
         t = ca.SX.sym("t")
         out = self._physics_terms(q, qd, qdd, t)
         out.pop("tau_s")
@@ -187,11 +223,12 @@ class TrajectoryModel:
     @cached_property
     def node(self) -> ca.Function:
         """``(q, qd, qdd, jerk, snap, t) -> (v, d, i)``: checked rows, their time
-        derivatives, integrands (module docstring). Rows of ``v``: 30 normalised joint
-        quantities (q, qd, qdd, jerk, smooth torque part), the finger rows
+        derivatives, integrands (module docstring). Rows of ``v``: 5 n normalised joint
+        quantities (q, qd, qdd, jerk, smooth torque part; n each), the finger rows
         (:attr:`force_rows`, normalised), then ``r_e`` per obstacle and point."""
         task, robot, grip = self.task, self.task.robot, self.task.gripper
-        q, qd, qdd, jerk, snap = (ca.SX.sym(k, 6) for k in ("q", "qd", "qdd", "jerk", "snap"))
+        n = self.n_joints
+        q, qd, qdd, jerk, snap = (ca.SX.sym(k, n) for k in ("q", "qd", "qdd", "jerk", "snap"))
         t = ca.SX.sym("t")
         ph = self._physics_terms(q, qd, qdd, t)
         lim = robot.limits
@@ -208,7 +245,7 @@ class TrajectoryModel:
         # time derivative along the motion: d/dt = qd d/dq + qdd d/dqd + jerk d/dqdd + d/dt
         inp = ca.vertcat(q, qd, qdd, t)
         dphysical = ca.jtimes(physical, inp, ca.vertcat(qd, qdd, jerk, 1.0))
-        mid = ca.DM(np.zeros(6))  # symmetric joint ranges (DESIGN 2)
+        mid = ca.DM(robot.q_mid)  # the range's centre: 0 for symmetric ranges (q - 0 is q)
         v = ca.vertcat((q - mid) / ca.DM(lim["q"]), qd / ca.DM(lim["qd"]),
                        qdd / ca.DM(lim["qdd"]), jerk / ca.DM(lim["jerk"]), physical)
         d = ca.vertcat(qd / ca.DM(lim["q"]), qdd / ca.DM(lim["qd"]),
@@ -221,18 +258,18 @@ class TrajectoryModel:
 
     @property
     def n_rows(self) -> int:
-        return 30 + self.n_force_rows + self.n_re
+        return 5 * self.n_joints + self.n_force_rows + self.n_re
 
     @cached_property
     def interval(self) -> ca.Function:
         """``(va, vb, da, db, h) -> (w, re_lo)`` for one interval between neighbouring
-        nodes: ``w`` (32) the bound of each constraint's ``max |y|`` over the interval,
+        nodes: ``w`` (5 n + 2) the bound of each constraint's ``max |y|`` over the interval,
         ``re_lo`` the lower bound of each ``r_e`` row. ``v*``/``d*`` are the rows of
         ``node`` at the two ends, ``h`` a third of the interval's duration [s].
 
         Each row's bounds are the extreme Bezier control values ``v_a, v_a + h d_a,
         v_b - h d_b, v_b`` of its cubic Hermite interpolant (:mod:`symbolic.grid`)."""
-        n = self.n_rows
+        n, nj = self.n_rows, self.n_joints
         va, vb, da, db = (ca.SX.sym(k, n) for k in ("va", "vb", "da", "db"))
         h = ca.SX.sym("h")
         b1, b2 = va + h * da, vb - h * db
@@ -242,25 +279,27 @@ class TrajectoryModel:
                                    ca.fmax(ca.fabs(b1[r]), ca.fabs(b2[r])))
         dyn, lim = self.task.dynamics_robot, self.task.robot.limits
         fcn = dyn.fc / lim["tau"]
-        w = [None] * 30
-        for r in list(range(6)) + list(range(12, 24)):
+        # rows: q [0, nj), qd [nj, 2 nj), qdd, jerk, tau [4 nj, 5 nj), then the fingers
+        r_qd, r_tau, r_f = nj, 4 * nj, 5 * nj
+        w = [None] * r_f
+        for r in list(range(nj)) + list(range(2 * nj, 4 * nj)):
             w[r] = absmax(r)
-        for j in range(6):  # torque = smooth part + f_c sign(qd); sign bounded from qd's bounds
+        for j in range(nj):  # torque = smooth part + f_c sign(qd); sign bounded from qd's bounds
             if fcn[j] == 0.0:
-                w[6 + j], w[24 + j] = absmax(6 + j), absmax(24 + j)
+                w[r_qd + j], w[r_tau + j] = absmax(r_qd + j), absmax(r_tau + j)
                 continue
-            qhi, qlo = hi_(6 + j), lo_(6 + j)
-            w[6 + j] = ca.fmax(qhi, -qlo)
+            qhi, qlo = hi_(r_qd + j), lo_(r_qd + j)
+            w[r_qd + j] = ca.fmax(qhi, -qlo)
             qd_max = float(lim["qd"][j])
-            w[24 + j] = ca.fmax(hi_(24 + j) + fcn[j] * coulomb_sign(qhi * qd_max),
-                                -(lo_(24 + j) + fcn[j] * coulomb_sign(qlo * qd_max)))
+            w[r_tau + j] = ca.fmax(hi_(r_tau + j) + fcn[j] * coulomb_sign(qhi * qd_max),
+                                   -(lo_(r_tau + j) + fcn[j] * coulomb_sign(qlo * qd_max)))
         if self.force_rows[0] == "cone":
-            w += [absmax(30 + k) for k in range(2)]
+            w += [absmax(r_f + k) for k in range(2)]
         else:
             U, L = ca.vertcat(*[hi_(r) for r in range(n)]), ca.vertcat(*[lo_(r) for r in range(n)])
             worst = lambda hi, lo: ca.fmax(hi, -lo)  # noqa: E731
             for k, b in enumerate(self.force_rows[1:]):
-                r = 30 + 3 * k
+                r = r_f + 3 * k
                 if b >= 0:  # F = max(f+, f-) >= a L_y
                     hi = ca.fmax(U[r], U[r + 1])
                     lo = ca.fmax(ca.fmax(L[r], L[r + 1]), L[r + 2])
@@ -268,7 +307,7 @@ class TrajectoryModel:
                     hi = ca.fmin(ca.fmin(U[r], U[r + 1]), U[r + 2])
                     lo = ca.fmin(L[r], L[r + 1])
                 w.append(worst(hi, lo))
-        r0 = 30 + self.n_force_rows
+        r0 = r_f + self.n_force_rows
         re_lo = ca.vertcat(*[lo_(r) for r in range(r0, n)]) if n > r0 else ca.SX(0, 1)
         re_hm = (ca.vertcat(*[_hermite_min(va[r], vb[r], 3 * h * da[r], 3 * h * db[r])
                               for r in range(r0, n)]) if n > r0 else ca.SX(0, 1))
@@ -278,7 +317,7 @@ class TrajectoryModel:
         return f
 
     def interval_bounds(self, V, D, T, grid: Grid):
-        """``(W (32 x K), R (n_re x K), Rh (n_re x K))`` (MX): :attr:`interval` over every
+        """``(W (n_constr x K), R (n_re x K), Rh (n_re x K))`` (MX): :attr:`interval` over every
         interval of ``grid``, from the node rows ``V``, ``D`` (rows x nodes) and the
         duration ``T``."""
         a, b = list(map(int, grid.a)), list(map(int, grid.b))
@@ -286,7 +325,7 @@ class TrajectoryModel:
         return self.interval.map(len(a))(V[:, a], V[:, b], D[:, a], D[:, b], H)
 
     def reduce(self, V, D, I, T, grid: Grid):
-        """``(f (6), g (32), re_min (n_obs))`` (MX) from the node rows ``V``, ``D``,
+        """``(f (6), g (n_constr), re_min (n_obs))`` (MX) from the node rows ``V``, ``D``,
         integrands ``I`` (rows x nodes) and the duration ``T`` over ``grid``.
 
         ``re_min`` is each obstacle's certified lower bound of r_e (the Bezier hull); the
@@ -294,7 +333,7 @@ class TrajectoryModel:
         rather than a bound (the hull can lie well below a deep, short dip: on the work
         cell's straight motion it made z3 49.3 instead of 30.3)."""
         W, R, Rh = self.interval_bounds(V, D, T, grid)
-        g = ca.vertcat(*[ca.mmax(W[r, :]) for r in range(32)]) - 1.0
+        g = ca.vertcat(*[ca.mmax(W[r, :]) for r in range(self.n_constr)]) - 1.0
         npts, re_min, z3 = len(self.points), [], 0.0
         for o in range(self.n_obs):
             re_min.append(ca.fmax(ca.mmin(R[o * npts:(o + 1) * npts, :]), 0.0))
@@ -306,13 +345,13 @@ class TrajectoryModel:
 
     # ------------------------------------------------------------------ trajectory
     def joint_motion_mx(self, x, grid: Grid | None = None):
-        """``(T, [q, qd, qdd, jerk, snap] each 6 x P MX, t 1 x P)`` of decision vector
+        """``(T, [q, qd, qdd, jerk, snap] each n x P MX, t 1 x P)`` of decision vector
         ``x`` at ``grid``'s nodes (default: the search grid)."""
         p = self.param
         grid = self.grid if grid is None else grid
         B = p.basis(grid.u, grid.span, 4)  # (5, P, n_ctrl)
         T = x[0]
-        Vf = ca.reshape(x[1:], 6, p.n_free)
+        Vf = ca.reshape(x[1:], self.n_joints, p.n_free)
         q1, qm = ca.DM(p.start), ca.DM(p.goal)
         out = []
         for m in range(5):
@@ -374,7 +413,7 @@ class TrajectoryModel:
         return ca.Function("evaluate", [X], [F, G], ["X"], ["F", "G"])
 
     def certify_chunk(self, chunk: int) -> ca.Function:
-        """``certify`` over ``chunk`` decision vectors: X -> G (32 x chunk), RE, Z3."""
+        """``certify`` over ``chunk`` decision vectors: X -> G (n_constr x chunk), RE, Z3."""
         X = ca.MX.sym("X", self.param.n_var, chunk)
         G, RE, Z3 = self.certify.map(chunk)(X)
         return ca.Function("certify_batch", [X], [G, RE, Z3], ["X"], ["G", "RE", "Z3"])

@@ -1,7 +1,8 @@
 """The trajectory task as a batch multi-objective problem (DESIGN section 1).
 
 ``TrajectoryProblem(task).evaluate(X)`` maps a population ``X`` (P, n_var) to
-objectives ``F`` (P, 6) and normalised constraints ``G`` (P, 32), ``G <= 0`` feasible,
+objectives ``F`` (P, 6) and normalised constraints ``G`` (P, 5 n + 2) for n joints,
+``G <= 0`` feasible,
 through the compiled ``evaluate`` Function (``trajectory`` mapped over a chunk of
 columns). The numpy arrays are bound to the compiled code with
 ``Function.buffer()`` (DESIGN section 8): a row-major ``(P, n_var)`` block is exactly
@@ -14,12 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from .codegen import DEFAULT_FLAGS, compile_functions
-from .model import CONSTRAINTS, MAXIMIZE, OBJECTIVES, TrajectoryModel
+from .model import MAXIMIZE, OBJECTIVES, TrajectoryModel
 from .task import Task
 
 
 class TrajectoryProblem:
-    """Batch problem: ``n_var, n_obj, n_constr, xl, xu, maximize, evaluate(X)``.
+    """Batch problem: ``n_var, n_obj, n_constr, xl, xu, maximize, evaluate(X)``;
+    ``constraint_names`` (5 n + 2 for n joints, :func:`symbolic.model.constraint_names`).
 
     Parameters
     ----------
@@ -34,7 +36,6 @@ class TrajectoryProblem:
     """
 
     objective_names = OBJECTIVES
-    constraint_names = CONSTRAINTS
     maximize = MAXIMIZE
 
     def __init__(self, task: Task, chunk: int = 50, compiled: bool = True,
@@ -45,7 +46,8 @@ class TrajectoryProblem:
         self.param = self.model.param
         self.n_var = self.param.n_var
         self.n_obj = len(OBJECTIVES)
-        self.n_constr = len(CONSTRAINTS)
+        self.constraint_names = self.model.constraint_names
+        self.n_constr = len(self.constraint_names)
         self.xl, self.xu = self.param.bounds
         self.chunk = int(chunk)
         funcs = [self.model.evaluate_chunk(self.chunk), self.model.certify_chunk(self.chunk),
@@ -71,13 +73,13 @@ class TrajectoryProblem:
         return X
 
     def evaluate(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """Objectives (P, 6) and constraint bounds (P, 32) of decision vectors X (P, n_var)
+        """Objectives (P, 6) and constraint bounds (P, n_constr) of decision vectors X (P, n_var)
         on the search grid (:mod:`symbolic.model`)."""
         X = self._check_X(X, "evaluate")
         return self._batch["evaluate"](X, (self.n_obj, self.n_constr))
 
     def certify(self, X) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Constraint bounds (P, 32), each obstacle's certified smallest eccentricity
+        """Constraint bounds (P, n_constr), each obstacle's certified smallest eccentricity
         (P, n_obstacles) and the obstacle penalty z3 (P,) of decision vectors X on the
         dense check grid (:attr:`symbolic.model.TrajectoryModel.certify`)."""
         X = self._check_X(X, "certify")
@@ -85,13 +87,13 @@ class TrajectoryProblem:
         return G, RE, Z3[:, 0]
 
     def evaluate_one(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """(f (6,), g (32,)) of one decision vector, through the ``trajectory`` Function."""
+        """(f (6,), g (n_constr,)) of one decision vector, through the ``trajectory`` Function."""
         f, g = self.library.functions["trajectory"](np.asarray(x, float))
         return np.asarray(f).ravel(), np.asarray(g).ravel()
 
     def sample(self, x) -> dict:
         """Per-sample arrays of ``x`` at the model's samples, samples along axis 0:
-        ``t`` (N,), ``q``/``qd``/``qdd``/``jerk``/``tau`` (N, 6), ``forces`` (N, 2),
+        ``t`` (N,), ``q``/``qd``/``qdd``/``jerk``/``tau`` (N, n), ``forces`` (N, 2),
         ``load`` (N, 3) (the force the fingers supply, flange frame, N),
         ``grasp_torque`` (N,), ``manip`` (N,), ``tool`` (N, 3), ``power_sq`` (N,),
         ``re``/``clearance`` (N, n_obstacles * n_points) (obstacle-major)."""
