@@ -136,7 +136,7 @@ class TrajectorySpec:
 class Task:
     """A point-to-point motion with payload, gripper and obstacles.
 
-    ``start``/``goal`` joint angles [rad]; ``payload_mass`` [kg] at ``payload_com``
+    ``start``/``goal`` joint angles (n,) [rad], within the joint ranges; ``payload_mass`` [kg] at ``payload_com``
     (flange frame) [m]; ``tool_offset`` the tool centre point in the flange frame [m],
     checked against obstacles; ``collision_points`` "tool" (the paper) or "arm" (tool
     plus points along every link).
@@ -157,18 +157,19 @@ class Task:
 
     def __post_init__(self):
         for k in ("start", "goal", "payload_com", "tool_offset"):
-            n = 6 if k in ("start", "goal") else 3
+            n = self.robot.n_joints if k in ("start", "goal") else 3
             v = np.asarray(getattr(self, k), float).reshape(-1)
             if v.shape != (n,) or not np.all(np.isfinite(v)):
                 raise ValueError(f"task field '{k}': expected {n} finite numbers")
             object.__setattr__(self, k, v)
+        lo, hi = self.robot.q_lower, self.robot.q_upper
         for k in ("start", "goal"):
             v = getattr(self, k)
-            bad = np.abs(v) > self.robot.q_max
+            bad = (v < lo) | (v > hi)
             if np.any(bad):
                 j = int(np.argmax(bad))
                 raise ValueError(f"task field '{k}[{j}]': {v[j]:.4g} rad is outside the joint "
-                                 f"limit +-{self.robot.q_max[j]:.4g} rad")
+                                 f"range [{lo[j]:.4g}, {hi[j]:.4g}] rad")
         if not (self.payload_mass > 0 and np.isfinite(self.payload_mass)):
             raise ValueError("task field 'payload_mass': must be > 0")
         if self.collision_points not in ("tool", "arm"):
@@ -177,7 +178,7 @@ class Task:
 
     @property
     def dynamics_robot(self) -> Robot:
-        """The robot whose link 6 carries the payload (if ``payload_in_dynamics``)."""
+        """The robot whose last link carries the payload (if ``payload_in_dynamics``)."""
         if self.payload_in_dynamics:
             return self.robot.with_payload(self.payload_mass, self.payload_com)
         return self.robot

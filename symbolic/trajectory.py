@@ -1,7 +1,7 @@
 """Joint trajectories as cubic NURBS in normalised time (DESIGN section 3).
 
 Decision vector ``x = [T, V_3, V_4, ..., V_{n-4}]``: the duration T [s] followed by the
-free control points, point by point (each point's six joint values in order). The
+free control points, point by point (each point's n joint values in order). The
 first three control points of every joint equal the start ``q_1`` and the last three
 the goal ``q_m``, which gives zero velocity and acceleration at both ends for any
 positive weights. With ``u = t / T``::
@@ -27,7 +27,8 @@ class Parameterisation:
     knots: np.ndarray
     weights: np.ndarray
     degree: int
-    q_max: np.ndarray
+    q_lower: np.ndarray
+    q_upper: np.ndarray
     t_bounds: tuple
 
     @classmethod
@@ -35,7 +36,11 @@ class Parameterisation:
         spec = task.trajectory
         knots = nurbs.clamped_uniform_knots(spec.segments, spec.degree)
         return cls(task.start, task.goal, knots, spec.weights(), spec.degree,
-                   task.robot.q_max, tuple(spec.t_bounds))
+                   task.robot.q_lower, task.robot.q_upper, tuple(spec.t_bounds))
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.start)
 
     @property
     def n_ctrl(self) -> int:
@@ -48,27 +53,29 @@ class Parameterisation:
 
     @property
     def n_var(self) -> int:
-        return 1 + 6 * self.n_free
+        return 1 + self.n_joints * self.n_free
 
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(xl, xu)``: T within ``t_bounds``, control points within the joint limits
-        (by the convex-hull property the whole motion then respects them)."""
-        xl = np.concatenate([[self.t_bounds[0]], np.tile(-self.q_max, self.n_free)])
-        xu = np.concatenate([[self.t_bounds[1]], np.tile(self.q_max, self.n_free)])
+        """``(xl, xu)``: T within ``t_bounds``, control points within the joint ranges
+        ``[q_lower, q_upper]`` (by the convex-hull property the whole motion then
+        respects them)."""
+        xl = np.concatenate([[self.t_bounds[0]], np.tile(self.q_lower, self.n_free)])
+        xu = np.concatenate([[self.t_bounds[1]], np.tile(self.q_upper, self.n_free)])
         return xl, xu
 
     def control_points(self, x) -> np.ndarray:
-        """Control points, shape (n_ctrl, 6), of decision vector ``x`` (n_var,)."""
+        """Control points, shape (n_ctrl, n), of decision vector ``x`` (n_var,)."""
         x = np.asarray(x, float)
-        free = x[1:].reshape(self.n_free, 6)
+        free = x[1:].reshape(self.n_free, self.n_joints)
         return np.vstack([np.tile(self.start, (3, 1)), free, np.tile(self.goal, (3, 1))])
 
     def decision_vector(self, duration: float, ctrl) -> np.ndarray:
         """Inverse of :meth:`control_points` (checks the fixed end points)."""
         ctrl = np.asarray(ctrl, float)
-        if ctrl.shape != (self.n_ctrl, 6):
-            raise ValueError(f"control points: expected shape ({self.n_ctrl}, 6), got {ctrl.shape}")
+        if ctrl.shape != (self.n_ctrl, self.n_joints):
+            raise ValueError(f"control points: expected shape ({self.n_ctrl}, {self.n_joints}), "
+                             f"got {ctrl.shape}")
         if not (np.allclose(ctrl[:3], self.start) and np.allclose(ctrl[-3:], self.goal)):
             raise ValueError("control points: the first/last three must equal start/goal")
         return np.concatenate([[duration], ctrl[3:-3].ravel()])
@@ -90,7 +97,7 @@ class Parameterisation:
     def motion(self, x, u, span=None) -> dict:
         """Joint motion of ``x`` at normalised times ``u`` (numpy).
 
-        Returns ``t`` (n,) [s] and ``q``, ``qd``, ``qdd``, ``jerk``, ``snap`` (n, 6) in
+        Returns ``t`` (M,) [s] and ``q``, ``qd``, ``qdd``, ``jerk``, ``snap`` (M, n) in
         rad, rad/s, rad/s^2, rad/s^3, rad/s^4 (``span``: see :meth:`basis`).
         """
         T = float(x[0])
