@@ -45,19 +45,37 @@ def clearance(obs, re, sqrt=np.sqrt):
 
 
 def collision_offsets(robot, tool_offset, mode: str) -> list:
-    """Points checked for collision, as ``(frame index, offset in that frame)``.
+    """Points checked for collision, as ``(frame index, offset in that frame)``, frames
+    as in :func:`symbolic.kinematics.link_frames` (axis frames 0..n-1, then the flange,
+    index n; for a DH robot the DH frames 0..n).
 
     ``"tool"``: the tool centre point only (paper). ``"arm"``: also every frame origin
-    1..6 and the midpoint of each link with a nonzero length (whole-arm check).
-    Frame index 6 is the flange.
+    1..n and the midpoint between it and the previous frame's origin, for each pair
+    more than 1e-9 m apart (whole-arm check). Frame i's origin lies on joint i-1's axis,
+    so the previous origin is fixed in frame i: ``-R^T p`` for the fixed transform
+    ``(R, p)`` from link i-1's frame to frame i (for DH, ``[a, d sin(alpha), d cos(alpha)]``
+    with the sign flipped).
     """
-    pts = [(6, np.asarray(tool_offset, float))]
+    n = robot.n_joints
+    pts = [(n, np.asarray(tool_offset, float))]
     if mode == "arm":
-        for i in range(6):
-            # vector origin i-1 -> origin i in frame i is [a, d sin(alpha), d cos(alpha)]
-            p = np.array([robot.a[i], robot.d[i] * np.sin(robot.alpha[i]),
-                          robot.d[i] * np.cos(robot.alpha[i])])
+        for i in range(n):
+            F = robot.origins[i + 1] @ _axis_offset(robot, i + 1) if i + 1 < n else robot.tip
+            p = F[:3, :3].T @ F[:3, 3]  # previous origin -> this origin, in this frame
             if np.linalg.norm(p) > 1e-9:
                 pts.append((i + 1, np.zeros(3)))
                 pts.append((i + 1, -p / 2))
     return pts
+
+
+def _axis_offset(robot, i: int) -> np.ndarray:
+    """Fixed 4x4 from joint frame i to axis frame i (:func:`symbolic.kinematics.
+    axis_frame_offsets`, repeated here in numpy: z onto the joint axis, then the DH
+    offset turned back)."""
+    from .robot import rot_z, z_to
+    R = z_to(robot.axes[i])
+    if robot.dh is not None and robot.dh["theta"][i] != 0.0:
+        R = R @ rot_z(-robot.dh["theta"][i])
+    F = np.eye(4)
+    F[:3, :3] = R
+    return F
