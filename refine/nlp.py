@@ -12,7 +12,7 @@ programme solved by exchange). An extra point is given through the parameters (i
 normalised time and its rows of the basis matrices), so one solver serves every round
 and every pick of a task; an unused slot has infinite bounds. Per point:
 
-- ``|qd|, |qdd|, |jerk| <= limit`` per joint (``|q| <= q_max`` follows from the bounds
+- ``|qd|, |qdd|, |jerk| <= limit`` per joint (``q_lower <= q <= q_upper`` follows from the bounds
   on the control points by the convex-hull property);
 - torques: the exact model's torque is ``tau_r + f_c sign(qd)`` with ``tau_r`` the
   rigid-body, motor-inertia and viscous part. The NLP bounds
@@ -60,7 +60,7 @@ class RefineNLP:
 
     ``g`` holds the node block (``rows`` x ``n_nodes``, column-major: point by point),
     then the slot block (``rows`` x ``n_slots``), then the Chebyshev rows. Within a
-    point the rows are ``qd (6), qdd (6), jerk (6), tau (6), F1, F2, r_e (n_re)``.
+    point the rows are ``qd (n), qdd (n), jerk (n), tau (n), F1, F2, r_e (n_re)`` for n joints.
     ``p`` holds the scalarisation (:data:`N_SCAL`) then, per slot, ``u`` and the four
     basis rows (``4 * n_ctrl``)."""
 
@@ -127,12 +127,13 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
     T, (q, qd, qdd, jerk, _), t = model.joint_motion_mx(x)
     # the slots: normalised time and basis rows from the parameters
     S = ca.reshape(p[N_SCAL:], n_slot_p, K)
-    Vfull = ca.horzcat(ca.repmat(ca.DM(p_.start), 1, 3), ca.reshape(x[1:], 6, p_.n_free),
+    nj = robot.n_joints
+    Vfull = ca.horzcat(ca.repmat(ca.DM(p_.start), 1, 3), ca.reshape(x[1:], nj, p_.n_free),
                        ca.repmat(ca.DM(p_.goal), 1, 3))
     sm = [ca.mtimes(Vfull, S[1 + m * n_ctrl:1 + (m + 1) * n_ctrl, :]) / T ** m for m in range(4)]
     # a lean per-point Function with only what the NLP uses (the derivative Functions
     # of a mapped SX Function carry every output; this makes the Hessian ~35% cheaper)
-    sym = {k: ca.SX.sym(k, 6) for k in ("q", "qd", "qdd")}
+    sym = {k: ca.SX.sym(k, nj) for k in ("q", "qd", "qdd")}
     sym["t"] = ca.SX.sym("t")
     full = model.physics(**sym)
     keep = ("tau", "load", "manip", "power_sq", "re")
@@ -151,7 +152,7 @@ def build_nlp(task: Task, method: str = "fuzzy", friction_eps: float = 1e-2,
         rows, lo, hi = [], [], []
         for key, v in zip(("qd", "qdd", "jerk"), (qd_, qdd_, jerk_)):
             rows.append(v / ca.repmat(ca.DM(lim[key]), 1, n))
-            lo.append(-np.ones(6)), hi.append(np.ones(6))
+            lo.append(-np.ones(nj)), hi.append(np.ones(nj))
         # torque without its Coulomb part, bounded by tau_max - f_c on either side
         coul = ca.repmat(ca.DM(dyn.fc), 1, n) * ca.tanh(qd_ / friction_eps)
         rows.append((tau - coul) / ca.repmat(ca.DM(lim["tau"]), 1, n))
