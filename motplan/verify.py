@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from symbolic.grid import lobatto_grid
-from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVES, QUANTITIES
+from symbolic.model import MAXIMIZE, OBJECTIVES, QUANTITIES, constraint_names
 from symbolic.numeric import constraint_values, min_eccentricity_np, physics_np
 from symbolic.obstacles import penalty_numpy
 from symbolic.task import Task
@@ -69,7 +69,7 @@ def dense_times(rec: dict, per_span: int) -> tuple[np.ndarray, np.ndarray, np.nd
 
 
 def _scores(task: Task, ph: dict) -> np.ndarray:
-    """Columns to maximise: the 32 constraint values, then ``-min r_e`` per obstacle."""
+    """Columns to maximise: the 5 n + 2 constraint values, then ``-min r_e`` per obstacle."""
     return np.concatenate([constraint_values(task, ph), -min_eccentricity_np(task, ph)], axis=1)
 
 
@@ -158,11 +158,16 @@ def _crosscheck(task: Task, rec: dict, f_rep, compiled: dict | None) -> dict:
     return out
 
 
-def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | None = None) -> dict:
+def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | None = None,
+                   names=None) -> dict:
     """Dense re-check of one reported solution (see module docstring); JSON-ready dict.
 
     ``compiled``: the compiled model's per-node arrays of this solution (from the run's
-    ``samples.npz``), for the cross-check; without them only the objectives are compared."""
+    ``samples.npz``), for the cross-check; without them only the objectives are compared.
+    ``names``: the constraints' names (the run folder's; default those of the task's
+    n joints, :func:`symbolic.model.constraint_names`)."""
+    names = list(constraint_names(task.robot.n_joints) if names is None else names)
+    n_c = len(names)
     rec = sol["trajectory"]
     T = float(rec["duration"])
     f_rep = _reported(sol.get("f"), len(OBJECTIVES))
@@ -174,14 +179,14 @@ def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | Non
     S = _scores(task, ph)
     best, tbest = _zoom(task, rec, u, span, S)
     n_obs = len(task.obstacles)
-    re_min = -best[32:]
+    re_min = -best[n_c:]
     w = np.concatenate([_simpson(per_span) * (rec["knots"][s + 1] - rec["knots"][s])
                         for s in _spans(np.asarray(rec["knots"], float))])
     f_d = objectives_from(task, ph, T, w, re_min)
     cert = sol.get("certificate") if isinstance(sol.get("certificate"), dict) else {}
-    g_cert = _reported(cert.get("g"), len(CONSTRAINTS))
+    g_cert = _reported(cert.get("g"), n_c)
     cons, viol, unbounded = [], [], []
-    for c, name in enumerate(CONSTRAINTS):
+    for c, name in enumerate(names):
         cons.append({"name": name, "worst": _f(best[c]), "time": _f(tbest[c]),
                      "certified": None if not np.isfinite(g_cert[c]) else _f(g_cert[c])})
         if best[c] > TOL:
@@ -190,11 +195,11 @@ def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | Non
             unbounded.append(name)
     clear = []
     for o, obs in enumerate(task.obstacles):
-        ph_o = physics_np(task, rec, np.array([tbest[32 + o]]))
+        ph_o = physics_np(task, rec, np.array([tbest[n_c + o]]))
         npts = ph_o["re"].shape[1] // n_obs
         cl_pts = ph_o["clearance"][0, o * npts:(o + 1) * npts]
         clear.append({"obstacle": obs.name, "min_clearance": _f(cl_pts.min()),
-                      "point": int(np.argmin(cl_pts)), "time": _f(tbest[32 + o]),
+                      "point": int(np.argmin(cl_pts)), "time": _f(tbest[n_c + o]),
                       "min_re": _f(re_min[o])})
     objs = []
     for k, n in enumerate(OBJECTIVES):
@@ -209,7 +214,7 @@ def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | Non
                      else _f(f_rep[k]), "rel_diff": _f(rel), "judged": judged, "ok": bool(ok),
                      "maximize": MAXIMIZE[k]})
     return {"duration": T, "n_dense": int(t.size), "per_span": per_span, "constraints": cons,
-            "violations": viol, "max_constraint": _f(best[:32].max()), "feasible": not viol,
+            "violations": viol, "max_constraint": _f(best[:n_c].max()), "feasible": not viol,
             "certificate_ok": not unbounded, "unbounded": unbounded,
             "clearance": clear, "collision_free": all(c["min_clearance"] > 0 for c in clear),
             "objectives": objs, "objectives_ok": all(o["ok"] for o in objs),
@@ -238,7 +243,7 @@ def verify_run(run_dir, factor: int = 20) -> dict:
     -------
     dict
         ``solutions``: one entry per checked solution (``algorithm``, ``which``,
-        ``constraints`` with worst value, time and certified bound of all 32,
+        ``constraints`` with worst value, time and certified bound of all 5 n + 2,
         ``violations``, ``clearance`` per obstacle, ``objectives`` dense/reported,
         ``crosscheck``, ``certificate_ok``); ``violations``: all violations, each with
         ``algorithm``, ``which``, ``name``, ``value``, ``time``; ``problems``: every
@@ -249,11 +254,15 @@ def verify_run(run_dir, factor: int = 20) -> dict:
     result = load_result(run_dir)
     where = result["_path"]
     task = task_from_result(result)
+    names = constraint_names(task.robot.n_joints)
+    if isinstance(result.get("constraints"), list) and len(result["constraints"]) == len(names):
+        names = result["constraints"]  # what the run folder says (same order)
     samples = load_samples(run_dir)
     sols, problems = [], []
     for alg, which, sol in solutions(result):
-        check_record(sol["trajectory"], f"{where}: key 'algorithms.{alg}.{which}.trajectory'")
-        rep = check_solution(task, sol, int(factor), _compiled_arrays(samples, alg, which))
+        check_record(sol["trajectory"], f"{where}: key 'algorithms.{alg}.{which}.trajectory'",
+                     task.robot.n_joints)
+        rep = check_solution(task, sol, int(factor), _compiled_arrays(samples, alg, which), names)
         rep = {"algorithm": alg, "which": which,
                "accepted": sol.get("accepted") if which == "refined" else None,
                "status": sol.get("status") if which == "refined" else None, **rep}
@@ -301,11 +310,12 @@ def format_report(report: dict) -> str:
         L.append(f"  cross-check at the {cc['n_nodes']} search nodes: {phys}objectives max rel. diff "
                  f"{_g(cc['max_rel_f_diff'], '.2e')}  {'OK' if cc['ok'] else 'MISMATCH'}")
         L.append("  worst normalised constraint values (<= 0 satisfied):")
-        L.append("           " + "".join(f"{'joint ' + str(j + 1):>10}" for j in range(6)))
-        cons = {c["name"]: c for c in s["constraints"]}
-        for k in QUANTITIES:
-            L.append(f"    {k:<6} " + "".join(f"{cons[f'{k}{j + 1}']['worst']:>+10.4f}" for j in range(6)))
-        L.append(f"    {'F':<6} " + "".join(f"{cons[n]['worst']:>+10.4f}" for n in ("F1", "F2"))
+        nj = (len(s["constraints"]) - 2) // 5  # joint-major per quantity, then F1, F2
+        worst = [c["worst"] for c in s["constraints"]]
+        L.append("           " + "".join(f"{'joint ' + str(j + 1):>10}" for j in range(nj)))
+        for r, k in enumerate(QUANTITIES):
+            L.append(f"    {k:<6} " + "".join(f"{w:>+10.4f}" for w in worst[r * nj:(r + 1) * nj]))
+        L.append(f"    {'F':<6} " + "".join(f"{w:>+10.4f}" for w in worst[5 * nj:])
                  + "   (fingers 1, 2)")
         if s["violations"]:
             L.append("  VIOLATIONS:")
