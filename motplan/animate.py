@@ -130,14 +130,14 @@ def animate_run(run_dir, solution: str | None = None, out: Path | None = None,
         raise ValueError(f"--solution: {name!r} is not in this run (it has: {', '.join(names)})")
     alg, which = name.split(":")
     sol = result["algorithms"][alg][which]
-    rec = check_record(sol["trajectory"], f"{result['_path']}: key 'algorithms.{alg}.{which}."
-                                          "trajectory'")
     task = task_from_result(result)
+    rec = check_record(sol["trajectory"], f"{result['_path']}: key 'algorithms.{alg}.{which}."
+                                          "trajectory'", task.robot.n_joints)
     T = float(rec["duration"])
     t = frame_times(T, fps)
     q = motion_from_record(rec, t)["q"]
-    O = link_frames_np(task.robot, q)[:, :, :3, 3]          # (n, 7, 3) frame origins
-    tool = point_np(task.robot, q, task.tool_offset)          # (n, 3)
+    O = link_frames_np(task.robot, q)[:, :, :3, 3]          # (frames, n + 1, 3) frame origins
+    tool = point_np(task.robot, q, task.tool_offset)          # (frames, 3)
     arm = np.concatenate([O, tool[:, None]], axis=1)          # base ... flange, tool
     out = Path(out) if out is not None else Path(run_dir) / "figures" / f"animation_{alg}_{which}.gif"
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -166,7 +166,7 @@ def cmd_compare(args) -> int:
     from refine.compare import compare_rows, markdown_table
     data = _load_result(args.run_dir)
     try:
-        rows = compare_rows(data["algorithms"])
+        rows = compare_rows(data["algorithms"], data.get("constraints"))
     except (KeyError, TypeError, ValueError, IndexError) as exc:
         raise UserError(str(Path(args.run_dir) / "result.json"), "algorithms",
                         f"malformed algorithm record ({type(exc).__name__}: {exc})") from None
@@ -246,8 +246,8 @@ def cmd_codegen(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
-        prog="motplan", description="Multi-objective trajectory planning for 6-joint robot "
-        "arms: time, energy, obstacle penalty, jerk, acceleration and manipulability, under "
+        prog="motplan", description="Multi-objective trajectory planning for serial robot "
+        "arms of any number of revolute joints (a URDF or a DH table): time, energy, obstacle penalty, jerk, acceleration and manipulability, under "
         "joint, torque and grasp-force limits.", epilog=EPILOG)
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
@@ -314,7 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: feasible first, then the highest mu_avg)")
     p.set_defaults(func=cmd_plot, parser=p)
     p = sub.add_parser("export", help="the chosen trajectory sampled at a controller rate (CSV)",
-                       description="Write t, q1..q6, qd1..qd6, qdd1..qdd6 (s, rad, rad/s, "
+                       description="Write t, q1..qn, qd1..qdn, qdd1..qddn for the robot's n joints (s, rad, rad/s, "
                        "rad/s^2) rebuilt from the trajectory's NURBS record. A motion that "
                        "fails motplan verify's dense check is refused (exit code 1, naming "
                        "the constraint and the time) unless --force.")

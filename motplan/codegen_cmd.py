@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 
 from symbolic.codegen import CompilerError, _compile, find_compiler, generate_source
-from symbolic.model import CONSTRAINTS, OBJECTIVES
+from symbolic.model import OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 
 from .errors import UserError
@@ -49,8 +49,8 @@ several scenarios link into one program.
 ## Decision vector
 
 `x` has {n_var} entries: `x[0]` is the duration T [s]; then the {n_free} free control
-points of the cubic NURBS, point by point, each with its six joint values [rad]:
-`x[1 + 6 k + j]` is joint j + 1 of free control point k. The whole motion has
+points of the cubic NURBS, point by point, each with its {n_joints} joint values [rad]:
+`x[1 + {n_joints} k + j]` is joint j + 1 of free control point k. The whole motion has
 {n_ctrl} control points: the first three are the start `q_1`, the last three the goal
 `q_m` (fixed, so not in `x`; they give zero velocity and acceleration at both ends), and
 the {n_free} free ones lie in between.
@@ -69,7 +69,7 @@ convex-hull property); T within [{t_lo:g}, {t_hi:g}] s is the range the planner 
 {functions}
 
 Objectives `f` (6): {objectives} (z6 is to be maximised).
-Constraints `g` (32), each <= 0 when met: {constraints}.
+Constraints `g` ({n_constr} = 5 x {n_joints} joints + 2), each <= 0 when met: {constraints}.
 
 Every function follows CasADi's calling convention: `arg` and `res` are arrays of
 pointers to the inputs and outputs (dense, column-major: Fortran order), `iw` and `w`
@@ -108,13 +108,15 @@ EXAMPLE = r"""/* example.c: the straight joint-space motion of {name}, evaluated
 #include <stdlib.h>
 #include "{p}.h"
 
+#define N_JOINTS {n_joints}
 #define N_FREE {n_free}  /* free control points */
-#define N_VAR (1 + 6 * N_FREE)
+#define N_VAR (1 + N_JOINTS * N_FREE)
+#define N_CONSTR {n_constr}  /* 5 N_JOINTS + 2 */
 
-static const casadi_real start[6] = {{{start_c}}};  /* q_1 [rad] */
-static const casadi_real goal[6] = {{{goal_c}}};  /* q_m [rad] */
+static const casadi_real start[N_JOINTS] = {{{start_c}}};  /* q_1 [rad] */
+static const casadi_real goal[N_JOINTS] = {{{goal_c}}};  /* q_m [rad] */
 static const char* f_names[6] = {{{f_names}}};
-static const char* g_names[32] = {{{g_names}}};
+static const char* g_names[N_CONSTR] = {{{g_names}}};
 
 /* work arrays: the header's sizes, at least one element each (a size may be 0) */
 #define AT_LEAST_1(n) ((n) > 0 ? (n) : 1)
@@ -124,14 +126,14 @@ static casadi_int iw[AT_LEAST_1({p}_trajectory_SZ_IW)];
 static casadi_real w[AT_LEAST_1({p}_trajectory_SZ_W)];
 
 int main(int argc, char** argv) {{
-  casadi_real x[N_VAR], f[6], g[32];
+  casadi_real x[N_VAR], f[6], g[N_CONSTR];
   int k, j, mem, status;
   x[0] = argc > 1 ? atof(argv[1]) : {T!r};  /* duration T [s] */
   /* free control point k (the motion's control point k + 3): evenly on the segment
      from start to goal; control points 0-2 are the start, the last three the goal */
   for (k = 0; k < N_FREE; ++k)
-    for (j = 0; j < 6; ++j)
-      x[1 + 6 * k + j] = start[j] + (goal[j] - start[j]) * (k + 1) / (N_FREE + 1);
+    for (j = 0; j < N_JOINTS; ++j)
+      x[1 + N_JOINTS * k + j] = start[j] + (goal[j] - start[j]) * (k + 1) / (N_FREE + 1);
   {p}_trajectory_incref();
   mem = {p}_trajectory_checkout();
   arg[0] = x;
@@ -146,7 +148,7 @@ int main(int argc, char** argv) {{
   }}
   for (k = 0; k < N_VAR; ++k) printf("x[%d] %.17g\n", k, x[k]);
   for (k = 0; k < 6; ++k) printf("%s %.17g\n", f_names[k], f[k]);
-  for (k = 0; k < 32; ++k) printf("%s %.17g\n", g_names[k], g[k]);
+  for (k = 0; k < N_CONSTR; ++k) printf("%s %.17g\n", g_names[k], g[k]);
   return 0;
 }}
 """
@@ -213,10 +215,12 @@ def _c_list(v) -> str:
 def _texts(scenario, problem, funcs, p: str, flags) -> tuple[str, str]:
     """``(README.md, example.c)``."""
     par, task = problem.param, scenario.task
+    n = task.robot.n_joints
     fmt = dict(name=scenario.name, p=p, n_free=par.n_free, T=EXAMPLE_DURATION,
+               n_joints=n, n_constr=problem.n_constr,
                start_c=_c_list(task.start), goal_c=_c_list(task.goal),
                f_names=", ".join(f'"{n}"' for n in OBJECTIVES),
-               g_names=", ".join(f'"{n}"' for n in CONSTRAINTS))
+               g_names=", ".join(f'"{n}"' for n in problem.constraint_names))
     example = EXAMPLE.format(**fmt)
     readme = README.format(
         **fmt, source=scenario.source, casadi=ca.__version__, flags=" ".join(flags),
@@ -225,14 +229,15 @@ def _texts(scenario, problem, funcs, p: str, flags) -> tuple[str, str]:
         weights=", ".join(f"{w:g}" for w in par.weights),
         start=", ".join(f"{v:.6g}" for v in task.start),
         goal=", ".join(f"{v:.6g}" for v in task.goal),
-        q_lo=", ".join(f"{v:.6g}" for v in problem.xl[1:7]),
-        q_hi=", ".join(f"{v:.6g}" for v in problem.xu[1:7]),
+        q_lo=", ".join(f"{v:.6g}" for v in problem.xl[1:1 + n]),
+        q_hi=", ".join(f"{v:.6g}" for v in problem.xu[1:1 + n]),
         t_lo=float(problem.xl[0]), t_hi=float(problem.xu[0]),
         functions="\n".join(_describe(f) for f in funcs)
         + f"\n\n`{p}_evaluate` takes {problem.chunk} decision vectors as the columns of `X`; "
           f"`{p}_samples` returns the per-sample arrays of one motion at its "
           f"{task.trajectory.n_samples} sample times.",
-        objectives=", ".join(OBJECTIVES), constraints=", ".join(CONSTRAINTS), example=example)
+        objectives=", ".join(OBJECTIVES), constraints=", ".join(problem.constraint_names),
+        example=example)
     return readme, example
 
 

@@ -6,7 +6,11 @@ format of DESIGN section 3. :func:`export_csv` rebuilds the chosen trajectory fr
 that record with the numpy NURBS (:func:`symbolic.trajectory.motion_from_record`,
 not the compiled code), samples it at the controller rate and writes
 
-    t,q1..q6,qd1..qd6,qdd1..qdd6      [s, rad, rad/s, rad/s^2]
+    t,q1..qn,qd1..qdn,qdd1..qddn      [s, rad, rad/s, rad/s^2]
+
+for a robot of n joints (the columns of the record's control points; ``q1..q6`` ... for
+the PUMA 560 and the UR5, ``q1..q7`` ... for the Panda), joints in chain order from the
+base (:func:`csv_columns`),
 
 one row per controller tick ``t = 0, 1/rate, ..., T`` (the last row is exactly T),
 every number with 17 significant digits (round-trips to the same float64);
@@ -32,8 +36,11 @@ from .runfolder import RESULT_FILE, check_record, load_result, write_bytes_atomi
 
 WHICH = ("refined", "pick", "best")
 REST_EPS = 1e-12  # rad/s, rad/s^2: smaller velocities/accelerations are written as 0
-CSV_COLUMNS = (["t"] + [f"q{j}" for j in range(1, 7)] + [f"qd{j}" for j in range(1, 7)]
-               + [f"qdd{j}" for j in range(1, 7)])
+
+
+def csv_columns(n: int) -> list:
+    """The CSV header of an n-joint trajectory: ``t, q1..qn, qd1..qdn, qdd1..qddn``."""
+    return ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd") for j in range(1, n + 1)]
 
 
 class ExportNote(UserWarning):
@@ -180,13 +187,15 @@ def export_trajectory(run_dir, out_path=None, algorithm: str | None = None,
     T = float(rec["duration"])
     t = controller_times(T, rate)
     m = motion_from_record(rec, t)
+    n = m["q"].shape[1]
     data = np.column_stack([t, m["q"], m["qd"], m["qdd"]])
     # rest at both ends is exact by construction (DESIGN 3); drop the 1e-16 rounding noise
-    data[:, 7:] = np.where(np.abs(data[:, 7:]) < REST_EPS, 0.0, data[:, 7:])
+    v = slice(1 + n, None)
+    data[:, v] = np.where(np.abs(data[:, v]) < REST_EPS, 0.0, data[:, v])
     out = Path(out_path) if out_path is not None else \
         Path(run_dir) / f"trajectory_{sel.algorithm}_{sel.which}.csv"
     buf = io.StringIO()
-    np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(CSV_COLUMNS), comments="")
+    np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(csv_columns(n)), comments="")
     out.parent.mkdir(parents=True, exist_ok=True)
     write_bytes_atomic(out, buf.getvalue().encode())
     return Exported(out, sel.algorithm, sel.which, T, len(t), sel.note)

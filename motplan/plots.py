@@ -5,9 +5,11 @@
 - ``path3d.png``: the tool centre point's path of every pick and refinement among the
   obstacles (wireframe ellipsoids; a moving one at the start, middle and end of the
   motion, fading), start and goal marked, equal axis scaling (Fig. 8);
-- ``motion_<alg>_<which>.png``: displacement, velocity, acceleration and jerk of the six
-  joints against time with the +-limits dashed and the region beyond them shaded; an
-  overshoot is filled and its worst point marked with its size in percent (Figs. 9-10);
+- ``motion_<alg>_<which>.png``: displacement, velocity, acceleration and jerk of every
+  joint (one column each) against time with the limits dashed (the joint range
+  ``[q_lower, q_upper]``, one-sided or not, and the symmetric +-limits of the others)
+  and the region beyond them shaded; an overshoot is filled and its worst point marked
+  with its size in percent of the limit (of the range's half-width for q) (Figs. 9-10);
 - ``clearance_<alg>_<which>.png`` (with obstacles): each obstacle's signed clearance
   against time, the zero line, the refinement's margin, the closest approach marked;
 - ``front_parallel.png`` / ``front_scatter.png``: the six-objective fronts as parallel
@@ -50,7 +52,8 @@ DPI = 120
 ALG_NAMES = {"nsga2": "NSGA-II", "mode": "MODE"}
 ALG_COLOURS = {"nsga2": "tab:blue", "mode": "tab:orange"}
 _SPARE = ["tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"]
-JOINT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
+JOINT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
+                 "tab:pink", "tab:olive", "tab:cyan", "tab:gray"]
 OBSTACLE_COLOURS = ["tab:red", "tab:purple", "tab:gray", "tab:brown", "tab:olive", "tab:cyan"]
 BEYOND_ALPHA = 0.1  # shading of the region beyond a limit
 MOTION_ROWS = (("q", "displacement", "rad"), ("qd", "velocity", "rad/s"),
@@ -125,7 +128,8 @@ class _Run:
         self.solutions = []
         where = self.result["_path"]
         for alg, which, sol in solutions(self.result):
-            rec = check_record(sol["trajectory"], f"{where}: key 'algorithms.{alg}.{which}.trajectory'")
+            rec = check_record(sol["trajectory"], f"{where}: key 'algorithms.{alg}.{which}.trajectory'",
+                               self.task.robot.n_joints)
             T = float(rec["duration"])
             self.solutions.append(Solution(alg, which, sol,
                                            physics_np(self.task, rec, dense_times(rec, n_dense)),
@@ -263,36 +267,50 @@ def fig_path3d(run: _Run, path: Path) -> Path:
 
 
 # ---------------------------------------------------------------------- Figs. 9-10
+def motion_limits(robot, key: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` bounds (n,) of quantity ``key`` ("q", "qd", "qdd", "jerk"):
+    the joint range for q (one-sided or not), ``-+limit`` for the others."""
+    if key == "q":
+        return robot.q_lower, robot.q_upper
+    lim = robot.limits[key]
+    return -lim, lim
+
+
 def fig_motion(run: _Run, s: Solution, path: Path) -> Path:
-    fig, axes = plt.subplots(4, 6, figsize=(20, 10.5), sharex=True)
-    lims = run.task.robot.limits
+    robot = run.task.robot
+    n = robot.n_joints
+    fig, axes = plt.subplots(4, n, figsize=(20 * max(n, 6) / 6, 10.5), sharex=True, squeeze=False)
     td, ts = s.dense["t"], s.samples["t"]
     for r, (k, name, unit) in enumerate(MOTION_ROWS):
-        for j in range(6):
+        lower, upper = motion_limits(robot, k)
+        for j in range(n):
             ax = axes[r, j]
-            y, lim = s.dense[k][:, j], float(lims[k][j])
-            ax.plot(td, y, color=JOINT_COLOURS[j], lw=1.4)
-            ax.plot(ts, s.samples[k][:, j], ".", color=JOINT_COLOURS[j], ms=3)
-            for sgn in (1, -1):
-                ax.axhline(sgn * lim, ls="--", color="k", lw=1)
-            m = 1.12 * max(lim, float(np.max(np.abs(y))))
+            y, lo, hi = s.dense[k][:, j], float(lower[j]), float(upper[j])
+            mid, half = (lo + hi) / 2, (hi - lo) / 2
+            col = JOINT_COLOURS[j % len(JOINT_COLOURS)]
+            ax.plot(td, y, color=col, lw=1.4)
+            ax.plot(ts, s.samples[k][:, j], ".", color=col, ms=3)
+            for b in (lo, hi):
+                ax.axhline(b, ls="--", color="k", lw=1)
+            m = 1.12 * max(half, float(np.max(np.abs(y - mid))))
             # the region beyond each limit, shaded whether or not the motion gets there
-            ax.axhspan(lim, m, color="red", alpha=BEYOND_ALPHA, lw=0, gid="beyond")
-            ax.axhspan(-m, -lim, color="red", alpha=BEYOND_ALPHA, lw=0, gid="beyond")
-            over = np.abs(y) > lim
+            ax.axhspan(hi, mid + m, color="red", alpha=BEYOND_ALPHA, lw=0, gid="beyond")
+            ax.axhspan(mid - m, lo, color="red", alpha=BEYOND_ALPHA, lw=0, gid="beyond")
+            over = (y > hi) | (y < lo)
             if np.any(over):
-                ax.fill_between(td, y, np.clip(y, -lim, lim), where=over, color="red", alpha=0.6,
+                ax.fill_between(td, y, np.clip(y, lo, hi), where=over, color="red", alpha=0.6,
                                 gid="overshoot")
-                for sp in ax.spines.values():  # visible at a glance in the 4 x 6 grid
+                for sp in ax.spines.values():  # visible at a glance in the 4 x n grid
                     sp.set_color("red")
                     sp.set_linewidth(2.0)
-                i = int(np.argmax(np.abs(y)))  # the worst point
-                ax.plot(td[i], y[i], "v" if y[i] > 0 else "^", color="red", mec="k", ms=9,
+                i = int(np.argmax(np.abs(y - mid)))  # the worst point
+                up = y[i] > mid
+                ax.plot(td[i], y[i], "v" if up else "^", color="red", mec="k", ms=9,
                         zorder=5, gid="worst")
-                ax.annotate(f"{100 * (abs(y[i]) / lim - 1):+.1f} %", (td[i], y[i]),
-                            xytext=(0, -14 if y[i] > 0 else 6), textcoords="offset points",
+                ax.annotate(f"{100 * (abs(y[i] - mid) / half - 1):+.1f} %", (td[i], y[i]),
+                            xytext=(0, -14 if up else 6), textcoords="offset points",
                             ha="center", fontsize=8, color="red", fontweight="bold")
-            ax.set_ylim(-m, m)
+            ax.set_ylim(mid - m, mid + m)
             ax.grid(alpha=0.3)
             if r == 0:
                 ax.set_title(f"joint {j + 1}")
@@ -302,7 +320,7 @@ def fig_motion(run: _Run, s: Solution, path: Path) -> Path:
                 ax.set_xlabel("time [s]")
     handles = [Line2D([], [], color="gray", lw=1.4, label="trajectory (fine grid)"),
                Line2D([], [], color="gray", ls="", marker=".", label="optimisation samples"),
-               Line2D([], [], color="k", ls="--", label="$\\pm$ limit (Table III)"),
+               Line2D([], [], color="k", ls="--", label="limit (range for q, $\\pm$ otherwise)"),
                Patch(color="red", alpha=BEYOND_ALPHA, label="beyond the limit"),
                Patch(color="red", alpha=0.6, label="overshoot"),
                Line2D([], [], color="red", mec="k", ls="", marker="v",

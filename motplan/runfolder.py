@@ -19,7 +19,6 @@ import json
 import math
 import os
 import tempfile
-from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -132,8 +131,10 @@ def load_samples(run_dir) -> dict | None:
 
 
 # ---------------------------------------------------------------------- content
-def check_record(rec, where: str) -> dict:
-    """Validate a DESIGN section-3 trajectory record; ``where`` names it in errors."""
+def check_record(rec, where: str, n_joints: int | None = None) -> dict:
+    """Validate a DESIGN section-3 trajectory record; ``where`` names it in errors.
+    ``n_joints``: the number of columns the control points must have (the task's
+    robot's joints); None accepts any number >= 1."""
     if not isinstance(rec, dict):
         raise ValueError(f"{where}: expected a trajectory record (object)")
     for k in ("duration", "degree", "knots", "weights", "control_points"):
@@ -149,8 +150,10 @@ def check_record(rec, where: str) -> dict:
         raise ValueError(f"{where}: not numeric ({exc})") from None
     if not (math.isfinite(T) and T > 0):
         raise ValueError(f"{where}.duration: must be finite and > 0, got {T}")
-    if V.ndim != 2 or V.shape[1] != 6 or not np.all(np.isfinite(V)):
-        raise ValueError(f"{where}.control_points: expected finite shape (n_ctrl, 6), got {V.shape}")
+    n = "n_joints" if n_joints is None else int(n_joints)
+    if V.ndim != 2 or V.shape[1] < 1 or (n_joints is not None and V.shape[1] != n_joints) \
+            or not np.all(np.isfinite(V)):
+        raise ValueError(f"{where}.control_points: expected finite shape (n_ctrl, {n}), got {V.shape}")
     if knots.ndim != 1 or knots.size != V.shape[0] + p + 1:
         raise ValueError(f"{where}.knots: expected n_ctrl + degree + 1 = {V.shape[0] + p + 1} "
                          f"values, got {knots.size}")
@@ -188,8 +191,7 @@ def task_from_result(result: dict) -> Task:
     where = result.get("_path", "result.json")
     d = result["task"]
     try:
-        names = {f.name for f in fields(Robot)} - {"extra"}
-        robot = Robot(**{k: v for k, v in d["robot"].items() if k in names})
+        robot = Robot.from_dict(d["robot"])  # also a record of the DH-only code
         g = d.get("gripper", {})
         gripper = Gripper(**{k: tuple(v) if isinstance(v, list) else v for k, v in g.items()
                              if k in ("mu", "psi", "r_ab", "f_min", "f_max", "planar")})

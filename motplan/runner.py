@@ -21,7 +21,7 @@ import evolution
 from evolution import MODE, NSGA2, fuzzy_pick, minimize
 from evolution.loop import history_entry
 from refine.stage import RefineOptions, prepare, refine_pick
-from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
+from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 
 from . import __version__
@@ -77,9 +77,9 @@ def n_feasible(F, G) -> int:
     return int(np.count_nonzero(ok))
 
 
-def _binding(g, k=5) -> list:
+def _binding(g, names, k=5) -> list:
     order = np.argsort(-np.asarray(g))[:k]
-    return [{"constraint": CONSTRAINTS[i], "value": float(g[i])} for i in order if g[i] > 0]
+    return [{"constraint": names[i], "value": float(g[i])} for i in order if g[i] > 0]
 
 
 def _hv_bounds(fronts):
@@ -113,7 +113,7 @@ def _solution(problem, x, f, g, zmin, zmax, cert=None) -> dict:
 
 
 def certified_front(problem, res) -> tuple[np.ndarray | None, np.ndarray]:
-    """``(g_dense, F)``: the dense constraint bounds (k, 32) of the final front's members
+    """``(g_dense, F)``: the dense constraint bounds (k, n_constr) of the final front's members
     when the search found feasible ones (:meth:`symbolic.problem.TrajectoryProblem.certify`,
     else None), and their objectives as reported, z3 from the check grid. Only members
     whose every bound is <= 0 are reported as the feasible front."""
@@ -335,7 +335,8 @@ def algorithm_record(problem, name, alg, res, hist, bounds, dense=None) -> tuple
                 "the least-violating one is reported" if g_dense is not None else
                 "no feasible trajectory was found; the least-violating solutions are reported")
         g_pick = rec["pick"]["certificate"]["g"]
-        rec["infeasible"] = {"message": what, "binding": _binding(np.asarray(g_pick))}
+        rec["infeasible"] = {"message": what,
+                             "binding": _binding(np.asarray(g_pick), problem.constraint_names)}
     return rec, (X[i], zmin, zmax)
 
 
@@ -347,7 +348,7 @@ def _result_header(scenario, opts, problem, t_build, t_start, bounds) -> dict:
         "scenario": scenario.raw, "scenario_source": scenario.source, "seed": opts.seed,
         "task": task_record(scenario.task),
         "objectives": list(OBJECTIVES), "objective_units": list(OBJECTIVE_UNITS),
-        "maximize": list(MAXIMIZE), "constraints": list(CONSTRAINTS),
+        "maximize": list(MAXIMIZE), "constraints": list(problem.constraint_names),
         "n_var": int(problem.n_var), "compiled": bool(problem.compiled),
         "library": str(problem.library.path) if problem.library.path else None,
         "time_build": t_build, "time_total": time.perf_counter() - t_start,

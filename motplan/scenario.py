@@ -697,17 +697,20 @@ class _Builder:
 
     # ------------------------------------------------------------------ task
     def task(self, t: _Table, robot, traj, obstacles, points, name):
-        start = t.array("start", (6,))
-        goal = t.array("goal", (6,))
+        n = robot.n_joints  # start and goal: one angle per joint of the robot
+        start = t.array("start", (n,))
+        goal = t.array("goal", (n,))
+        lo, hi = robot.q_lower, robot.q_upper
         for k, q in (("start", start), ("goal", goal)):
-            bad = np.abs(q) > robot.q_max
+            bad = (q < lo) | (q > hi)
             if np.any(bad):
                 j = int(np.argmax(bad))
                 deg = t.used[k].endswith("_deg")
                 f, u = (np.degrees, "deg") if deg else ((lambda v: v), "rad")
                 raise UserError(self.file, f"{t.used[k]}[{j}]",
-                                f"{f(q[j]):.6g} {u} is outside the joint limit "
-                                f"+-{f(robot.q_max[j]):.6g} {u} (|q| <= robot.limits.q_max)")
+                                f"{f(q[j]):.6g} {u} is outside joint {j + 1}'s range "
+                                f"[{f(lo[j]):.6g}, {f(hi[j]):.6g}] {u} (robot.limits q_lower, "
+                                f"q_upper or q_max)")
         g = t.table("gripper", ("mu", "psi", "r_ab", "f_min", "f_max", "planar"), ("psi",))
         d = Gripper()  # defaults live in symbolic.task
         graw = {"mu": _floats(g.array("mu", (2,), d.mu, gt=0.0)),

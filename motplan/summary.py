@@ -166,6 +166,7 @@ def verdict_lines(result: dict) -> list[str]:
     """One line per reported motion: its dense certificate's verdict, worst constraint
     and where (:meth:`symbolic.certify.Certificate.line`)."""
     from symbolic.certify import Certificate
+    names = result.get("constraints") if isinstance(result.get("constraints"), list) else None
     out = []
     for name, rec in result["algorithms"].items():
         for which in ("pick", "refined"):
@@ -175,5 +176,5 @@ def verdict_lines(result: dict) -> list[str]:
             label = f"{LABELS.get(name, name)} {which}"
             if which == "refined" and not sol.get("accepted"):
                 label += " (not accepted, the pick is kept)"
-            out.append(f"{label}: {Certificate.from_dict(sol['certificate']).line()}")
+            out.append(f"{label}: {Certificate.from_dict(sol['certificate'], names).line()}")
     return out

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVES
+from symbolic.model import MAXIMIZE, OBJECTIVES, constraint_names
 
 from .scalarize import mu_avg
 
@@ -27,26 +27,28 @@ def dominance(fa, fb, maximize=MAXIMIZE) -> str:
     return "non-dominated"
 
 
-def _worst(sol: dict) -> tuple[float, str]:
+def _worst(sol: dict, names=None) -> tuple[float, str]:
     """The largest certified (dense) constraint bound and ``"name at t = .. s"``; from
-    the solution's certificate, or its ``g`` for a record without one."""
+    the solution's certificate, or its ``g`` for a record without one. ``names``: the
+    run's constraint names (default: those of ``(len(g) - 2) / 5`` joints)."""
     cert = sol.get("certificate")
-    if isinstance(cert, dict):
-        g = np.asarray(cert["g"], float)
-        k = int(np.argmax(g))
-        return float(g[k]), f"{CONSTRAINTS[k]} at t = {float(cert['time'][k]):.3f} s"
-    g = np.asarray(sol["g"], float)
+    g = np.asarray(cert["g"] if isinstance(cert, dict) else sol["g"], float)
+    if names is None or len(names) != len(g):
+        names = constraint_names((len(g) - 2) // 5)
     k = int(np.argmax(g))
-    return float(g[k]), CONSTRAINTS[k]
+    if isinstance(cert, dict):
+        return float(g[k]), f"{names[k]} at t = {float(cert['time'][k]):.3f} s"
+    return float(g[k]), names[k]
 
 
-def compare_rows(algorithms: dict) -> list[dict]:
-    """Rows from a run's ``result["algorithms"]`` (see motplan.runner)."""
+def compare_rows(algorithms: dict, constraints=None) -> list[dict]:
+    """Rows from a run's ``result["algorithms"]`` (see motplan.runner); ``constraints``:
+    the run's constraint names (``result["constraints"]``)."""
     rows = []
     for name, rec in algorithms.items():
         zmin, zmax = rec["zmin"], rec["zmax"]
         pick = rec["pick"]
-        gmax, where = _worst(pick)
+        gmax, where = _worst(pick, constraints)
         rows.append({"algorithm": name, "solution": "pick", "f": pick["f"],
                      "max_constraint": gmax, "worst": where,
                      "mu_avg": mu_avg(pick["f"], zmin, zmax, MAXIMIZE),
@@ -54,7 +56,7 @@ def compare_rows(algorithms: dict) -> list[dict]:
         ref = rec.get("refined")
         if ref:
             rel = dominance(ref["f"], pick["f"]) if ref["accepted"] else "kept pick"
-            gmax, where = _worst(ref)
+            gmax, where = _worst(ref, constraints)
             rows.append({"algorithm": name, "solution": "refined", "f": ref["f"],
                          "max_constraint": gmax, "worst": where,
                          "mu_avg": mu_avg(ref["f"], zmin, zmax, MAXIMIZE),

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from fake_run import make_run, small_task
 
-from motplan.export import CSV_COLUMNS, ExportNote, export_csv, export_trajectory, select_solution
+from motplan.export import ExportNote, csv_columns, export_csv, export_trajectory, select_solution
 from motplan.runfolder import load_result
 from motplan.verify import format_report, verify_run
 from symbolic.grid import lobatto_grid
@@ -42,7 +42,7 @@ def test_csv_grid_and_agreement_with_samples(run, tmp_path):
         for which in ("pick", "refined"):
             out = export_csv(run, tmp_path / f"{alg}_{which}.csv", algorithm=alg, which=which)
             header, data = _read_csv(out)
-            assert header == ",".join(CSV_COLUMNS)
+            assert header == ",".join(csv_columns(6))
             assert header.startswith("t,q1,q2,q3,q4,q5,q6,qd1,") and header.endswith(",qdd6")
             rec = res["algorithms"][alg][which]["trajectory"]
             T = rec["duration"]

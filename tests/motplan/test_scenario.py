@@ -276,9 +276,9 @@ BAD = [
     (_set("task.payload_mass", math.nan), "task.payload_mass", "must be finite"),
     (_set("obstacles.0.velocity", [math.nan, 0, 0]), "obstacles[0].velocity[0]", "finite"),
     # physics
-    (_set("task.start.1", 3.0), "task.start[1]", "outside the joint limit"),
+    (_set("task.start.1", 3.0), "task.start[1]", "outside joint 2's range"),
     (_both(_del("task.goal"), _set("task.goal_deg", [0, 0, 0, 0, 0, 300])), "task.goal_deg[5]",
-     "300 deg is outside the joint limit +-266 deg"),
+     "300 deg is outside joint 6's range [-266, 266] deg"),
     (_set("task.payload_mass", 0.0), "task.payload_mass", "must be > 0"),
     (_set("task.payload_mass", -1), "task.payload_mass", "must be > 0, got -1"),
     (_set("task.gripper.f_max", 0.0), "task.gripper.f_max", "must be > 0"),
