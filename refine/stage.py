@@ -198,7 +198,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
         lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
         xs = np.append(xs, s0)
     p_scal = parameters(zmin, zmax, opts.weights, opts.reference)
-    points, rounds, iters, best = [], [], 0, None
+    points, rounds, iters, best, last_ok = [], [], 0, None, None
     while True:
         p = np.concatenate([p_scal, slot_parameters(problem.param, points, nlp.n_slots)])
         sol = solver(x0=xs, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -212,6 +212,8 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
                        "worst": cert1.worst[0], "value": cert1.worst[1]})
         if status in SUCCESS and (best is None or cert1.g.max() < best[1].g.max()):
             best = (x1, cert1)
+        if status in SUCCESS and cert1.feasible:
+            last_ok = (x1, cert1, status)
         new = [pt for pt in new if all(abs(pt[0] - q[0]) > 1e-9 for q in points)]
         diverging = len(rounds) > 1 and rounds[-1]["value"] > 2 * max(rounds[-2]["value"], 1e-9)
         if status not in SUCCESS or (cert1.feasible and not _re_short(cert1, re_lb, problem)) \
@@ -224,6 +226,10 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
             lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
             points.append(pt)
         xs = np.asarray(sol["x"]).ravel()
+    if last_ok is not None and not (status in SUCCESS and cert1.feasible):
+        # a later exchange round lost what an earlier one had (the points added where an
+        # obstacle's margin was short moved the dip elsewhere): the last certified round
+        x1, cert1, status = last_ok
     if not cert1.feasible and best is not None and cert0.feasible:
         # the exchange did not close the gap between constraint points: the best certified
         # point on the way from the (feasible) pick to the closest IPOPT solution
@@ -239,6 +245,10 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     s1 = float(scalarize(f1, zmin, zmax, MAXIMIZE, opts.objective, **kw))
     finite = bool(np.all(np.isfinite(f1)) and np.all(np.isfinite(g1)))
     gmax0, gmax1 = float(np.max(cert0.g)), float(np.max(cert1.g))
+    # a pick that touches an obstacle (z3 > 0) made clear of all of them (certified r_e > 1)
+    # is not judged on the scalarisation: the fuzzy rule scores a small z3 as almost ideal
+    # (the front's z3 range reaches 1e6), so a colliding pick would beat every clear motion
+    cleared = cert0.z3 > 0 and bool(np.all(cert1.re_min > 1.0))
     if status not in SUCCESS:
         reason = f"IPOPT did not converge ({status}); the pick is kept"
     elif not finite:
@@ -247,11 +257,13 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
         name, v, t = cert1.worst
         reason = (f"the refined trajectory is not feasible at every instant ({name} "
                   f"{v:+.3g} at t = {t:.3f} s after {len(rounds)} round(s)); the pick is kept")
-    elif cert0.feasible and s1 > s0:
+    elif cert0.feasible and s1 > s0 and not cleared:
         reason = (f"the refined trajectory is worse on the {opts.objective} objective "
                   f"({s1:.6g} > {s0:.6g}); the pick is kept")
     else:
-        reason = ("refined: feasible at every instant and not worse" if cert0.feasible else
+        reason = ("refined: the pick touched an obstacle; the refined motion is feasible at "
+                  "every instant and clear of every obstacle" if cert0.feasible and s1 > s0 else
+                  "refined: feasible at every instant and not worse" if cert0.feasible else
                   "refined: the infeasible pick was made feasible at every instant")
         mu = mu_avg(f1, zmin, zmax, MAXIMIZE)
         return Refinement(True, status, reason, x1, f1, g1, x1, s0, s1, mu, gmax1, iters,

@@ -1,0 +1,108 @@
+"""When ``refine_pick`` accepts a refinement: the exchange's last certified round, and a
+colliding pick made clear of the obstacles (issue 13's examples: the Panda shelf with
+the whole-arm check).
+
+The solver and the certificates are scripted (``monkeypatch``), so the tests decide
+what each round returns; the acceptance logic is the real one. What the scripted
+rounds model was observed on examples/panda_shelf.toml (MODE's pick, seed 1): round 1
+certified feasible and clear of both obstacles but short of the 0.01 m margin, round 2
+(with 10 exchange points) exceeding finger 1's force range by 3e-4 between nodes.
+"""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import refine.stage as stage
+import symbolic.certify as certify_module
+from refine.stage import RefineOptions, refine_pick
+from symbolic.certify import Certificate
+from symbolic.task import Obstacle
+
+N_G = 32
+ZMIN, ZMAX = np.zeros(6), np.full(6, 10.0)
+
+
+def cert(feasible=True, re_min=2.0, z3=0.0):
+    g = np.full(N_G, -0.2 if feasible else 0.001)
+    viol = [] if feasible else [{"name": "F1", "value": 0.001, "time": 1.0}]
+    return Certificate(g, np.ones(N_G), np.array([re_min]), np.array([1.0]), z3, viol)
+
+
+class _Solver:
+    def __init__(self, xs):
+        self.xs, self.k = list(xs), 0
+
+    def __call__(self, **kw):
+        x = self.xs[min(self.k, len(self.xs) - 1)]
+        self.k += 1
+        return {"x": np.asarray(x, float)}
+
+    def stats(self):
+        return {"return_status": "Solve_Succeeded", "iter_count": 10}
+
+
+def scripted(monkeypatch, f_of, certs, xs):
+    """A problem whose ``evaluate_one`` returns ``f_of[x[0]]``, IPOPT returning ``xs`` in
+    turn and the certificates ``certs[x[0]]`` (with one new exchange point when the
+    margin is short), one obstacle of semi-axes 0.05 m (margin 0.01 m: r_e >= 1.44)."""
+    obs = Obstacle("o", [1.0, 0.0, 0.0], [0.05, 0.05, 0.05])
+    problem = SimpleNamespace(
+        evaluate_one=lambda x: (np.array(f_of[float(x[0])], float), np.full(N_G, -0.2)),
+        sample=lambda x: {"re": np.full((5, 1), 3.0)},
+        task=SimpleNamespace(obstacles=(obs,)), model=SimpleNamespace(points=[(6, None)], n_obs=1),
+        xl=np.zeros(3), xu=np.full(3, 10.0), param=None)
+    n_nodes, rows, slots = 2, 2, 4
+    nlp = SimpleNamespace(lbg=np.zeros(rows * (n_nodes + slots)), ubg=np.ones(rows * (n_nodes + slots)),
+                          n_re=1, n_nodes=n_nodes, n_slots=slots, method="fuzzy", n_var=3,
+                          re_rows=slice(1, 2), block=lambda k: slice(k * rows, (k + 1) * rows))
+    monkeypatch.setattr(stage, "_solver", lambda p, o: (nlp, _Solver(xs)))
+    monkeypatch.setattr(stage, "slot_parameters", lambda param, pts, n: np.zeros(0))
+    new = iter(np.linspace(0.1, 0.9, 9))
+
+    def certificate(p, x, re_lower=None, per_constraint=2):
+        c = certs.get(float(x[0]), cert(False, 1.05))  # (the line search's points: infeasible)
+        short = re_lower is not None and c.re_min[0] < re_lower[0]
+        return c, ([(float(next(new)), 3)] if short or not c.feasible else [])
+
+    monkeypatch.setattr(certify_module, "certificate", certificate)
+    return problem
+
+
+def test_a_later_round_that_loses_feasibility_falls_back_to_the_last_certified(monkeypatch):
+    f = {1.0: [4, 4, 5.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [2, 2, 0.0, 2, 2, 8]}
+    certs = {1.0: cert(True, 0.5, 5.0), 2.0: cert(True, 1.2), 3.0: cert(False, 1.05)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    rounds = [r["feasible"] for r in ref.exchange]
+    assert rounds[0] and len(rounds) > 1 and not any(rounds[1:])  # later rounds all infeasible
+    assert ref.accepted and ref.x[0] == 2.0  # round 1's motion, certified
+    assert ref.certificate["feasible"] and ref.certificate["re_min"] == [1.2]
+
+
+def test_no_certified_round_keeps_the_pick(monkeypatch):
+    f = {1.0: [4, 4, 5.0, 4, 4, 6], 3.0: [2, 2, 0.0, 2, 2, 8]}
+    certs = {1.0: cert(True, 0.5, 5.0), 3.0: cert(False, 1.05)}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert not ref.accepted and ref.x[0] == 1.0 and "not feasible at every instant" in ref.reason
+
+
+@pytest.mark.parametrize("pick_z3, accepted", [(5.0, True), (0.0, False)])
+def test_a_colliding_pick_made_clear_is_accepted_even_if_worse(monkeypatch, pick_z3, accepted):
+    """The refined motion (x[0] = 2) is worse than the pick on the fuzzy scalarisation
+    (every other objective worse); it is accepted only when the pick touched an obstacle
+    (z3 > 0: its membership near 1 on a front whose z3 reaches 10 says nothing of that)."""
+    f = {1.0: [2, 2, pick_z3, 2, 2, 8], 2.0: [6, 6, 0.0, 6, 6, 4]}
+    re0 = 0.5 if pick_z3 > 0 else 3.0
+    certs = {1.0: cert(True, re0, pick_z3), 2.0: cert(True, 2.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.objective_after > ref.objective_before  # worse on the scalarisation
+    assert ref.accepted == accepted
+    if accepted:
+        assert ref.x[0] == 2.0 and "clear of every obstacle" in ref.reason
+    else:
+        assert ref.x[0] == 1.0 and "worse on the fuzzy objective" in ref.reason
