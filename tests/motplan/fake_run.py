@@ -22,7 +22,7 @@ import numpy as np
 from motplan.runfolder import FORMAT_VERSION
 from motplan.runner import task_record
 from symbolic.certify import certificate
-from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
+from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 from symbolic.task import Task, TrajectorySpec, paper_task
 
@@ -138,7 +138,7 @@ def make_run(folder, task: Task | None = None, algorithms=("nsga2", "mode"), ref
                      "trajectory": {"nodes": task.trajectory.nodes,
                                     "segments": task.trajectory.segments}},
         "task": task_dict(task), "objectives": list(OBJECTIVES), "objective_units": list(OBJECTIVE_UNITS),
-        "maximize": list(MAXIMIZE), "constraints": list(CONSTRAINTS), "algorithms": algs,
+        "maximize": list(MAXIMIZE), "constraints": list(problem.constraint_names), "algorithms": algs,
     }
     (folder / "result.json").write_text(json.dumps(result, indent=1))
     np.savez(folder / "samples.npz", **arrays)
