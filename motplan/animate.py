@@ -138,7 +138,8 @@ def animate_run(run_dir, solution: str | None = None, out: Path | None = None,
     q = motion_from_record(rec, t)["q"]
     O = link_frames_np(task.robot, q)[:, :, :3, 3]          # (frames, n + 1, 3) frame origins
     tool = point_np(task.robot, q, task.tool_offset)          # (frames, 3)
-    arm = np.concatenate([O, tool[:, None]], axis=1)          # base ... flange, tool
+    base = np.zeros((len(q), 1, 3))  # a URDF's first joint frame is not at the base's origin
+    arm = np.concatenate([base, O, tool[:, None]], axis=1)    # base, joints ..., flange, tool
     out = Path(out) if out is not None else Path(run_dir) / "figures" / f"animation_{alg}_{which}.gif"
     out.parent.mkdir(parents=True, exist_ok=True)
 

@@ -230,7 +230,7 @@ def fig_path3d(run: _Run, path: Path) -> Path:
         ax.scatter(*P[-1], color="red", s=70, marker="X", depthshade=False, label="goal", zorder=5)
     # the arm (frame origins) at the start and goal configurations, for scale
     for q, ls, lab in ((run.task.start, "-", "arm at start"), (run.task.goal, ":", "arm at goal")):
-        O = link_frames_np(run.task.robot, q)[:, :3, 3]
+        O = np.vstack([np.zeros(3), link_frames_np(run.task.robot, q)[:, :3, 3]])  # from the base
         ax.plot(*O.T, ls, color="0.35", lw=1.5, marker=".", label=lab)
         pts.append(O)
     ax.scatter(0, 0, 0, color="k", s=60, marker="^", depthshade=False, label="robot base")
