@@ -7,7 +7,9 @@ trajectory evaluations per second and microseconds per sample through
 - the same compiled Function called with plain numpy arguments (DESIGN 8's slow path),
 - a plain numpy evaluation of the same torques (``symbolic.numeric.rnea_np``).
 
-Run: ``python benchmarks/bench_evaluate.py`` (pin to one core with ``taskset -c 0``).
+Run: ``python benchmarks/bench_evaluate.py [SCENARIO]`` (pin to one core with
+``taskset -c 0``); no SCENARIO: the paper's PUMA 560 task, else e.g.
+``examples/panda_shelf.toml`` (7 joints, 37 constraints).
 """
 from __future__ import annotations
 
@@ -43,7 +45,7 @@ int main(int argc, char** argv) {
   double** res = malloc(sizeof(double*) * sz_res);
   casadi_int* iw = malloc(sizeof(casadi_int) * (sz_iw + 1));
   double* w = malloc(sizeof(double) * sz_w);
-  double f[6], g[32], acc = 0;
+  double f[N_OBJ], g[N_CONSTR], acc = 0;
   struct timespec t0, t1;
   double best = 1e30;
   for (int r = 0; r < reps; ++r) {
@@ -80,7 +82,8 @@ def c_loop_seconds(problem, X, reps=7):
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         src = generate_source([problem.model.trajectory], "bench", tmp, header=True)
-        (tmp / "main.c").write_text(C_LOOP)
+        sizes = f"#define N_OBJ {problem.n_obj}\n#define N_CONSTR {problem.n_constr}\n"
+        (tmp / "main.c").write_text(sizes + C_LOOP)
         flags = [f for f in DEFAULT_FLAGS if f not in ("-shared", "-fPIC")]
         subprocess.run([cc, *flags, "-I", str(tmp), str(src), str(tmp / "main.c"), "-o",
                         str(tmp / "loop"), "-lm"], check=True)
@@ -91,15 +94,22 @@ def c_loop_seconds(problem, X, reps=7):
         return float(out.stdout.split()[0])
 
 
-def main():
-    task = paper_task()
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if argv:
+        from motplan.scenario import load_scenario
+        sc = load_scenario(argv[0])
+        task, what = sc.task, f"{sc.name} ({argv[0]})"
+    else:
+        task, what = paper_task(), "PUMA 560 paper task"
     t0 = time.perf_counter()
     problem = TrajectoryProblem(task)
     t_build = time.perf_counter() - t0
     N = task.trajectory.n_samples
     rng = np.random.default_rng(0)
-    print(f"# motplan evaluate benchmark: PUMA 560 paper task, {problem.n_var} variables, "
-          f"{N} nodes, 6 objectives, 32 constraints; flags {' '.join(DEFAULT_FLAGS)}")
+    print(f"# motplan evaluate benchmark: {what}, {task.robot.n_joints} joints, "
+          f"{problem.n_var} variables, {N} nodes, {problem.n_obj} objectives, "
+          f"{problem.n_constr} constraints; flags {' '.join(DEFAULT_FLAGS)}")
     print(f"# model build + codegen + compile (or cache hit): {t_build:.2f} s; pid {os.getpid()}")
     try:
         from symbolic.numeric import rnea_np

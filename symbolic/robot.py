@@ -23,7 +23,6 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-N_JOINTS = 6  # legacy: the PUMA 560's joint count; code generalised to n reads robot.n_joints
 GRAVITY = 9.81  # m/s^2, DESIGN section 2: along -z of the base frame
 
 # Coulomb friction at rest, one definition for every implementation (compiled model,
