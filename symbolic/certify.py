@@ -49,6 +49,9 @@ class Certificate:
         The obstacle penalty on the check grid (what the run reports).
     violations : list of dict
         ``{"name", "value", "time"}`` of every constraint whose bound is > 0.
+    constraint_names : tuple or None
+        The constraints' names (a run folder's ``constraints``); None: those of
+        ``(len(g) - 2) / 5`` joints (:func:`symbolic.model.constraint_names`).
     """
 
     g: np.ndarray
@@ -57,6 +60,7 @@ class Certificate:
     re_time: np.ndarray
     z3: float = 0.0
     violations: list = field(default_factory=list)
+    constraint_names: tuple | None = None
 
     @property
     def feasible(self) -> bool:
@@ -64,7 +68,9 @@ class Certificate:
 
     @property
     def names(self) -> tuple:
-        """The constraints' names (their number says how many joints)."""
+        """The constraints' names (given, or from their number: 5 n + 2 for n joints)."""
+        if self.constraint_names is not None and len(self.constraint_names) == len(self.g):
+            return tuple(self.constraint_names)
         return constraint_names((len(self.g) - 2) // 5)
 
     @property
@@ -87,11 +93,13 @@ class Certificate:
                 "z3": float(self.z3), "violations": self.violations}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Certificate":
-        """The inverse of :meth:`to_dict` (a run folder's record)."""
+    def from_dict(cls, d: dict, constraint_names=None) -> "Certificate":
+        """The inverse of :meth:`to_dict` (a run folder's record; ``constraint_names``:
+        its ``constraints``)."""
         return cls(np.asarray(d["g"], float), np.asarray(d["time"], float),
                    np.asarray(d["re_min"], float), np.asarray(d["re_time"], float),
-                   float(d.get("z3", 0.0)), list(d.get("violations", [])))
+                   float(d.get("z3", 0.0)), list(d.get("violations", [])),
+                   None if constraint_names is None else tuple(constraint_names))
 
 
 def _hermite(va, vb, da, db, h):
@@ -220,4 +228,4 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
                 s = SUB[int(np.argmin(H))]
                 points.append((grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]]),
                                int(grid.span[a[k]])))
-    return Certificate(g, times, re_min, re_time, z3, viol), points
+    return Certificate(g, times, re_min, re_time, z3, viol, names), points
