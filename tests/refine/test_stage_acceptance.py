@@ -10,6 +10,7 @@ certified feasible and clear of both obstacles but short of the 0.01 m margin, r
 """
 from __future__ import annotations
 
+import itertools
 from types import SimpleNamespace
 
 import numpy as np
@@ -60,7 +61,7 @@ def scripted(monkeypatch, f_of, certs, xs):
                           re_rows=slice(1, 2), block=lambda k: slice(k * rows, (k + 1) * rows))
     monkeypatch.setattr(stage, "_solver", lambda p, o: (nlp, _Solver(xs)))
     monkeypatch.setattr(stage, "slot_parameters", lambda param, pts, n: np.zeros(0))
-    new = iter(np.linspace(0.1, 0.9, 9))
+    new = (0.5 + 0.4 * np.sin(k) for k in itertools.count())  # distinct instants in (0, 1)
 
     def certificate(p, x, re_lower=None, per_constraint=2):
         c = certs.get(float(x[0]), cert(False, 1.05))  # (the line search's points: infeasible)
