@@ -247,8 +247,9 @@ def cmd_codegen(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="motplan", description="Multi-objective trajectory planning for serial robot "
-        "arms of any number of revolute joints (a URDF or a DH table): time, energy, obstacle penalty, jerk, acceleration and manipulability, under "
-        "joint, torque and grasp-force limits.", epilog=EPILOG)
+        "arms of any number of revolute joints (a URDF or a DH table): time, energy, "
+        "obstacle penalty, jerk, acceleration and manipulability, under joint, torque and "
+        "grasp-force limits.", epilog=EPILOG)
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     p = sub.add_parser("run", help="plan a motion (NSGA-II and MODE, fuzzy pick, refinement)",
@@ -314,8 +315,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: feasible first, then the highest mu_avg)")
     p.set_defaults(func=cmd_plot, parser=p)
     p = sub.add_parser("export", help="the chosen trajectory sampled at a controller rate (CSV)",
-                       description="Write t, q1..qn, qd1..qdn, qdd1..qddn for the robot's n joints (s, rad, rad/s, "
-                       "rad/s^2) rebuilt from the trajectory's NURBS record. A motion that "
+                       description="Write t, q1..qn, qd1..qdn, qdd1..qddn for the robot's n "
+                       "joints (s, rad, rad/s, rad/s^2) rebuilt from the trajectory's NURBS record. A motion that "
                        "fails motplan verify's dense check is refused (exit code 1, naming "
                        "the constraint and the time) unless --force.")
     p.add_argument("run_dir")

@@ -136,10 +136,10 @@ class TrajectorySpec:
 class Task:
     """A point-to-point motion with payload, gripper and obstacles.
 
-    ``start``/``goal`` joint angles (n,) [rad], within the joint ranges; ``payload_mass`` [kg] at ``payload_com``
-    (flange frame) [m]; ``tool_offset`` the tool centre point in the flange frame [m],
-    checked against obstacles; ``collision_points`` "tool" (the paper) or "arm" (tool
-    plus points along every link).
+    ``start``/``goal`` joint angles (n,) [rad], within the joint ranges;
+    ``payload_mass`` [kg] at ``payload_com`` (flange frame) [m]; ``tool_offset`` the tool
+    centre point in the flange frame [m], checked against obstacles; ``collision_points``
+    "tool" (the paper) or "arm" (tool plus points along every link).
     """
 
     robot: Robot
