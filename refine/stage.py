@@ -206,7 +206,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     if not cheb:
         lbg[nlp.cheb_rows] = -np.inf
     p_scal = parameters(opts.objective, zmin, zmax, opts.weights, opts.reference)
-    points, rounds, iters, best = [], [], 0, None
+    points, rounds, iters, best, last_ok = [], [], 0, None, None
 
     def score(f):
         return float(scalarize(f, zmin, zmax, MAXIMIZE, opts.objective, **kw))
@@ -224,6 +224,8 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
                        "worst": cert1.worst[0], "value": cert1.worst[1]})
         if status in SUCCESS and (best is None or cert1.g.max() < best[1].g.max()):
             best = (x1, cert1)
+        if status in SUCCESS and cert1.feasible:
+            last_ok = (x1, cert1, status)
         if len(rounds) == 1 and status in SUCCESS and cert0.feasible and not cert1.feasible:
             # a first solution a little beyond a limit between constraint points: a point
             # just short of it on the way from the (feasible) pick is cheaper than an
@@ -247,6 +249,10 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
             lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
             points.append(pt)
         xs = np.asarray(sol["x"]).ravel()
+    if last_ok is not None and not (status in SUCCESS and cert1.feasible):
+        # a later exchange round lost what an earlier one had (the points added where an
+        # obstacle's margin was short moved the dip elsewhere): the last certified round
+        x1, cert1, status = last_ok
     if not cert1.feasible and best is not None and cert0.feasible:
         # the exchange did not close the gap between constraint points: the best certified
         # point on the way from the (feasible) pick to the closest IPOPT solution
@@ -261,6 +267,10 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     s1 = float(scalarize(f1, zmin, zmax, MAXIMIZE, opts.objective, **kw))
     finite = bool(np.all(np.isfinite(f1)) and np.all(np.isfinite(g1)))
     gmax0, gmax1 = float(np.max(cert0.g)), float(np.max(cert1.g))
+    # a pick that touches an obstacle (z3 > 0) made clear of all of them (certified r_e > 1)
+    # is not judged on the scalarisation: the fuzzy rule scores a small z3 as almost ideal
+    # (the front's z3 range reaches 1e6), so a colliding pick would beat every clear motion
+    cleared = cert0.z3 > 0 and bool(np.all(cert1.re_min > 1.0))
     if status not in SUCCESS:
         reason = f"IPOPT did not converge ({status}); the pick is kept"
     elif not finite:
@@ -269,11 +279,13 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
         name, v, t = cert1.worst
         reason = (f"the refined trajectory is not feasible at every instant ({name} "
                   f"{v:+.3g} at t = {t:.3f} s after {len(rounds)} round(s)); the pick is kept")
-    elif cert0.feasible and s1 > s0:
+    elif cert0.feasible and s1 > s0 and not cleared:
         reason = (f"the refined trajectory is worse on the {opts.objective} objective "
                   f"({s1:.6g} > {s0:.6g}); the pick is kept")
     else:
-        reason = ("refined: feasible at every instant and not worse" if cert0.feasible else
+        reason = ("refined: the pick touched an obstacle; the refined motion is feasible at "
+                  "every instant and clear of every obstacle" if cert0.feasible and s1 > s0 else
+                  "refined: feasible at every instant and not worse" if cert0.feasible else
                   "refined: the infeasible pick was made feasible at every instant")
         mu = mu_avg(f1, zmin, zmax, MAXIMIZE)
         return Refinement(True, status, reason, x1, f1, g1, x1, s0, s1, mu, gmax1, iters,
