@@ -58,7 +58,7 @@ def scripted(monkeypatch, f_of, certs, xs):
     n_nodes, rows, slots = 2, 2, 4
     nlp = SimpleNamespace(lbg=np.zeros(rows * (n_nodes + slots)), ubg=np.ones(rows * (n_nodes + slots)),
                           n_re=1, n_nodes=n_nodes, n_slots=slots, method="fuzzy", n_var=3,
-                          re_rows=slice(1, 2), block=lambda k: slice(k * rows, (k + 1) * rows))
+                          re_rows=slice(1, 2), cheb_rows=slice(0, 0), block=lambda k: slice(k * rows, (k + 1) * rows))
     monkeypatch.setattr(stage, "_solver", lambda p, o: (nlp, _Solver(xs)))
     monkeypatch.setattr(stage, "slot_parameters", lambda param, pts, n: np.zeros(0))
     new = (0.5 + 0.4 * np.sin(k) for k in itertools.count())  # distinct instants in (0, 1)
