@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import UserError, did_you_mean, kind_of, read_toml
+from .profiles import PROFILES
 
 
 PAPER = "paper"
@@ -29,11 +30,13 @@ _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 @dataclass(frozen=True)
 class Variant:
     """An algorithm with parameter overrides (``params``: keyword arguments of
-    ``evolution.NSGA2`` / ``evolution.MODE``)."""
+    ``evolution.NSGA2`` / ``evolution.MODE``), on a run profile
+    (:data:`motplan.profiles.PROFILES`; None: the scenario's)."""
 
     name: str
     algorithm: str
     params: dict
+    profile: str | None = None
 
 
 @dataclass(frozen=True)
@@ -132,7 +135,9 @@ def campaign_from_dict(data: dict, source: str = "<dict>", base_dir=None,
     raw = {"name": name, "description": description,
            "scenarios": {k: s.source for k, s in scenarios.items()},
            "seeds": list(seeds), "refine": refine,
-           "variants": [{"name": v.name, "algorithm": v.algorithm, **v.params} for v in variants],
+           "variants": [{"name": v.name, "algorithm": v.algorithm,
+                         **({"profile": v.profile} if v.profile else {}), **v.params}
+                        for v in variants],
            "dask": {"workers": workers, "threads_per_worker": threads, "retries": retries,
                     "tail_threads": tail_threads},
            "statistics": {"attainment": list(attainment)}}
@@ -154,6 +159,15 @@ def variant_raw(raw: dict, variant: Variant, refine: bool) -> dict:
     reproduces the run with ``motplan run``)."""
     raw = copy.deepcopy(raw)
     raw["algorithms"]["run"] = [variant.algorithm]
+    if variant.profile is not None:
+        # the profile's algorithm, stop and polishing settings replace the scenario's
+        from .profiles import PROFILES
+        P = PROFILES[variant.profile]
+        raw["algorithms"]["profile"] = variant.profile
+        raw["algorithms"][variant.algorithm] = dict(P[variant.algorithm])
+        raw["algorithms"]["stop"] = dict(P["stop"])
+        raw["refine"]["polish"] = P["polish"]["members"]
+        raw["refine"]["min_time_starts"] = P["polish"]["min_time_starts"]
     raw["algorithms"][variant.algorithm].update(variant.params)
     raw["refine"]["enabled"] = bool(refine)
     return raw
@@ -246,7 +260,12 @@ def _variants(data, source) -> tuple:
             hint = did_you_mean(alg, ALGORITHM_PARAMS) if isinstance(alg, str) else ""
             raise UserError(source, f"{key}.algorithm",
                             f"unknown algorithm {alg!r}{hint}; expected \"nsga2\" or \"mode\"")
-        _keys(d, key, ("name", "algorithm", *ALGORITHM_PARAMS[alg]), source)
+        _keys(d, key, ("name", "algorithm", "profile", *ALGORITHM_PARAMS[alg]), source)
+        profile = d.get("profile")
+        if profile is not None and profile not in PROFILES:
+            hint = did_you_mean(profile, PROFILES) if isinstance(profile, str) else ""
+            raise UserError(source, f"{key}.profile", f"unknown profile {profile!r}{hint}; "
+                            f"expected one of {', '.join(PROFILES)}")
         name = _text(d, "name", source, alg, prefix=key + ".")
         if not _NAME.fullmatch(name) or "__" in name:
             raise UserError(source, f"{key}.name", f'"{name}" is not usable in a folder name '
@@ -255,7 +274,8 @@ def _variants(data, source) -> tuple:
             raise UserError(source, f"{key}.name", f'variant "{name}" is already defined by '
                             f"{names[name]} (give each [[variants]] a distinct name)")
         names[name] = key
-        out.append(Variant(name, alg, {k: v for k, v in d.items() if k not in ("name", "algorithm")}))
+        out.append(Variant(name, alg, {k: v for k, v in d.items()
+                                       if k not in ("name", "algorithm", "profile")}, profile))
     return tuple(out)
 
 

@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from .errors import UserError
+from .profiles import PROFILES
 
 EPILOG = """Scenario files are TOML (see examples/ and examples/README.md); without one,
 the paper's PUMA 560 task is used. Units are SI (m, kg, s, rad)."""
@@ -96,6 +97,9 @@ def cmd_run(args) -> int:
         run_dir = Path(args.resume)
         if args.scenario:
             raise UserError(args.scenario, None, "give either a scenario or --resume RUN_DIR")
+        if args.profile:
+            raise UserError(None, "--profile", "a resumed run keeps the profile it was started "
+                            "with (recorded in its checkpoint)")
         if not has_checkpoint(run_dir):
             if (run_dir / "result.json").exists():
                 _load_result(run_dir)
@@ -113,7 +117,7 @@ def cmd_run(args) -> int:
         if args.refine_threads is None:
             args.refine_threads = o.get("refine_threads", 1)
     else:
-        sc = load_scenario(args.scenario)
+        sc = load_scenario(args.scenario, profile=args.profile)
         sc.preflight()  # what no motion can fix: one line and exit 2 before any search
         algs = tuple(sc.algorithms.get("run", ("nsga2", "mode")))
         if args.algorithm:
@@ -171,6 +175,16 @@ def cmd_compare(args) -> int:
         raise UserError(str(Path(args.run_dir) / "result.json"), "algorithms",
                         f"malformed algorithm record ({type(exc).__name__}: {exc})") from None
     print(markdown_table(rows))
+    if isinstance(data.get("polish"), dict):
+        from refine.compare import front_table
+        try:
+            text = front_table(data["polish"])
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise UserError(str(Path(args.run_dir) / "result.json"), "polish",
+                            f"malformed polish record ({type(exc).__name__}: {exc})") from None
+        print("\nPure evolutionary against polished front (hypervolume on the run's "
+              "normalisation):\n")
+        print(text)
     return 0
 
 
@@ -253,11 +267,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     p = sub.add_parser("run", help="plan a motion (NSGA-II and MODE, fuzzy pick, refinement)",
-                       description="Run the evolutionary search (NSGA-II 100 x 100 and MODE "
-                       "500 x 100 by default, the paper's budgets), pick one trajectory per "
-                       "algorithm by the fuzzy average membership (eq. 29), refine each pick "
-                       "with IPOPT, and write a run folder: result.json, samples.npz, "
-                       "summary.md and figures/.", epilog=EPILOG)
+                       description="Run the evolutionary search (NSGA-II and MODE, by default "
+                       "until their fronts stop improving), pick one trajectory per algorithm "
+                       "by the fuzzy average membership (eq. 29), refine each pick with IPOPT, "
+                       "polish a representative set of the front and the shortest motion, and "
+                       "write a run folder: result.json, samples.npz, summary.md and figures/.",
+                       epilog=EPILOG)
     p.add_argument("scenario", nargs="?", help="scenario TOML (default: the paper's PUMA 560 task)")
     p.add_argument("--algorithm", choices=("nsga2", "mode", "both"),
                    help="which algorithm(s) to run (default: the scenario's, normally both)")
@@ -267,6 +282,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--no-refine", dest="refine", action="store_false",
                    help="report the evolutionary picks only")
     p.add_argument("--seed", type=_number(int, 0), help="random seed (default: the scenario's, 1)")
+    p.add_argument("--profile", choices=tuple(PROFILES),
+                   help="algorithm settings, stop rule and polishing: 'default' (chosen by "
+                   "measurement: the best front per second) or 'paper' (the paper's section-5 "
+                   "setup, to reproduce Tables IV-VI); keys the scenario sets still override "
+                   "it (default: the scenario's algorithms.profile, else 'default')")
     p.add_argument("--out", help="run folder to write (default: runs/<name>-seed<N>)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")

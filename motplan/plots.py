@@ -155,10 +155,26 @@ class _Run:
             out[alg] = F[np.all(np.isfinite(F), axis=1)]
         return out
 
+    def polished(self) -> tuple[np.ndarray, np.ndarray, list]:
+        """The accepted refinements of the front polishing: their objectives (k, 6), their
+        start members' objectives (k, 6) and kinds ("member" or "min_time"); empty
+        without a ``polish`` record (a malformed one draws nothing rather than fail)."""
+        empty = np.zeros((0, len(OBJECTIVES)))
+        pol = self.result.get("polish")
+        try:
+            sols = [s for s in pol["solutions"] if s.get("accepted")]
+            F = np.asarray([s["f"] for s in sols], float).reshape(-1, len(OBJECTIVES))
+            F0 = np.asarray([s["start_f"] for s in sols], float).reshape(-1, len(OBJECTIVES))
+            ok = np.all(np.isfinite(F), axis=1) & np.all(np.isfinite(F0), axis=1)
+            return F[ok], F0[ok], [s["kind"] for s, k in zip(sols, ok) if k]
+        except (TypeError, KeyError, ValueError, AttributeError):
+            return empty, empty, []
+
     def union_range(self):
         """Column min/max over the fronts and the solutions, and a 'constant' mask."""
         rows = [F for F in self.fronts().values() if len(F)]
         rows += [s.f[None] for s in self.solutions if s.f is not None]
+        rows += [self.polished()[0]]
         U = np.concatenate(rows) if rows else np.zeros((1, len(OBJECTIVES)))
         finite = np.all(np.isfinite(U), axis=1)
         U = U[finite] if np.any(finite) else np.zeros((1, len(OBJECTIVES)))
@@ -437,6 +453,7 @@ def fig_front_scatter(run: _Run, path: Path) -> Path:
     lo, hi, const = run.union_range()
     labels = [f"{o} [{_unit(u)}]" for o, u in zip(OBJECTIVES, OBJECTIVE_UNITS)]
     fronts = run.fronts()
+    P = run.polished()[0]
     for i in range(n):
         for j in range(n):
             if j > i:
@@ -452,6 +469,9 @@ def fig_front_scatter(run: _Run, path: Path) -> Path:
                 else:
                     ax.scatter(F[:, j], F[:, i], s=10, color=c, alpha=0.6)
             if i != j:
+                if len(P):
+                    ax.scatter(P[:, j], P[:, i], s=40, marker="^", facecolor="none",
+                               edgecolor="k", lw=1.1, zorder=3)
                 for s in run.solutions:
                     if s.f is not None:
                         f = s.f
@@ -470,6 +490,9 @@ def fig_front_scatter(run: _Run, path: Path) -> Path:
                for a in run.algs if len(fronts[a])]
     handles += [Line2D([], [], ls="", marker="*" if s.which == "pick" else "D", ms=11, color=s.colour,
                        markeredgecolor="k", label=s.label) for s in run.solutions]
+    if len(P):
+        handles.append(Line2D([], [], ls="", marker="^", ms=8, markerfacecolor="none",
+                              markeredgecolor="k", label="polished front members (IPOPT)"))
     fig.legend(handles=handles, loc="upper right", fontsize=11, bbox_to_anchor=(0.95, 0.95))
     fig.suptitle("Pareto fronts: pairwise scatter (diagonal: histograms)", fontsize=14)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.95, wspace=0.35, hspace=0.3)
@@ -555,6 +578,49 @@ def fig_convergence(run: _Run, path: Path) -> Path:
     return _save(fig, path)
 
 
+POLISH_PAIRS = ((0, 1), (0, 3), (1, 5))  # (x, y) objectives of the polishing figure's panels
+
+
+def fig_polish(run: _Run, path: Path) -> Path:
+    """The front polishing: the evolutionary front (all algorithms, grey), each accepted
+    refinement as an arrow from its start member, and both hypervolumes."""
+    pol = run.result.get("polish") if isinstance(run.result.get("polish"), dict) else {}
+    P, P0, kinds = run.polished()
+    fig, axes = plt.subplots(1, len(POLISH_PAIRS), figsize=(16, 5.5))
+    fronts = [F for F in run.fronts().values() if len(F)]
+    lo, hi, _ = run.union_range()
+    labels = [f"{o} [{_unit(u)}]" for o, u in zip(OBJECTIVES, OBJECTIVE_UNITS)]
+    for ax, (j, i) in zip(axes, POLISH_PAIRS):
+        for F in fronts:
+            ax.scatter(F[:, j], F[:, i], s=8, color="0.65", alpha=0.6)
+        for f, f0, kind in zip(P, P0, kinds):
+            c = "tab:red" if kind == "min_time" else "tab:green"
+            ax.annotate("", (f[j], f[i]), (f0[j], f0[i]),
+                        arrowprops={"arrowstyle": "->", "color": c, "lw": 1.4})
+            ax.scatter(f[j], f[i], s=45, marker="^", color=c, edgecolor="k", zorder=3)
+        ax.set_xlim(*_padded(lo[j], hi[j]))
+        ax.set_ylim(*_padded(lo[i], hi[i]))
+        ax.set_xlabel(labels[j])
+        ax.set_ylabel(labels[i])
+        ax.grid(alpha=0.3)
+    handles = [Line2D([], [], ls="", marker="o", color="0.65", label="evolutionary front"),
+               Line2D([], [], ls="", marker="^", color="tab:green", markeredgecolor="k",
+                      label="member polished in place"),
+               Line2D([], [], ls="", marker="^", color="tab:red", markeredgecolor="k",
+                      label="minimum-time refinement")]
+    axes[0].legend(handles=handles, fontsize=9)
+    try:
+        title = (f"Front polishing: hypervolume {pol['evolutionary']['hypervolume']:.4f} "
+                 f"(evolutionary) -> {pol['front']['hypervolume']:.4f} (polished); shortest "
+                 f"duration {pol['evolutionary']['min_duration']:.3f} s -> "
+                 f"{pol['front']['min_duration']:.3f} s")
+    except (KeyError, TypeError, ValueError):
+        title = "Front polishing: no polishing record in this run"
+    fig.suptitle(title)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 # ---------------------------------------------------------------------- entry point
 def _animation(run: _Run, solution: str | None) -> Path:
     from .animate import animate_run
@@ -573,6 +639,8 @@ def _figure_jobs(run: _Run, out: Path, animate: bool = False, solution: str | No
              (fig_picks, (out / "picks.png",)),
              (fig_grasp, (out / "grasp.png",)),
              (fig_convergence, (out / "convergence.png",))]
+    if isinstance(run.result.get("polish"), dict):
+        jobs.append((fig_polish, (out / "front_polish.png",)))
     return jobs
 
 

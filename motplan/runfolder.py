@@ -173,6 +173,17 @@ def solutions(result: dict) -> list[tuple[str, str, dict]]:
     return out
 
 
+def polished_solutions(result: dict) -> list[tuple[str, str, dict]]:
+    """The accepted refinements of the front polishing (``result.json`` ``polish``):
+    ``("polish", str(j), entry)`` for its ``solutions[j]``."""
+    pol = result.get("polish")
+    sols = pol.get("solutions") if isinstance(pol, dict) else None
+    if not isinstance(sols, list):
+        return []
+    return [("polish", str(j), s) for j, s in enumerate(sols)
+            if isinstance(s, dict) and s.get("accepted") and isinstance(s.get("trajectory"), dict)]
+
+
 def _scenario_value(result: dict, section: str, key: str, default):
     sc = result.get("scenario")
     if isinstance(sc, dict) and isinstance(sc.get(section), dict) and key in sc[section]:

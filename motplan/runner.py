@@ -26,10 +26,11 @@ from symbolic.problem import TrajectoryProblem
 
 from . import __version__
 from .profiles import stop_rule
+from .records import HV_MARGIN, hv as _hv, hv_bounds as _hv_bounds, solution as _solution
 from .runfolder import FORMAT_VERSION, write_bytes_atomic, write_json_atomic
 
 ALGORITHMS = {"nsga2": NSGA2, "mode": MODE}
-HV_MARGIN = 0.1  # reference point: 10% beyond the union's nadir, normalised
+CONVERGENCE_POINTS = 40  # history entries with a hypervolume in result.json (algorithm_record)
 
 
 @dataclass
@@ -48,6 +49,7 @@ class RunOptions:
     straight_fraction: float = 0.1
     plots: bool = True  # recorded in checkpoints so that a resumed run draws (or not) alike
     refine_threads: int = 1
+    refine_workers: int | None = None  # processes of the refinements (None: the cores)
 
 
 def initial_population(problem, n: int, rng: np.random.Generator, straight_fraction: float):
@@ -83,36 +85,6 @@ def _binding(g, names, k=5) -> list:
     return [{"constraint": names[i], "value": float(g[i])} for i in order if g[i] > 0]
 
 
-def _hv_bounds(fronts):
-    """Normalisation of the six objectives (minimisation convention) over the union."""
-    fronts = [f for f in fronts if len(f)]
-    if not fronts:
-        return None
-    lo, hi = evolution.normalization_bounds(*fronts, maximize=MAXIMIZE)
-    return np.where(np.asarray(MAXIMIZE), -1.0, 1.0), lo, np.where(hi > lo, hi - lo, 1.0)
-
-
-def _hv(F, bounds):
-    if bounds is None or len(F) == 0:
-        return 0.0
-    sign, lo, span = bounds
-    Z = (np.asarray(F) * sign - lo) / span
-    return evolution.hypervolume(Z, np.full(Z.shape[1], 1.0 + HV_MARGIN))
-
-
-def _solution(problem, x, f, g, zmin, zmax, cert=None) -> dict:
-    """A reported motion: decision vector, objectives, constraint bounds, its dense
-    certificate (:mod:`symbolic.certify`), mu_avg and its trajectory record."""
-    from refine.scalarize import mu_avg
-    from symbolic.certify import certificate
-    cert = certificate(problem, x)[0].to_dict() if cert is None else cert
-    f = np.array(f, float)
-    f[2] = cert["z3"]  # the penalty on the check grid (TrajectoryModel.certify)
-    return {"x": np.asarray(x).tolist(), "f": f.tolist(), "g": np.asarray(g).tolist(),
-            "mu_avg": mu_avg(f, zmin, zmax, MAXIMIZE), "max_constraint": float(np.max(cert["g"])),
-            "certificate": cert, "trajectory": problem.param.to_record(x)}
-
-
 def certified_front(problem, res) -> tuple[np.ndarray | None, np.ndarray]:
     """``(g_dense, F)``: the dense constraint bounds (k, n_constr) of the final front's members
     when the search found feasible ones (:meth:`symbolic.problem.TrajectoryProblem.certify`,
@@ -126,32 +98,74 @@ def certified_front(problem, res) -> tuple[np.ndarray | None, np.ndarray]:
     return (G if res.feasible else None), F
 
 
-def refine_all(problem, jobs: dict, opts: RefineOptions, parallel: bool) -> dict:
-    """Refine each ``{name: (x, zmin, zmax)}``; in parallel processes (fork) if asked."""
+def refine_workers(n_jobs: int, workers: int | None = None) -> int:
+    """Processes for ``n_jobs`` refinements: ``workers``, else the cores this process may
+    use, at most one per job."""
+    if workers is None:
+        try:
+            workers = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            workers = os.cpu_count() or 1
+    return max(1, min(int(n_jobs), int(workers)))
+
+
+def refine_all(problem, jobs: dict, parallel: bool, workers: int | None = None) -> dict:
+    """Refine each ``{name: (x, zmin, zmax, RefineOptions)}`` (:func:`refine.stage.refine_pick`);
+    in a pool of forked processes if asked (:func:`refine_workers`), the same answers as
+    serially. Every job must use the same solver (options that differ only in the
+    scalarisation: ``objective``, ``weights``, ``reference``), which is built here once,
+    before the fork, so that the workers inherit it."""
     names = list(jobs)
     if names:
-        prepare(problem, opts)  # once, in this process: the forked workers inherit it
-    if parallel and len(names) > 1 and hasattr(os, "fork"):
+        prepare(problem, jobs[names[0]][3])
+    n = refine_workers(len(names), workers)
+    if parallel and n > 1 and hasattr(os, "fork"):
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
         global _FORK_PROBLEM
         _FORK_PROBLEM = problem  # inherited by the forked workers
         try:
-            with ProcessPoolExecutor(len(names), mp_context=mp.get_context("fork")) as ex:
-                futs = {n: ex.submit(_refine_in_child, jobs[n], opts) for n in names}
-                return {n: futs[n].result() for n in names}
+            with ProcessPoolExecutor(n, mp_context=mp.get_context("fork")) as ex:
+                futs = {k: ex.submit(_refine_in_child, jobs[k]) for k in names}
+                return {k: futs[k].result() for k in names}
         except Exception:  # noqa: BLE001 — fall back to serial, same answers
             pass
         finally:
             _FORK_PROBLEM = None
-    return {n: refine_pick(problem, *jobs[n], opts) for n in names}
+    return {k: refine_pick(problem, *jobs[k]) for k in names}
 
 
 _FORK_PROBLEM = None
 
 
-def _refine_in_child(job, opts):
-    return refine_pick(_FORK_PROBLEM, *job, opts)
+def _refine_in_child(job):
+    return refine_pick(_FORK_PROBLEM, *job)
+
+
+class _SolverBuild:
+    """The refinement solver built on a second thread while the evolutionary search runs:
+    CasADi releases the GIL while it builds (measured, paper task: 3.45 s to build, 0.75 s
+    of evaluations; 3.36 s for both together instead of 4.20 s one after the other), so
+    the build costs no wall time on a machine with a free core. The search thread only
+    calls the compiled functions meanwhile; :meth:`join` waits for the build, and a
+    failed build is left for :func:`refine.stage.prepare` to redo (and report) later."""
+
+    def __init__(self, problem, scenario, opts):
+        import threading
+        self.error = None
+        base = refine_options(scenario.refine, opts.refine_threads)
+        self.thread = threading.Thread(target=self._build, args=(problem, base),
+                                       name="motplan-refine-build", daemon=True)
+        self.thread.start()
+
+    def _build(self, problem, base):
+        try:
+            prepare(problem, base)
+        except Exception as exc:  # noqa: BLE001 — rebuilt, and reported, by refine_all
+            self.error = exc
+
+    def join(self):
+        self.thread.join()
 
 
 def build_problem(scenario) -> TrajectoryProblem:
@@ -305,6 +319,11 @@ def algorithm_record(problem, name, alg, res, hist, bounds, dense=None) -> tuple
         i = int(np.argmin(np.max(g_dense, axis=1)))
         zmin, zmax = F.min(axis=0), F.max(axis=0)
     n_eff, eff_fixed = evolution.algorithm_effort_fixed_time(res.n_eval, res.time_total, 2.0)
+    # the convergence curve at most CONVERGENCE_POINTS history entries, evenly spread and
+    # always the last: an exact six-objective hypervolume of a 500-member front takes
+    # 0.4 s (moocore, measured), so all 200-400 generations of a run cost seconds
+    conv = np.unique(np.linspace(0, len(hist) - 1, min(len(hist), CONVERGENCE_POINTS))
+                     .round().astype(int)) if hist else []
     front = {"x": X.tolist(), "f": F.tolist(), "g": G.tolist()}
     rejected = None
     if g_dense is not None:
@@ -330,8 +349,8 @@ def algorithm_record(problem, name, alg, res, hist, bounds, dense=None) -> tuple
             "algorithm_effort_fixed": {"t_run": 2.0, "n_eval": int(n_eff), "effort": float(eff_fixed)},
             "hypervolume": _hv(F, bounds) if feasible else 0.0,
         },
-        "convergence": {"n_eval": [int(h.n_eval) for h in hist],
-                        "hypervolume": [_hv(h.F, bounds) for h in hist]},
+        "convergence": {"n_eval": [int(hist[k].n_eval) for k in conv],
+                        "hypervolume": [_hv(hist[k].F, bounds) for k in conv]},
     }
     if not feasible:
         what = ("no trajectory of the final front is feasible at every instant (dense check); "
@@ -349,6 +368,7 @@ def _result_header(scenario, opts, problem, t_build, t_start, bounds) -> dict:
         "versions": {"python": platform.python_version(), "casadi": ca.__version__,
                      "numpy": np.__version__},
         "scenario": scenario.raw, "scenario_source": scenario.source, "seed": opts.seed,
+        "profile": scenario.algorithms.get("profile"),
         "task": task_record(scenario.task),
         "objectives": list(OBJECTIVES), "objective_units": list(OBJECTIVE_UNITS),
         "maximize": list(MAXIMIZE), "constraints": list(problem.constraint_names),
@@ -384,9 +404,15 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
         base = {"raw": scenario.raw, "source": scenario.source,
                 "options": {"algorithms": list(opts.algorithms), "refine": opts.refine,
                             "seed": opts.seed, "straight_fraction": opts.straight_fraction,
-                            "plots": opts.plots, "refine_threads": opts.refine_threads}}
+                            "plots": opts.plots, "refine_threads": opts.refine_threads,
+                            "profile": scenario.algorithms.get("profile")}}
         ckpt = _Checkpointer(out_dir, base, checkpoint_every)
-    runs, stopped = _run_algorithms(problem, scenario, opts, ckpt, resumed or {}, signals)
+    builder = _SolverBuild(problem, scenario, opts) if refine_enabled(scenario, opts) else None
+    try:
+        runs, stopped = _run_algorithms(problem, scenario, opts, ckpt, resumed or {}, signals)
+    finally:
+        if builder is not None:
+            builder.join()
     finished = {n: v for n, v in runs.items() if n != stopped}
     dense = {n: certified_front(problem, r) for n, (_, r, _) in finished.items()}
     split = {n: _front_split(r, dense[n][0]) for n, (_, r, _) in finished.items()}
@@ -398,12 +424,23 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
         samples.update({f"{name}_pick_{k}": v for k, v in problem.sample(picks[name][0]).items()})
     result = _result_header(scenario, opts, problem, t_build, t_start, bounds)
     if stopped is None and signals.caught is None and refine_enabled(scenario, opts):
+        from .polishing import polish_plan, polish_record
+        base = refine_options(scenario.refine, opts.refine_threads)
+        jobs = {name: (*picks[name], base) for name in picks}
+        cfg = scenario.refine or {}
+        plan = polish_plan(out_algs, base, int(cfg.get("polish", 0)),
+                           int(cfg.get("min_time_starts", 0)))
+        if plan is not None:
+            jobs.update(plan.jobs)
         if hasattr(opts.progress, "stage"):
-            opts.progress.stage(f"refining the picks of {', '.join(picks)} with IPOPT ...")
-        refs = refine_all(problem, picks, refine_options(scenario.refine, opts.refine_threads),
-                          opts.parallel_refine)
-        for name, ref in refs.items():
-            zmin, zmax = picks[name][1:]
+            what = f"the picks of {', '.join(picks)}"
+            if plan is not None:
+                what += f" and {len(plan.jobs)} front members"
+            opts.progress.stage(f"refining {what} with IPOPT ...")
+        t_ref = time.perf_counter()
+        refs = refine_all(problem, jobs, opts.parallel_refine, opts.refine_workers)
+        for name in picks:
+            ref, (_, zmin, zmax) = refs[name], picks[name]
             out_algs[name]["refined"] = {
                 "status": ref.status, "accepted": bool(ref.accepted), "reason": ref.reason,
                 **_solution(problem, ref.x, ref.f, ref.g, zmin, zmax, ref.certificate),
@@ -411,6 +448,9 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
                 "threads": opts.refine_threads, "exchange": ref.exchange,
                 "objective_before": ref.objective_before, "objective_after": ref.objective_after}
             samples.update({f"{name}_refined_{k}": v for k, v in problem.sample(ref.x).items()})
+        if plan is not None:
+            result["polish"] = polish_record(problem, plan, refs, out_algs, bounds, samples,
+                                             time.perf_counter() - t_ref)
     result["algorithms"] = out_algs
     result["time_total"] = time.perf_counter() - t_start
     if signals.caught is not None:
@@ -533,6 +573,9 @@ def _check_run_payload(p: dict) -> None:
                     ("refine_threads", int), ("straight_fraction", (int, float))):
         if not isinstance(o.get(k), kind):
             bad(f"options.{k}", getattr(kind, "__name__", "a number"))
+    from .profiles import PROFILES
+    if o.get("profile") is not None and o["profile"] not in PROFILES:
+        bad("options.profile", f"one of {', '.join(PROFILES)}")
     res = p.get("results")
     if not isinstance(res, dict) or not all(
             n in algs and isinstance(v, tuple) and len(v) == 2 and isinstance(v[0], Result)

@@ -159,6 +159,14 @@ def summary_markdown(result: dict) -> str:
                          "eval time [s]", "refine time [s]", "IPOPT iter", "IPOPT status"], rows))
     parts.append("\nHV: hypervolume of the feasible front, objectives normalised over the "
                  "union of the algorithms' fronts (z6 negated), reference point 1.1.")
+    if isinstance(result.get("polish"), dict):
+        from refine.compare import front_table
+        parts.append("\n## Front polishing\n")
+        parts.append(front_table(result["polish"]))
+        parts.append("\nThe polished front: the non-dominated union of the evolutionary front "
+                     "and every accepted refinement (front members polished in place, "
+                     "minimum-time refinements, refined picks), each certified feasible at "
+                     "every instant; hypervolume on the normalisation above.")
     return "\n".join(parts) + "\n"
 
 
@@ -177,4 +185,18 @@ def verdict_lines(result: dict) -> list[str]:
             if which == "refined" and not sol.get("accepted"):
                 label += " (not accepted, the pick is kept)"
             out.append(f"{label}: {Certificate.from_dict(sol['certificate'], names).line()}")
+    pol = result.get("polish")
+    sols = [s for s in (pol.get("solutions") or []) if s.get("accepted")] \
+        if isinstance(pol, dict) else []
+    if sols:
+        certs = [Certificate.from_dict(s["certificate"], names) for s in sols]
+        bad = sum(1 for c in certs if not c.feasible)
+        j = max(range(len(certs)), key=lambda k: certs[k].worst[1])
+        name, v, t = certs[j].worst
+        head = f"polished front: {len(sols)} refined motions"
+        out.append(f"{head}, {bad} NOT FEASIBLE at every instant" if bad else
+                   f"{head}, each feasible at every instant (closest to a limit: {name} "
+                   f"{v:+.3g} at t = {t:.3f} s, in the {sols[j]['kind'].replace('_', '-')} "
+                   f"refinement from {sols[j]['start']['algorithm']} member "
+                   f"{sols[j]['start']['index']})")
     return out

@@ -42,7 +42,8 @@ from symbolic.numeric import constraint_values, min_eccentricity_np, physics_np
 from symbolic.obstacles import penalty_numpy
 from symbolic.task import Task
 
-from .runfolder import check_record, load_result, load_samples, solutions, task_from_result
+from .runfolder import (check_record, load_result, load_samples, polished_solutions, solutions,
+                        task_from_result)
 
 TOL = 1e-9
 CROSSCHECK_TOL = 1e-8
@@ -259,8 +260,9 @@ def verify_run(run_dir, factor: int = 20) -> dict:
         names = result["constraints"]  # what the run folder says (same order)
     samples = load_samples(run_dir)
     sols, problems = [], []
-    for alg, which, sol in solutions(result):
-        check_record(sol["trajectory"], f"{where}: key 'algorithms.{alg}.{which}.trajectory'",
+    for alg, which, sol in solutions(result) + polished_solutions(result):
+        key = f"polish.solutions[{which}]" if alg == "polish" else f"algorithms.{alg}.{which}"
+        check_record(sol["trajectory"], f"{where}: key '{key}.trajectory'",
                      task.robot.n_joints)
         rep = check_solution(task, sol, int(factor), _compiled_arrays(samples, alg, which), names)
         rep = {"algorithm": alg, "which": which,

@@ -3,7 +3,10 @@
 For each algorithm's fuzzy pick and its refinement: the six objectives, the largest
 normalised constraint bound over the whole motion (the dense certificate) and where it
 is, mu_avg on that algorithm's evolutionary front ranges,
-whether one dominates the other, and the time each took.
+whether one dominates the other, and the time each took. And for a run whose front was
+polished (``result.json`` ``polish``, :mod:`motplan.polishing`): the evolutionary front
+against the polished front, with their hypervolumes on the run's normalisation and
+their shortest durations beside the minimum-time refinements.
 """
 from __future__ import annotations
 
@@ -74,4 +77,39 @@ def markdown_table(rows: list[dict]) -> str:
                  f"{r['max_constraint']:.3g}", r["worst"], f"{r['mu_avg']:.4f}", r["relation"],
                  f"{r['time']:.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def front_rows(polish: dict) -> list[dict]:
+    """The evolutionary and the polished front of a run's ``polish`` record: members,
+    hypervolume (the run's normalisation), shortest duration, and how many refinements
+    were accepted into the polished front."""
+    sols = polish.get("solutions", [])
+    n_acc = sum(1 for s in sols if s.get("accepted"))
+    n_from = sum(1 for o in polish["front"]["origin"] if "algorithm" not in o)
+    evo, pol = polish["evolutionary"], polish["front"]
+    return [{"front": "evolutionary", "members": len(evo["f"]), "hypervolume": evo["hypervolume"],
+             "min_duration": evo["min_duration"], "note": "non-dominated union of the algorithms' "
+             "certified fronts"},
+            {"front": "polished", "members": len(pol["f"]), "hypervolume": pol["hypervolume"],
+             "min_duration": pol["min_duration"],
+             "note": f"{n_acc} of {len(sols)} refinements accepted, {n_from} refined motions "
+                     f"on the front; {polish['time']:.1f} s"}]
+
+
+def front_table(polish: dict) -> str:
+    """:func:`front_rows` and the minimum-time refinements as markdown."""
+    lines = ["| front | members | hypervolume | shortest duration [s] | |", "|---|---|---|---|---|"]
+    for r in front_rows(polish):
+        lines.append(f"| {r['front']} | {r['members']} | {r['hypervolume']:.4f} | "
+                     f"{r['min_duration']:.4f} | {r['note']} |")
+    starts = polish.get("min_time", {}).get("starts", [])
+    if starts:
+        lines += ["", "| minimum-time refinement from | start duration [s] | refined duration [s] |",
+                  "|---|---|---|"]
+        for s in starts:
+            o = s["start"]
+            d = "kept start (" + s["reason"] + ")" if s["duration"] is None else f"{s['duration']:.4f}"
+            lines.append(f"| {o['algorithm']} front member {o['index']} | "
+                         f"{s['start_duration']:.4f} | {d} |")
     return "\n".join(lines)

@@ -17,7 +17,8 @@ contributes membership 1 (DESIGN 6), i.e. zn = 0.
   dominate the sum);
 - ``weighted``: ``sum_i w_i clip(zn_i, 0, 1) / sum_i w_i``, smooth clip in the NLP;
 - ``chebyshev``: achievement scalarisation ``max_i w_i (zn_i - r_i) + rho sum_i w_i zn_i``
-  with reference point ``r`` (normalised; default the ideal point, r = 0).
+  with reference point ``r`` (normalised; default the ideal point, r = 0); the maximum
+  runs over the objectives of weight > 0 (weights (1, 0, 0, 0, 0, 0): the duration alone).
 
 The functions work on numpy arrays and on CasADi expressions.
 """
@@ -73,7 +74,7 @@ def scalarize(z, zmin, zmax, maximize, method="fuzzy", weights=None, reference=N
     if method == "weighted":
         return sum(w[i] * clip(zn[i]) for i in range(n)) / float(np.sum(w))
     r = np.zeros(n) if reference is None else normalised(np.asarray(reference, float), offset, scale)
-    terms = [w[i] * (zn[i] - r[i]) for i in range(n)]
+    terms = [w[i] * (zn[i] - r[i]) for i in range(n) if w[i] != 0]  # weight 0: left out
     worst = terms[0]
     for tm in terms[1:]:
         worst = fmax(worst, tm)

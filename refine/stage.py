@@ -25,6 +25,11 @@ from .nlp import build_nlp, parameters, slot_parameters
 from .scalarize import METHODS, mu_avg, scalarize
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+# IPOPT stopped by a limit: its iterate is a usable point (the certificate and the exact
+# model judge it like a converged one), but no exchange round follows
+STOPPED = ("Maximum_Iterations_Exceeded", "Maximum_CpuTime_Exceeded", "Maximum_WallTime_Exceeded")
+USABLE = SUCCESS + STOPPED
+CHEB_OBJECTIVES = [0, 1, 3, 4, 5]  # the objectives of the NLP's Chebyshev rows (no z3)
 
 
 @dataclass
@@ -205,6 +210,10 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     xs = np.append(np.clip(x0, problem.xl, problem.xu), s0 if cheb else 0.0)
     if not cheb:
         lbg[nlp.cheb_rows] = -np.inf
+    else:  # an objective of weight 0 is left out of the maximum (refine.scalarize)
+        w = np.ones(6) if opts.weights is None else np.asarray(opts.weights, float)
+        rows = np.arange(nlp.cheb_rows.start, nlp.cheb_rows.stop)
+        lbg[rows[w[CHEB_OBJECTIVES] == 0]] = -np.inf
     p_scal = parameters(opts.objective, zmin, zmax, opts.weights, opts.reference)
     points, rounds, iters, best, last_ok = [], [], 0, None, None
 
@@ -222,11 +231,11 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
         rounds.append({"status": status, "iterations": int(stats.get("iter_count", 0)),
                        "points": len(points), "feasible": cert1.feasible,
                        "worst": cert1.worst[0], "value": cert1.worst[1]})
-        if status in SUCCESS and (best is None or cert1.g.max() < best[1].g.max()):
+        if status in USABLE and (best is None or cert1.g.max() < best[1].g.max()):
             best = (x1, cert1)
-        if status in SUCCESS and cert1.feasible:
+        if status in USABLE and cert1.feasible:
             last_ok = (x1, cert1, status)
-        if len(rounds) == 1 and status in SUCCESS and cert0.feasible and not cert1.feasible:
+        if len(rounds) == 1 and status in USABLE and cert0.feasible and not cert1.feasible:
             # a first solution a little beyond a limit between constraint points: a point
             # just short of it on the way from the (feasible) pick is cheaper than an
             # exchange round (each restart of IPOPT took 30-70 iterations, measured)
@@ -249,7 +258,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
             lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
             points.append(pt)
         xs = np.asarray(sol["x"]).ravel()
-    if last_ok is not None and not (status in SUCCESS and cert1.feasible):
+    if last_ok is not None and not (status in USABLE and cert1.feasible):
         # a later exchange round lost what an earlier one had (the points added where an
         # obstacle's margin was short moved the dip elsewhere): the last certified round
         x1, cert1, status = last_ok
@@ -271,7 +280,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     # is not judged on the scalarisation: the fuzzy rule scores a small z3 as almost ideal
     # (the front's z3 range reaches 1e6), so a colliding pick would beat every clear motion
     cleared = cert0.z3 > 0 and bool(np.all(cert1.re_min > 1.0))
-    if status not in SUCCESS:
+    if status not in USABLE:
         reason = f"IPOPT did not converge ({status}); the pick is kept"
     elif not finite:
         reason = "the refined trajectory evaluates to NaN/inf; the pick is kept"

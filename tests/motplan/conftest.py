@@ -6,7 +6,8 @@ subprocesses inherit ``MOTPLAN_CACHE`` from ``tests/conftest.py`` (one temporary
 library cache per test session), so a scenario's model is compiled once per session.
 
 One small scenario (the paper's task with 6 nodes per span (the default), populations of 20 for 5
-generations, 30 IPOPT iterations) is written once and run once per session
+generations, 30 IPOPT iterations, 3 front members and 1 minimum-time refinement
+polished) is written once and run once per session
 (:func:`cli_run`); the compare/plot/export/verify/resume tests read that run folder.
 
 Helpers are reached through the session fixture ``cli`` (importing from a conftest
@@ -38,7 +39,8 @@ SMALL = {
     "name": "cli_small",
     "trajectory": {"nodes": 6, "check_nodes": 17},
     "algorithms": {"nsga2": {"pop_size": 20, "n_gen": 5}, "mode": {"pop_size": 20, "n_gen": 5}},
-    "refine": {"max_iter": 30},
+    # the default profile's polishing made small: 3 members and 1 minimum-time start
+    "refine": {"max_iter": 30, "polish": 3, "min_time_starts": 1},
 }
 
 

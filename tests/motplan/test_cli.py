@@ -37,12 +37,17 @@ SAMPLE_KEYS = ("t", "q", "qd", "qdd", "jerk", "tau", "forces", "load", "grasp_to
                "tool", "power_sq", "re", "clearance")
 
 
-def _solutions(result):
+def _solutions(result, polish=True):
+    """Every reported motion: picks and refinements, then (``polish``) the accepted
+    refinements of the front polishing."""
     for alg in ALGS:
         rec = result["algorithms"][alg]
         yield alg, "pick", rec["pick"]
         if rec["refined"] is not None:
             yield alg, "refined", rec["refined"]
+    for j, sol in enumerate((result.get("polish") or {}).get("solutions", []) if polish else []):
+        if sol["accepted"]:  # a polished front member: a reported motion like the others
+            yield "polish", str(j), sol
 
 
 # ---------------------------------------------------------------------- run
@@ -168,9 +173,18 @@ def test_compare_tabulates_picks_and_refinements(cli, cli_run):
     lines = proc.stdout.strip().splitlines()
     head = [c.strip() for c in lines[0].strip("|").split("|")]
     assert head[:8] == ["algorithm", "solution", *OBJECTIVES]
-    rows = [[c.strip() for c in ln.strip("|").split("|")] for ln in lines[2:]]
-    assert [(r[0], r[1]) for r in rows] == [(a, w) for a, w, _ in _solutions(cli_run.result)]
-    for r, (_, which, sol) in zip(rows, _solutions(cli_run.result)):
+    sols = list(_solutions(cli_run.result, polish=False))
+    rows = [[c.strip() for c in ln.strip("|").split("|")] for ln in lines[2:2 + len(sols)]]
+    assert [(r[0], r[1]) for r in rows] == [(a, w) for a, w, _ in sols]
+    assert lines[2 + len(sols)] == ""  # then the table of the two fronts
+    pol = cli_run.result["polish"]
+    fronts = {r[0]: r for r in ([c.strip() for c in ln.strip("|").split("|")] for ln in lines
+                                if ln.startswith("| evolutionary |") or ln.startswith("| polished |"))}
+    for name, key in (("evolutionary", "evolutionary"), ("polished", "front")):
+        assert int(fronts[name][1]) == len(pol[key]["f"])
+        assert float(fronts[name][2]) == pytest.approx(pol[key]["hypervolume"], abs=5e-5)
+        assert float(fronts[name][3]) == pytest.approx(pol[key]["min_duration"], abs=5e-5)
+    for r, (_, which, sol) in zip(rows, sols):
         for cell, v in zip(r[2:8], sol["f"]):
             assert float(cell) == pytest.approx(v, rel=1e-5, abs=1e-300)
         assert float(r[8]) == pytest.approx(sol["max_constraint"], rel=1e-2, abs=1e-3)
@@ -269,8 +283,9 @@ def test_verify_rechecks_every_solution_and_passes_a_certified_run(cli, cli_run)
         assert f"\n{alg} {which}" in out
     # the numpy re-evaluation agrees with the compiled model at the search's nodes
     cc = [ln for ln in out.splitlines() if "cross-check at the 48 search nodes" in ln]
-    assert len(cc) == 4 and all(ln.endswith("OK") for ln in cc), cc
-    assert out.count("certificate: every reported bound holds") == 4
+    n = len(list(_solutions(cli_run.result)))  # picks, refinements and polished members
+    assert n > 4 and len(cc) == n and all(ln.endswith("OK") for ln in cc), cc
+    assert out.count("certificate: every reported bound holds") == n
     assert out.strip().splitlines()[-1] == "result: OK -- 0 violation(s), 0 problem(s)"
 
 

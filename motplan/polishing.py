@@ -1,0 +1,119 @@
+"""The run's polishing stage: the front members refined next to the fuzzy picks, and the
+``polish`` record of ``result.json`` (the evolutionary front against the polished one).
+
+Which members and with which scalarisation: :mod:`refine.polish`. The evolutionary
+front here is the non-dominated union of the algorithms' fronts certified feasible at
+every instant; the polished front is its non-dominated union with every accepted
+refinement (the polished members, the minimum-time refinements and the refined picks),
+all certified feasible at every instant by :func:`refine.stage.refine_pick`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from refine.polish import (member_options, merge, min_time_options, nondominated,
+                           representative)
+
+from .records import hv, solution
+
+
+@dataclass
+class PolishPlan:
+    """The evolutionary front (``F`` (k, 6), ``X`` (k, n_var), ``origin``: algorithm and
+    index in its front per row), its ranges, and the refinement jobs:
+    ``jobs[f"polish:{j}"] = (x, zmin, zmax, options)`` with ``kinds[j] = (kind, row)``."""
+
+    F: np.ndarray
+    X: np.ndarray
+    origin: list
+    zmin: np.ndarray
+    zmax: np.ndarray
+    members: int
+    min_time_starts: int
+    jobs: dict = field(default_factory=dict)
+    kinds: list = field(default_factory=list)
+
+
+def evolutionary_front(algorithms: dict) -> tuple[np.ndarray, np.ndarray, list]:
+    """``(F, X, origin)``: the non-dominated union of the feasible fronts of the
+    ``result.json`` algorithm records (empty if none is feasible)."""
+    F, X, origin = [], [], []
+    for name, rec in algorithms.items():
+        if not rec.get("feasible"):
+            continue
+        F += rec["front"]["f"]
+        X += rec["front"]["x"]
+        origin += [{"algorithm": name, "index": i} for i in range(len(rec["front"]["f"]))]
+    if not F:
+        return np.zeros((0, 6)), np.zeros((0, 0)), []
+    F, X = np.asarray(F, float), np.asarray(X, float)
+    keep = nondominated(F)
+    return F[keep], X[keep], [origin[i] for i in keep]
+
+
+def polish_plan(algorithms: dict, base, members: int, min_time_starts: int) -> PolishPlan | None:
+    """The polishing jobs for the run's ``result.json`` algorithm records: ``members``
+    representative members of the evolutionary front (:func:`refine.polish.representative`,
+    away from the fuzzy picks) polished in place, and minimum-time refinements from the
+    ``min_time_starts`` fastest members; None when there is nothing to polish."""
+    if members <= 0 and min_time_starts <= 0:
+        return None
+    F, X, origin = evolutionary_front(algorithms)
+    if len(F) == 0:
+        return None
+    picks = np.array([rec["pick"]["f"] for rec in algorithms.values() if rec.get("feasible")])
+    plan = PolishPlan(F, X, origin, F.min(axis=0), F.max(axis=0), int(members), int(min_time_starts))
+    rows = [("member", k) for k in representative(F, members, avoid=picks)]
+    rows += [("min_time", int(k)) for k in np.argsort(F[:, 0], kind="stable")[:min_time_starts]]
+    for j, (kind, k) in enumerate(rows):
+        opts = member_options(base, F[k]) if kind == "member" else min_time_options(base, F[k])
+        plan.jobs[f"polish:{j}"] = (X[k], plan.zmin, plan.zmax, opts)
+        plan.kinds.append((kind, k))
+    return plan
+
+
+def polish_record(problem, plan: PolishPlan, refs: dict, algorithms: dict, bounds,
+                  samples: dict, wall: float) -> dict:
+    """The ``polish`` record (module docstring); the accepted refinements' per-node
+    arrays go into ``samples`` as ``polish_{j}_*``."""
+    sols, new_f, new_origin = [], [], []
+    for j, (kind, k) in enumerate(plan.kinds):
+        ref = refs[f"polish:{j}"]
+        entry = {"kind": kind, "start": plan.origin[k], "start_f": plan.F[k].tolist(),
+                 "accepted": bool(ref.accepted), "status": ref.status, "reason": ref.reason,
+                 "iterations": ref.iterations, "time": ref.time,
+                 "objective_before": ref.objective_before, "objective_after": ref.objective_after,
+                 "exchange": ref.exchange}
+        if ref.accepted:
+            entry.update(solution(problem, ref.x, ref.f, ref.g, plan.zmin, plan.zmax,
+                                  ref.certificate))
+            samples.update({f"polish_{j}_{q}": v for q, v in problem.sample(ref.x).items()})
+            new_f.append(entry["f"])
+            new_origin.append({"polish": j})
+        sols.append(entry)
+    for name, rec in algorithms.items():  # the refined picks belong to the polished front
+        r = rec.get("refined")
+        if r and r.get("accepted"):
+            new_f.append(r["f"])
+            new_origin.append({"refined": name})
+    keep_front, keep_new = merge(plan.F, np.asarray(new_f, float).reshape(-1, 6))
+    F_pol = np.concatenate([plan.F[keep_front], np.asarray(new_f, float).reshape(-1, 6)[keep_new]])
+    origin = [plan.origin[i] for i in keep_front] + [new_origin[i] for i in keep_new]
+    starts = [{"start": plan.origin[k], "start_duration": float(plan.F[k, 0]),
+               "duration": sols[j]["f"][0] if sols[j]["accepted"] else None,
+               "reason": sols[j]["reason"]}
+              for j, (kind, k) in enumerate(plan.kinds) if kind == "min_time"]
+    found = [s["duration"] for s in starts if s["duration"] is not None]
+    return {
+        "members": plan.members, "min_time_starts": plan.min_time_starts,
+        "zmin": plan.zmin.tolist(), "zmax": plan.zmax.tolist(), "time": float(wall),
+        "evolutionary": {"f": plan.F.tolist(), "origin": plan.origin,
+                         "hypervolume": hv(plan.F, bounds),
+                         "min_duration": float(plan.F[:, 0].min())},
+        "solutions": sols,
+        "front": {"f": F_pol.tolist(), "origin": origin, "hypervolume": hv(F_pol, bounds),
+                  "min_duration": float(F_pol[:, 0].min())},
+        "min_time": {"starts": starts, "best": min(found) if found else None},
+    }
