@@ -8,6 +8,7 @@ five sample times, so only a dense check can see its peaks).
 """
 from __future__ import annotations
 
+import io
 import json
 from dataclasses import replace
 
@@ -197,3 +198,24 @@ def test_objective_off_by_a_percent_is_a_problem(tmp_path):
 def test_bad_factor(run):
     with pytest.raises(ValueError, match="factor"):
         verify_run(run, factor=0)
+
+
+def _cut_archive():
+    buf = io.BytesIO()
+    np.savez(buf, a=np.arange(1000.0))
+    return buf.getvalue()[:2000]
+
+
+@pytest.mark.parametrize("content", [b"PK\x03\x04 not an archive", _cut_archive(), b"\x93NUMPY"],
+                         ids=["bad-zip", "cut-archive", "cut-npy"])
+def test_a_damaged_samples_file_reads_as_absent(tmp_path, content):
+    """samples.npz is an optional cache of the record's arrays (DESIGN 3): a damaged one
+    (the zip module's BadZipFile, numpy's EOF on a cut header) reads as missing, so the
+    readers recompute from the record instead of failing with a traceback."""
+    from motplan.runfolder import load_samples
+    (tmp_path / "samples.npz").write_bytes(content)
+    assert load_samples(tmp_path) is None
+    good = tmp_path / "good"
+    good.mkdir()
+    np.savez(good / "samples.npz", a=np.arange(3.0))
+    assert load_samples(good)["a"].tolist() == [0.0, 1.0, 2.0]
