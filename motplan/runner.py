@@ -50,6 +50,7 @@ class RunOptions:
     plots: bool = True  # recorded in checkpoints so that a resumed run draws (or not) alike
     refine_threads: int = 1
     refine_workers: int | None = None  # processes of the refinements (None: the cores)
+    parallel_algorithms: bool = True  # the last algorithm in a forked process (_SideRun)
 
 
 def initial_population(problem, n: int, rng: np.random.Generator, straight_fraction: float):
@@ -248,49 +249,185 @@ class _Checkpointer:
         self.last_cost = self.last_write - t0
 
 
-def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals):
-    """Run (or continue) each algorithm; returns ``{name: (alg, result, history)}``."""
+def _parallel_second(opts, ckpt, resumed) -> str | None:
+    """The algorithm a forked process runs beside this one (:class:`_SideRun`), or None:
+    with two or more algorithms to start afresh, two cores, ``fork`` and automatic
+    checkpoints. An explicit ``--checkpoint-every`` keeps the algorithms one after the
+    other, so that each one's generations are checkpointed as asked."""
+    if not opts.parallel_algorithms or resumed or len(opts.algorithms) < 2:
+        return None
+    if not hasattr(os, "fork") or refine_workers(2) < 2:
+        return None
+    if ckpt is not None and ckpt.every is not None:
+        return None
+    import multiprocessing as mp
+    if mp.current_process().daemon:  # (a daemonic process may not have children)
+        return None
+    return opts.algorithms[-1]
+
+
+class _SideRun:
+    """One algorithm's search in a forked process, so that the two algorithms of a run use
+    both cores (the compiled functions hold the GIL: two threads gave no speed-up). The
+    same seed gives the same front as in this process: each algorithm draws from its own
+    streams. Forked before any other thread starts (the solver build), it sends its
+    progress about twice a second and then its result through a pipe; it ignores SIGINT
+    and SIGTERM (this process decides: :meth:`stop` kills it) and stops if this process
+    dies. It writes no checkpoint: a run interrupted before it reports starts this
+    algorithm afresh on ``--resume`` (the same result, as every resume)."""
+
+    def __init__(self, problem, scenario, opts, name):
+        import multiprocessing as mp
+        ctx = mp.get_context("fork")
+        self.name, self.problem = name, problem
+        self.recv, send = ctx.Pipe(duplex=False)
+        self.proc = ctx.Process(target=self._child, args=(problem, scenario, opts, name, send,
+                                                          os.getpid()), daemon=True)
+        self.proc.start()
+        send.close()
+        self.pending = None
+
+    @staticmethod
+    def _child(problem, scenario, opts, name, send, parent):
+        import signal
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        last = [0.0]
+
+        def callback(info, hist):
+            if os.getppid() != parent:
+                os._exit(1)  # the run is gone
+            hist.append(history_entry(info.state))
+            now = time.perf_counter()
+            if now - last[0] >= 0.5:
+                last[0] = now
+                send.send(("progress", {k: getattr(info, k) for k in
+                                        ("n_gen", "n_eval", "n_feasible", "n_nondominated",
+                                         "time_total")}))
+            return False
+        try:
+            from evolution.checkpoint import dumps
+            res, hist = _search(problem, scenario, opts, name, None, [], callback)
+            # the checkpoint format (exact arrays, the generator's state): the engine's
+            # state refers to the problem, which does not pickle
+            send.send(("done", dumps({"results": {name: (res, hist)}})))
+        except BaseException as exc:  # noqa: BLE001 — re-raised in the run's process
+            try:
+                send.send(("error", exc))
+            except Exception:  # noqa: BLE001 — an exception that does not pickle
+                send.send(("error", RuntimeError(f"{name} search: {exc!r}")))
+        send.close()
+
+    def _progress(self, opts, message):
+        if opts.progress is not None:
+            from types import SimpleNamespace
+            opts.progress(self.name, SimpleNamespace(**message))
+
+    def wait(self, opts, signals):
+        """``(result, history)`` of the side run, or None if a signal came first."""
+        pending = self.pending
+        while pending is None:
+            if signals.caught is not None:
+                self.stop()
+                return None
+            if self.recv.poll(0.1):
+                try:
+                    kind, payload = self.recv.recv()
+                except EOFError:
+                    self.proc.join()
+                    raise RuntimeError(f"the {self.name} search process ended without a result "
+                                       f"(exit code {self.proc.exitcode})") from None
+                if kind == "progress":
+                    self._progress(opts, payload)
+                else:
+                    pending = (kind, payload)
+        self.proc.join()
+        kind, payload = pending
+        if kind == "error":
+            raise payload
+        from evolution.checkpoint import loads
+        return tuple(loads(payload, self.problem)["results"][self.name])
+
+    def stop(self):
+        if self.proc.is_alive():
+            self.proc.kill()
+        self.proc.join()
+
+
+def _search(problem, scenario, opts, name, state, hist, callback):
+    """One algorithm's search (fresh, or continued from ``state``); ``callback(info,
+    hist)`` per generation. Returns ``(result, history)``."""
+    alg = _algorithm(name, (scenario.algorithms or {}).get(name, {}))
+    X0 = None
+    if state is None:
+        rng = np.random.default_rng([opts.seed, 7])  # the initial population's own stream
+        X0 = initial_population(problem, alg.pop_size, rng, opts.straight_fraction)
+    stop = scenario.algorithms.get("stop") or {}
+    res = minimize(problem, alg, n_gen=alg.default_n_gen, seed=opts.seed,
+                   callback=lambda info: callback(info, hist), initial_X=X0, state=state,
+                   stop=stop_rule(stop, opts.seed), max_time=stop.get("max_time"))
+    return res, hist
+
+
+def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals, start_threads=None):
+    """Run (or continue) each algorithm; returns ``({name: (alg, result, history)},
+    stopped)``, ``stopped`` the algorithm a signal interrupted (its result None if it ran
+    in a side process), else None. ``start_threads()`` is called once any side process is
+    forked (threads must not run across a fork)."""
     done = dict(resumed.get("results", {}))
     out = {}
-    for name in opts.algorithms:
-        alg = _algorithm(name, (scenario.algorithms or {}).get(name, {}))
-        if name in done:
-            res, hist = done[name]
-            out[name] = (alg, res, hist)
-            continue
-        state, hist = None, []
-        if resumed.get("current") == name:
-            state = resumed["state"]
-            hist = [h for h in resumed["history"] if h.n_gen < state.n_gen]
-        X0 = None
-        if state is None:
-            rng = np.random.default_rng([opts.seed, 7])  # the initial population's own stream
-            X0 = initial_population(problem, alg.pop_size, rng, opts.straight_fraction)
+    side_name = _parallel_second(opts, ckpt, resumed)
+    side = _SideRun(problem, scenario, opts, side_name) if side_name else None
+    if start_threads is not None:
+        start_threads()
+    try:
+        for name in opts.algorithms:
+            alg = _algorithm(name, (scenario.algorithms or {}).get(name, {}))
+            if name in done:
+                res, hist = done[name]
+                out[name] = (alg, res, hist)
+                continue
+            if name == side_name:
+                got = side.wait(opts, signals)
+                if got is None:  # interrupted while the side run searched
+                    if ckpt is not None:
+                        ckpt.write(results=done, current=None, state=None, history=[])
+                    out[name] = (alg, None, [])
+                    return out, name
+                done[name] = got
+                out[name] = (alg, *got)
+                if ckpt is not None:
+                    ckpt.write(results=done, current=None, state=None, history=[])
+                continue
+            state, hist = None, []
+            if resumed.get("current") == name:
+                state = resumed["state"]
+                hist = [h for h in resumed["history"] if h.n_gen < state.n_gen]
 
-        def callback(info, name=name, hist=hist):
-            hist.append(history_entry(info.state))
-            if opts.progress is not None:
-                opts.progress(name, info)
+            def callback(info, hist, name=name):
+                hist.append(history_entry(info.state))
+                if opts.progress is not None:
+                    opts.progress(name, info)
+                if signals.caught is not None:
+                    return True
+                if ckpt is not None and ckpt.due(info.n_gen):
+                    ckpt.write(results=done, current=name, state=info.state, history=hist)
+                return False
+
+            res, hist = _search(problem, scenario, opts, name, state, hist, callback)
             if signals.caught is not None:
-                return True
-            if ckpt is not None and ckpt.due(info.n_gen):
-                ckpt.write(results=done, current=name, state=info.state, history=hist)
-            return False
-
-        stop = scenario.algorithms.get("stop") or {}
-        res = minimize(problem, alg, n_gen=alg.default_n_gen, seed=opts.seed, callback=callback,
-                       initial_X=X0, state=state, stop=stop_rule(stop, opts.seed),
-                       max_time=stop.get("max_time"))
-        if signals.caught is not None:
-            if ckpt is not None:
-                ckpt.write(results=done, current=name, state=res.state, history=hist)
+                if ckpt is not None:
+                    ckpt.write(results=done, current=name, state=res.state, history=hist)
+                out[name] = (alg, res, hist)
+                return out, name
+            done[name] = (res, hist)
             out[name] = (alg, res, hist)
-            return out, name
-        done[name] = (res, hist)
-        out[name] = (alg, res, hist)
-        if ckpt is not None:
-            ckpt.write(results=done, current=None, state=None, history=[])
-    return out, None
+            if ckpt is not None:
+                ckpt.write(results=done, current=None, state=None, history=[])
+        return out, None
+    finally:
+        if side is not None:
+            side.stop()
 
 
 def _front_split(res, g_dense) -> tuple[np.ndarray, bool]:
@@ -407,9 +544,15 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
                             "plots": opts.plots, "refine_threads": opts.refine_threads,
                             "profile": scenario.algorithms.get("profile")}}
         ckpt = _Checkpointer(out_dir, base, checkpoint_every)
-    builder = _SolverBuild(problem, scenario, opts) if refine_enabled(scenario, opts) else None
+    builder = None
+
+    def start_build():  # after any fork of a side run (threads must not cross a fork)
+        nonlocal builder
+        if refine_enabled(scenario, opts):
+            builder = _SolverBuild(problem, scenario, opts)
     try:
-        runs, stopped = _run_algorithms(problem, scenario, opts, ckpt, resumed or {}, signals)
+        runs, stopped = _run_algorithms(problem, scenario, opts, ckpt, resumed or {}, signals,
+                                        start_build)
     finally:
         if builder is not None:
             builder.join()
@@ -456,7 +599,7 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
     if signals.caught is not None:
         import signal as _signal
         alg_name = stopped or (opts.algorithms[-1] if opts.algorithms else None)
-        state = runs[stopped][1].state if stopped else None
+        state = runs[stopped][1].state if stopped and runs[stopped][1] is not None else None
         result["complete"] = False
         result["interrupted"] = {
             "signal": _signal.Signals(signals.caught).name, "algorithm": alg_name,

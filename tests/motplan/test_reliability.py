@@ -83,6 +83,54 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, small_sce
     assert conv == ref["algorithms"][stop_alg]["convergence"]
 
 
+def test_the_side_process_gives_the_serial_result(tmp_path, small_scenario, small_problem):
+    """Two algorithms search in two processes by default (runner._SideRun); each draws from
+    its own seeded streams, so the fronts, picks, evaluation counts and convergence
+    records are those of the two searches run one after the other in this process."""
+    par = execute_run(small_scenario, tmp_path / "par", RunOptions(refine=False, seed=3),
+                      plots=False, problem=small_problem)
+    ser = execute_run(small_scenario, tmp_path / "ser",
+                      RunOptions(refine=False, seed=3, parallel_algorithms=False),
+                      plots=False, problem=small_problem)
+    assert _fronts(par) == _fronts(ser)
+    for a in ("nsga2", "mode"):
+        for key in ("n_eval", "n_gen", "convergence"):
+            assert par["algorithms"][a][key] == ser["algorithms"][a][key], (a, key)
+
+
+def test_a_signal_while_the_side_process_searches_stops_it_and_resumes(
+        tmp_path, small_scenario, small_problem, monkeypatch):
+    """SIGINT while MODE searches in the side process: the side process is killed, the
+    checkpoint holds NSGA-II's finished search, and --resume (MODE afresh) gives the
+    uninterrupted result."""
+    import motplan.runner as runner
+    opts = RunOptions(refine=False, seed=4)
+    ref = execute_run(small_scenario, tmp_path / "ref", opts, plots=False, problem=small_problem)
+    box, real, seen = {}, runner._Signals, []
+
+    class Capture(real):
+        def __enter__(self):
+            box["signals"] = self
+            return super().__enter__()
+
+    def on_mode(name, info):  # MODE's progress reaches this process only from the side run
+        if name == "mode":
+            seen.append(info.n_gen)
+            box["signals"].caught = signal.SIGINT
+
+    monkeypatch.setattr(runner, "_Signals", Capture)
+    out = tmp_path / "cut"
+    with pytest.raises(Interrupted):
+        execute_run(small_scenario, out, RunOptions(refine=False, seed=4, progress=on_mode),
+                    plots=False, problem=small_problem)
+    assert seen, "the side process sent no progress"
+    partial = json.loads((out / "result.json").read_text())
+    assert partial["interrupted"]["algorithm"] == "mode" and partial["interrupted"]["n_gen"] is None
+    monkeypatch.setattr(runner, "_Signals", real)
+    done = execute_run(small_scenario, out, opts, resume=True, plots=False, problem=small_problem)
+    assert _fronts(done) == _fronts(ref)
+
+
 def test_truncated_or_corrupted_library_is_rebuilt(tmp_path, small_scenario):
     cache = tmp_path / "cache"
     p1 = TrajectoryProblem(small_scenario.task, cache_dir=cache)
