@@ -168,6 +168,7 @@ def variant_raw(raw: dict, variant: Variant, refine: bool) -> dict:
         raw["algorithms"]["stop"] = dict(P["stop"])
         raw["refine"]["polish"] = P["polish"]["members"]
         raw["refine"]["min_time_starts"] = P["polish"]["min_time_starts"]
+        raw["refine"]["max_iter"] = P["polish"]["max_iter"]
     raw["algorithms"][variant.algorithm].update(variant.params)
     raw["refine"]["enabled"] = bool(refine)
     return raw

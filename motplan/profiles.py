@@ -16,11 +16,19 @@ certified feasible at every instant):
 - both algorithms stop on hypervolume stagnation (:class:`evolution.HVStagnation`:
   less than 0.2 % gain over 50 generations), which on the paper task ends NSGA-II after
   150-230 generations (its front then starts to lose hypervolume: crowding in six
-  objectives) and MODE after 170-210, with caps of 400 generations and 15 s each;
+  objectives) and MODE after 170-240, with a cap of 400 generations each and no
+  wall-clock cap (a 15 s cap, tried first, stopped MODE at different generations on a
+  loaded machine: the same seed must give the same result anywhere);
 - MODE's all-rank-1 rule is off: with NP 500 the whole population is soon one front,
   and the rule stopped the paper runs at generation 57, half-converged;
-- the refinement polishes a representative set of each front (its objectives' extremes
-  and points spread over it) and runs minimum-time refinements from the fastest members.
+- the refinement polishes 6 representative members of the run's front (its objectives'
+  extremes, then points spread over it) and runs minimum-time refinements from the 2
+  fastest members, every IPOPT solve capped at 60 iterations (a capped solve is kept if
+  certified and not worse). Measured on seeds 1-3 (polished-front hypervolume, shortest
+  duration, IPOPT iterations of the polishing): 8 members + 3 starts with 200
+  iterations 0.942 / 0.891 (seeds 1, 3), 705 / 867 iterations; 6 + 2 with 60: 0.938 /
+  0.893, 359 / 317 iterations; 4 + 2 with 200: 0.937 / 0.890, 402 / 422. Every
+  configuration reached the same shortest duration, 7.264 s, on every seed.
 """
 from __future__ import annotations
 
@@ -30,14 +38,14 @@ PROFILES = {
                   "eta_m": 100.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": True},
         "stop": {"hv_stagnation": False, "window": 50, "tol": 0.002, "max_time": None},
-        "polish": {"members": 0, "min_time_starts": 0},
+        "polish": {"members": 0, "min_time_starts": 0, "max_iter": 200},
     },
     "default": {
         "nsga2": {"pop_size": 300, "n_gen": 400, "crossover_prob": 0.9, "eta_c": 15.0,
                   "eta_m": 20.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 400, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": False},
-        "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": 15.0},
-        "polish": {"members": 8, "min_time_starts": 3},
+        "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": None},
+        "polish": {"members": 6, "min_time_starts": 2, "max_iter": 60},
     },
 }
 DEFAULT = "default"

@@ -812,7 +812,7 @@ class _Builder:
                "objective": t.text("objective", "fuzzy", REFINE_OBJECTIVES),
                "weights": _floats(t.array("weights", (6,), (1.0,) * 6, ge=0.0)),
                "reference": _floats(t.array("reference", (6,), None)),
-               "max_iter": t.integer("max_iter", 200, ge=1),
+               "max_iter": t.integer("max_iter", d["max_iter"], ge=1),
                "friction_eps": t.number("friction_eps", 0.01, gt=0.0),
                "compile": t.flag("compile", False),
                "expand": t.flag("expand", True),

@@ -109,10 +109,17 @@ def test_explicit_keys_override_the_profile():
 def test_refine_settings_fit_the_refine_stage(builtin):
     from motplan.runner import refine_options
     from refine import stage
+    from motplan.profiles import PROFILES
     opts = refine_options(builtin.refine)
     default = stage.RefineOptions()
-    for k in ("enabled", "objective", "max_iter", "friction_eps", "margin", "expand", "ipopt"):
+    for k in ("enabled", "objective", "friction_eps", "margin", "expand", "ipopt"):
         assert getattr(opts, k) == getattr(default, k), k
+    # the iteration cap is the profile's: the default profile's shorter solves, the
+    # paper profile the stage's own default
+    assert opts.max_iter == PROFILES["default"]["polish"]["max_iter"] == 60
+    paper = refine_options(load_scenario(None, profile="paper").refine)
+    assert paper.max_iter == default.max_iter == PROFILES["paper"]["polish"]["max_iter"]
+    assert (paper.max_iter, builtin.refine["polish"], builtin.refine["min_time_starts"]) == (200, 6, 2)
 
 
 def test_example_file_equals_builtin_and_package_copy(builtin):
