@@ -35,9 +35,10 @@ import numpy as np
 HV_REFERENCE = 1.1  # normalised reference point, the run folders' (runner.HV_MARGIN)
 # Vargha & Delaney (2000): |A12 - 0.5| below these is negligible / small / medium.
 A12_THRESHOLDS = ((0.06, "negligible"), (0.14, "small"), (0.21, "medium"))
-COMPARED = ("hv", "igd", "ssm", "rni", "n_eval", "time_ea")
+COMPARED = ("hv", "igd", "ssm", "min_duration", "rni", "n_eval", "time_ea", "time_run")
 LABELS = {"hv": "HV", "igd": "IGD", "ssm": "SSM", "rni": "RNI", "n_eval": "N_eval",
-          "time_ea": "EA time [s]", "time_run": "run time [s]"}
+          "time_ea": "EA time [s]", "time_run": "run time [s]",
+          "min_duration": "shortest T [s]"}
 
 
 # ---------------------------------------------------------------------- kernels
@@ -135,9 +136,12 @@ def run_record(result: dict, scenario: str, variant: str, seed: int) -> dict:
     Returns
     -------
     dict
-        ``scenario, variant, seed, algorithm, feasible, front`` (feasible final front,
-        (n, 6), problem's convention), ``pick`` (6,), ``final`` (6,) (the accepted
-        refinement, else the pick), ``rni, n_eval, n_gen, time_ea, time_run`` [s].
+        ``scenario, variant, seed, algorithm, feasible, front`` (the run's reported front,
+        (n, 6), problem's convention: its polished front when the run polished one --
+        ``result.json`` ``polish.front``, every member certified -- else the feasible
+        final front of the search), ``polished`` (which of the two), ``pick`` (6,),
+        ``final`` (6,) (the accepted refinement, else the pick), ``rni, n_eval, n_gen,
+        time_ea, time_run`` [s].
     """
     (alg, rec), = result["algorithms"].items()
     F = np.asarray(rec["front"]["f"], float).reshape(-1, len(result["objectives"]))
@@ -145,9 +149,14 @@ def run_record(result: dict, scenario: str, variant: str, seed: int) -> dict:
     ok = np.max(G, axis=1) <= 0 if G.size else np.ones(len(F), bool)
     ref = rec.get("refined")
     final = ref["f"] if ref and ref.get("accepted") else rec["pick"]["f"]
+    front = F[ok] if rec["feasible"] else F[:0]
+    pol = result.get("polish")
+    polished = bool(pol and pol.get("front", {}).get("f"))
+    if polished:
+        front = np.asarray(pol["front"]["f"], float).reshape(-1, len(result["objectives"]))
     return {"scenario": scenario, "variant": variant, "seed": int(seed), "algorithm": alg,
-            "feasible": bool(rec["feasible"]) and bool(ok.any()),
-            "front": F[ok] if rec["feasible"] else F[:0],
+            "feasible": bool(rec["feasible"]) and bool(ok.any()) or polished,
+            "front": front, "polished": polished,
             "pick": np.asarray(rec["pick"]["f"], float), "final": np.asarray(final, float),
             "refined": bool(ref), "rni": float(rec["metrics"]["rni"]),
             "n_eval": int(rec["n_eval"]), "n_gen": int(rec["n_gen"]),
@@ -189,8 +198,9 @@ def campaign_statistics(records: list, objectives, maximize, reference: float = 
             Uz = (_minimisation(U, maximize) - lo) / span
         per_run = []
         for r in runs:
-            m = {"hv": 0.0, "igd": math.nan, "ssm": math.nan}
+            m = {"hv": 0.0, "igd": math.nan, "ssm": math.nan, "min_duration": math.nan}
             if r["feasible"]:
+                m["min_duration"] = float(np.min(r["front"][:, 0]))
                 Z = (_minimisation(r["front"], maximize) - lo) / span
                 m["hv"] = evolution.hypervolume(Z, np.full(len(objectives), reference))
                 m["igd"] = evolution.igd(Z, Uz)
@@ -280,18 +290,19 @@ def statistics_markdown(stats: dict, title: str = "Campaign statistics", intro: 
     if intro:
         lines += [intro, ""]
     lines += ["Cells are median (interquartile range q3 - q1) over the seeds. HV: hypervolume "
-              "of the feasible final front, objectives normalised over the union of all runs' "
-              f"feasible fronts of the scenario (z6 negated), reference point "
+              "of each run's reported front (its polished front if the run polished one, else "
+              "the feasible final front of the search), objectives normalised over the union "
+              "of all runs' reported fronts of the scenario (z6 negated), reference point "
               f"{stats['hv_reference']:g}. IGD: to the non-dominated union front, same "
               "normalisation. SSM: generalised spread on the same normalisation with the union "
-              "front's extremes. RNI: ratio of non-dominated individuals of the final "
-              "population. Higher is better for HV and RNI, lower for IGD and SSM. Runs without "
+              "front's extremes. Shortest T: the reported front's shortest duration z1. RNI: "
+              "ratio of non-dominated individuals of the final population. Higher is better for HV and RNI, lower for IGD and SSM. Runs without "
               "a feasible trajectory count as HV = 0 and are left out of IGD, SSM and the "
               "picks.", ""]
     for scen, s in stats["scenarios"].items():
         lines += [f"## {scen}", "", f"{s['n_runs']} runs; union front: "
                   f"{s['union_front']['size']} points.", ""]
-        cols = ["hv", "igd", "ssm", "rni", "n_eval", "time_ea", "time_run"]
+        cols = ["hv", "igd", "ssm", "min_duration", "rni", "n_eval", "time_ea", "time_run"]
         lines += ["| variant | algorithm | runs (feasible) | " +
                   " | ".join(LABELS[c] for c in cols) + " |",
                   "|---|---|---|" + "---|" * len(cols)]

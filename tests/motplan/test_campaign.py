@@ -129,6 +129,27 @@ def test_example_spec():
     r = c.runs("/tmp/x")
     assert r[0].raw["algorithms"]["nsga2"]["pop_size"] == 100
     assert r[-1].raw["algorithms"]["mode"]["pop_size"] == 500
+    # the paper's stop rules too, whatever the built-in scenario's profile: no
+    # stagnation stop, MODE's all-rank-1 rule on, and no polishing
+    for run in (r[0], r[-1]):
+        assert run.raw["algorithms"]["profile"] == "paper"
+        assert run.raw["algorithms"]["stop"]["hv_stagnation"] is False
+        assert (run.raw["refine"]["polish"], run.raw["refine"]["min_time_starts"]) == (0, 0)
+    assert r[-1].raw["algorithms"]["mode"]["stop_when_all_rank1"] is True
+    assert r[0].raw["algorithms"]["nsga2"]["crossover_prob"] == 0.6
+
+
+def test_profile_campaign_spec():
+    c = load_campaign(ROOT / "examples" / "campaign_profiles.toml")
+    assert [v.name for v in c.variants] == ["nsga2-paper", "nsga2-default", "mode-paper",
+                                            "mode-default"]
+    runs = {(r.variant, r.seed): r for r in c.runs("/tmp/x")}
+    assert len(runs) == 44
+    d = runs[("mode-default", 3)].raw
+    assert d["algorithms"]["stop"]["hv_stagnation"] is True and d["refine"]["polish"] == 6
+    assert d["refine"]["enabled"] is True and d["refine"]["max_iter"] == 60
+    p = runs[("nsga2-paper", 3)].raw
+    assert p["refine"]["polish"] == 0 and p["refine"]["max_iter"] == 200
 
 
 def _parse(argv):

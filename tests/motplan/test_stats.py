@@ -89,6 +89,10 @@ def test_campaign_statistics_hand_computed(maximize):
     assert cmp["hv"]["U"] == 3.0 and cmp["hv"]["a12"] == pytest.approx(3 / 9)
     # IGD: every A below every counted B: U = 0, A12 = 0.
     assert cmp["igd"]["U"] == 0.0 and cmp["igd"]["a12"] == 0.0
+    # shortest duration (f1 of the front's fastest member): A 0.0, B 0.5, infeasible none
+    assert A["min_duration"]["values"] == [0.0, 0.0, 0.0]
+    assert B["min_duration"]["values"] == [0.5, 0.5, None]
+    assert cmp["min_duration"]["U"] == 0.0
     json.dumps(st, allow_nan=False)  # JSON-clean: NaN written as null
 
 
@@ -106,6 +110,21 @@ def test_run_record_keeps_feasible_points_only():
     assert r["front"].tolist() == [[1.0, 2.0]] and r["final"].tolist() == [0.5, 1.5]
     assert (r["algorithm"], r["seed"], r["n_eval"], r["time_ea"], r["time_run"]) == \
         ("mode", 4, 500, 2.0, 3.0)
+    assert r["polished"] is False
+
+
+def test_run_record_reports_the_polished_front_when_the_run_polished():
+    """A run that polished its front reports the polished front (result.json polish.front,
+    certified member by member), which is what its statistics compare."""
+    res = {"objectives": ["f1", "f2"], "time_total": 3.0, "algorithms": {"mode": {
+        "front": {"f": [[1, 2], [2, 1]], "g": [[-1, -0.5], [-0.2, -1]]}, "feasible": True,
+        "pick": {"f": [1, 2]}, "refined": None,
+        "metrics": {"rni": 0.25}, "n_eval": 500, "n_gen": 5, "time_total": 2.0}},
+        "polish": {"front": {"f": [[0.5, 2], [2, 1]]}}}
+    r = run_record(res, "s", "m", 1)
+    assert r["polished"] is True and r["front"].tolist() == [[0.5, 2.0], [2.0, 1.0]]
+    st = campaign_statistics([r], ["f1", "f2"], [False, False])
+    assert st["scenarios"]["s"]["variants"]["m"]["metrics"]["min_duration"]["median"] == 0.5
 
 
 def test_attainment_surfaces_levels():
