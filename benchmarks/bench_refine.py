@@ -1,20 +1,23 @@
 """Speed of the refinement stage (issues: refine/, 12).
 
-Runs the paper task's NSGA-II search (paper budget, seed 1, as `motplan run` does),
-takes the fuzzy pick and times its IPOPT refinement (the default: NLP expanded to SX,
+Runs the paper task's NSGA-II search (seed 1, as `motplan run --profile paper` does: the
+paper's budget and operators; ``--profile default`` for the default profile's search and
+its 60-iteration cap), takes the fuzzy pick and times its IPOPT refinement (the default: NLP expanded to SX,
 exchange until certified), after building the solver once (its build time is printed
 on its own: a run pays it once, for all its refinements). In the same process and on
 the same core, 10,000 evaluations of random decision vectors give the baseline the
 target is quoted against: at most 1 s, and at most 2.5 times the 10,000 evaluations.
 With --unexpanded, the NLP in CasADi's MX virtual machine is timed too.
 
-Run: ``taskset -c 0 python benchmarks/bench_refine.py [--repeat 3] [--unexpanded]``.
+Run: ``taskset -c 0 python benchmarks/bench_refine.py [--repeat 3] [--unexpanded]
+[--profile default]``.
 """
 from __future__ import annotations
 
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +25,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import refine.stage as stage  # noqa: E402
-from motplan.runner import RunOptions, build_problem, run_scenario  # noqa: E402
+from motplan.runner import RunOptions, build_problem, refine_options, run_scenario  # noqa: E402
 from motplan.scenario import load_scenario  # noqa: E402
 
 
@@ -30,20 +33,23 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--unexpanded", action="store_true")
+    ap.add_argument("--profile", default="paper", choices=("paper", "default"))
     args = ap.parse_args()
-    sc = load_scenario(None)
+    sc = load_scenario(None, profile=args.profile)
     problem = build_problem(sc)
     result, _ = run_scenario(sc, RunOptions(algorithms=("nsga2",), refine=False, seed=1),
                              problem=problem)
     rec = result["algorithms"]["nsga2"]
     x0, zmin, zmax = np.array(rec["pick"]["x"]), rec["zmin"], rec["zmax"]
     X = problem.xl + np.random.default_rng(0).random((10000, problem.n_var)) * (problem.xu - problem.xl)
-    print("# refinement of the paper task's NSGA-II pick (seed 1), one process")
+    print(f"# refinement of the paper task's NSGA-II pick (seed 1, profile {args.profile}), "
+          "one process")
     print(f"{'NLP':<12} {'build [s]':>9} {'refine [s]':>10} {'10k evals [s]':>13} {'ratio':>6} "
           f"{'iter':>5} {'rounds':>6}  accepted / objective before -> after")
-    variants = [("expanded", stage.RefineOptions())]
+    base = refine_options(sc.refine)  # the profile's iteration cap
+    variants = [("expanded", base)]
     if args.unexpanded:
-        variants.append(("MX", stage.RefineOptions(expand=False)))
+        variants.append(("MX", replace(base, expand=False)))
     for name, opts in variants:
         t0 = time.perf_counter()
         stage.prepare(problem, opts)
