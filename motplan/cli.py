@@ -6,6 +6,8 @@
     motplan plot RUN_DIR          (re)draw the figures of a run folder
     motplan export RUN_DIR        the chosen trajectory at a controller rate, as CSV
     motplan verify RUN_DIR        re-check every pick densely with the numpy path
+    motplan report RUN_DIR        write report.html: the fronts, interactive, offline
+    motplan refine RUN_DIR --member ALG:K   refine one front member into the run folder
     motplan campaign SPEC         many runs (scenarios x algorithms x seeds) on Dask, with statistics
 
 Exit codes: 0 success; 1 a check failed (verify found a problem, export refused a motion
@@ -146,11 +148,19 @@ def cmd_run(args) -> int:
         print(f"motplan: {exc}", file=sys.stderr)
         return exc.exit_code
     prog.done()
+    t_report = None
+    if not args.no_report:
+        from .report import write_report
+        t1 = time.perf_counter()
+        write_report(out)
+        t_report = time.perf_counter() - t1
     from .summary import summary_markdown, verdict_lines
     print(summary_markdown(result))
     for line in verdict_lines(result):
         print(line)
     rest = "writing the folder" + ("" if args.no_plots else " and drawing the figures")
+    if t_report is not None:
+        rest += f"; report.html in {t_report:.1f} s"
     print(f"run folder: {out}  ({time.perf_counter() - t0:.1f} s in all: the run "
           f"{result['time_total']:.1f} s, then {rest})")
     return 0
@@ -207,13 +217,19 @@ def cmd_plot(args) -> int:
 def cmd_export(args) -> int:
     data = _load_result(args.run_dir)
     from .export import export_trajectory
+    if args.member is not None:
+        if args.algorithm:
+            raise UserError(None, "--member", "give either --member or --algorithm")
+        from .members import load_member
+        load_member(args.run_dir, args.member)  # a bad ALG:K: exit 2, nothing written
     if args.algorithm and args.algorithm not in data["algorithms"]:
         raise UserError(str(Path(args.run_dir) / "result.json"), "--algorithm",
                         f"{args.algorithm!r} is not in this run "
                         f"({', '.join(data['algorithms'])})")
     try:
         _refuse_unverified(data, args)
-        ex = export_trajectory(Path(args.run_dir), args.out, args.algorithm, args.which, args.rate)
+        ex = export_trajectory(Path(args.run_dir), args.out, args.algorithm, args.which, args.rate,
+                               member=args.member)
     except ValueError as exc:
         raise UserError(None, None, str(exc)) from None
     if ex.note:
@@ -228,10 +244,11 @@ class NotVerified(Exception):
 
 def _refuse_unverified(data: dict, args) -> None:
     """Export only a motion that passes ``motplan verify``'s dense check, unless --force."""
-    from .export import select_solution
+    from .export import select_member, select_solution
     from .runfolder import task_from_result
     from .verify import check_solution
-    sel = select_solution(data, args.algorithm, args.which)
+    sel = select_member(data, args.member, args.which) if args.member is not None else \
+        select_solution(data, args.algorithm, args.which)
     rep = check_solution(task_from_result(data), sel.solution)
     if rep["violations"] and not args.force:
         v = max(rep["violations"], key=lambda v: v["value"])
@@ -239,6 +256,35 @@ def _refuse_unverified(data: dict, args) -> None:
         raise NotVerified(f"{args.run_dir}: {sel.algorithm} {sel.which}: {v['name']} exceeds its "
                           f"limit by {v['value']:+.4g} at t = {v['time']:.4f} s{more}; not "
                           f"exported (--force exports it anyway)")
+
+
+def cmd_report(args) -> int:
+    _load_result(args.run_dir)
+    from .report import write_report
+    t0 = time.perf_counter()
+    path = write_report(Path(args.run_dir))
+    print(f"{path}  ({path.stat().st_size / 1e6:.1f} MB in {time.perf_counter() - t0:.1f} s; "
+          f"open it in a browser, no network needed)")
+    return 0
+
+
+def cmd_refine(args) -> int:
+    from .members import load_member, refine_member
+    load_member(args.run_dir, args.member)  # a bad run folder or ALG:K: exit 2 before any work
+    e = refine_member(Path(args.run_dir), args.member, args.scalarisation,
+                      args.refine_threads or 1)
+    f = ", ".join(f"{v:.5g}" for v in e["f"])
+    print(f"{e['member']}: {e['reason']} ({e['status']}, {e['iterations']} iterations, "
+          f"{e['time']:.1f} s)")
+    print(f"  {e['objective']} scalarisation {e['objective_before']:.6g} -> "
+          f"{e['objective_after']:.6g}; recorded as member_refinements[{e['index']}]")
+    if e["accepted"]:
+        print(f"  refined objectives z1..z6: {f}")
+        print(f"  export it: motplan export {args.run_dir} --member {e['member']}")
+    if (Path(args.run_dir) / "report.html").exists():
+        from .report import write_report
+        write_report(Path(args.run_dir))
+    return 0
 
 
 def cmd_verify(args) -> int:
@@ -290,6 +336,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="run folder to write (default: runs/<name>-seed<N>)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--no-report", action="store_true",
+                   help="skip report.html (the interactive report, motplan report)")
     p.add_argument("--resume", metavar="RUN_DIR",
                    help="continue an interrupted run from its checkpoint (same result as an "
                    "uninterrupted run)")
@@ -344,11 +392,45 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--which", choices=("refined", "pick"), default="refined",
                    help="the refined trajectory (default; falls back to the pick) or the pick")
     p.add_argument("--rate", type=_number(float, 0, strict=True), default=1000.0, help="samples per second (default 1000)")
+    p.add_argument("--member", metavar="ALG:K",
+                   help="export front member K of algorithm ALG (or polish:J, a polished "
+                   "motion), as the report lists them: its refinement (motplan refine "
+                   "--member) if one was accepted, else the member (--which pick: the "
+                   "member itself)")
     p.add_argument("--out", help="CSV path (default: RUN_DIR/trajectory_<alg>_<which>.csv)")
     p.add_argument("--force", action="store_true",
                    help="export even a motion that fails the dense verification (motplan "
                    "verify); without it such a motion is refused with exit code 1")
     p.set_defaults(func=cmd_export)
+    p = sub.add_parser("report", help="write RUN_DIR/report.html, the interactive report",
+                       description="Write report.html into the run folder: one self-contained "
+                       "page (plotly.js embedded, no network request) with the fronts in "
+                       "parallel coordinates (brush any axis to filter), a sortable table of "
+                       "the members, and for a chosen member its joint motion against the "
+                       "limits, tool path among the obstacles, clearance and finger forces, "
+                       "with the commands that refine or export it. motplan run writes it "
+                       "too (unless --no-report).")
+    p.add_argument("run_dir")
+    p.set_defaults(func=cmd_report)
+    p = sub.add_parser("refine", help="refine one front member into the run folder",
+                       description="Refine front member ALG:K (as the report lists them) with "
+                       "IPOPT under the guarantees of the pick's refinement: the run's "
+                       "refinement options, certified feasible at every instant, accepted "
+                       "only if not worse on the scalarisation it minimises. Recorded in "
+                       "result.json (member_refinements), re-checked by motplan verify, "
+                       "exported by motplan export --member ALG:K.")
+    p.add_argument("run_dir")
+    p.add_argument("--member", required=True, metavar="ALG:K",
+                   help="the front member: ALG an algorithm of the run and K its index in "
+                   "that algorithm's front (or polish:J, a polished motion)")
+    p.add_argument("--scalarisation", choices=("member", "pick"), default="member",
+                   help="'member' (default): Chebyshev at the member's own place (unit "
+                   "weights, the member as reference point: every objective at least as "
+                   "good, as the front polishing does); 'pick': the pick's scalarisation "
+                   "(the scenario's [refine] objective, by default 1 - mu_avg)")
+    p.add_argument("--refine-threads", type=_number(int, 1), metavar="N",
+                   help="threads of the NLP evaluations (default 1; the same result with any N)")
+    p.set_defaults(func=cmd_refine)
     p = sub.add_parser("verify", help="re-check every pick densely with the numpy path",
                        description="Re-evaluate every reported trajectory at FACTOR times the "
                        "optimisation's samples with an independent numpy implementation and "

@@ -32,7 +32,8 @@ import numpy as np
 
 from symbolic.trajectory import motion_from_record
 
-from .runfolder import RESULT_FILE, check_record, load_result, write_bytes_atomic
+from .runfolder import (RESULT_FILE, check_record, load_result, member, task_from_result,
+                        write_bytes_atomic)
 
 WHICH = ("refined", "pick", "best")
 REST_EPS = 1e-12  # rad/s, rad/s^2: smaller velocities/accelerations are written as 0
@@ -139,6 +140,44 @@ def select_solution(result: dict, algorithm: str | None = None, which: str = "re
     return Selection(sel.algorithm, sel.which, sel.solution, "; ".join(notes))
 
 
+def select_member(result: dict, key: str, which: str = "refined") -> Selection:
+    """Choose front member ``key`` (``ALG:K`` or ``polish:J``,
+    :func:`motplan.runfolder.member`) for export: with ``which="refined"`` its last
+    accepted refinement (``motplan refine --member``; ``Selection.which`` "refined"), else
+    (or with ``which="pick"``) the member as its front holds it (``Selection.which``
+    "member"; a note says why when a refinement was asked for). ValueError for a key
+    that is not a member of the run."""
+    where = result.get("_path", RESULT_FILE)
+    if which not in ("refined", "pick"):
+        raise ValueError(f"which: expected refined or pick with --member, got {which!r}")
+    try:
+        m = member(result, key)
+    except ValueError as exc:
+        raise ValueError(f"{where}: --member: {exc}") from None
+    if which == "refined":
+        recs = result.get("member_refinements")
+        done = [r for r in (recs if isinstance(recs, list) else []) if isinstance(r, dict)
+                and r.get("member") == m.key and isinstance(r.get("trajectory"), dict)]
+        ok = [r for r in done if r.get("accepted")]
+        if ok:
+            check_record(ok[-1]["trajectory"], f"{where}: key 'member_refinements'")
+            return Selection(m.key, "refined", ok[-1])
+        why = (f"its refinement was not accepted ({done[-1].get('reason')})" if done else
+               f"it has not been refined (motplan refine RUN --member {m.key})")
+        note = f"{m.key}: {why}; exporting the front member"
+    else:
+        note = ""
+    from symbolic.trajectory import Parameterisation
+    rec = Parameterisation.from_task(task_from_result(result)).to_record(m.x)
+    sol = {"trajectory": rec, "f": m.f.tolist(), "g": m.g.tolist(),
+           "max_constraint": float(np.max(m.g)) if m.g.size else 0.0}
+    mc = sol["max_constraint"]
+    if mc > 1e-9:
+        note = "; ".join(n for n in (note, f"{m.key} violates its constraints (largest "
+                                     f"normalised constraint {mc:+.3g})") if n)
+    return Selection(m.key, "member", sol, note)
+
+
 # ---------------------------------------------------------------------- CSV
 def controller_times(duration: float, rate: float) -> np.ndarray:
     """``0, 1/rate, 2/rate, ...`` up to and including ``duration`` [s] (the last tick is
@@ -165,7 +204,8 @@ class Exported:
 
 
 def export_trajectory(run_dir, out_path=None, algorithm: str | None = None,
-                      which: str = "refined", rate: float = 1000.0) -> Exported:
+                      which: str = "refined", rate: float = 1000.0,
+                      member: str | None = None) -> Exported:
     """Write the chosen trajectory as CSV (see module docstring); returns what was done.
 
     Parameters
@@ -176,13 +216,18 @@ def export_trajectory(run_dir, out_path=None, algorithm: str | None = None,
         Default ``run_dir/trajectory_<algorithm>_<which>.csv``.
     algorithm, which
         See :func:`select_solution`.
+    member : str, optional
+        ``ALG:K`` or ``polish:J``: export that front member instead (:func:`select_member`;
+        default file ``trajectory_<ALG>_<K>_<member|refined>.csv``).
     rate : float
         Controller rate [Hz], > 0.
     """
     rate = float(rate)
     if not (math.isfinite(rate) and rate > 0):
         raise ValueError(f"rate: must be a positive number of Hz, got {rate}")
-    sel = select_solution(load_result(run_dir), algorithm, which)
+    data = load_result(run_dir)
+    sel = select_member(data, member, which) if member is not None else \
+        select_solution(data, algorithm, which)
     rec = sel.solution["trajectory"]
     T = float(rec["duration"])
     t = controller_times(T, rate)
@@ -193,7 +238,7 @@ def export_trajectory(run_dir, out_path=None, algorithm: str | None = None,
     v = slice(1 + n, None)
     data[:, v] = np.where(np.abs(data[:, v]) < REST_EPS, 0.0, data[:, v])
     out = Path(out_path) if out_path is not None else \
-        Path(run_dir) / f"trajectory_{sel.algorithm}_{sel.which}.csv"
+        Path(run_dir) / f"trajectory_{sel.algorithm.replace(':', '_')}_{sel.which}.csv"
     buf = io.StringIO()
     np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(csv_columns(n)), comments="")
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -20,6 +20,7 @@ import math
 import os
 import tempfile
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -225,3 +226,85 @@ def task_from_result(result: dict) -> Task:
         raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{where}: key 'task': {exc}") from None
+
+
+# ---------------------------------------------------------------------- front members
+MEMBER_FORMAT = "ALG:K (an algorithm of the run and a front index, e.g. nsga2:3; or polish:J)"
+
+
+@dataclass(frozen=True)
+class Member:
+    """One member of a run's fronts (``motplan refine/export --member``): ``key`` is
+    ``"ALG:K"`` (row K of ``algorithms.ALG.front``) or ``"polish:J"`` (the accepted
+    ``polish.solutions[J]``); ``x`` (n_var,), ``f`` (6,), ``g`` (its constraint bounds:
+    the dense ones where the run has them) and ``zmin``/``zmax``: the ranges of the
+    front it belongs to (the algorithm's, or the polishing's)."""
+
+    key: str
+    algorithm: str
+    index: int
+    x: np.ndarray
+    f: np.ndarray
+    g: np.ndarray
+    zmin: np.ndarray
+    zmax: np.ndarray
+
+
+def parse_member(text: str) -> tuple[str, int]:
+    """``"ALG:K"`` -> ``("ALG", K)``; ValueError naming the expected form."""
+    alg, sep, k = str(text).partition(":")
+    if not sep or not alg or not k.strip().isdigit():
+        raise ValueError(f"expected {MEMBER_FORMAT}, got {text!r}")
+    return alg.strip(), int(k)
+
+
+def member(result: dict, text: str) -> Member:
+    """The front member ``text`` (``ALG:K`` or ``polish:J``) of ``result``.
+
+    Raises
+    ------
+    ValueError
+        ``text`` is malformed, names no algorithm of the run, or K is out of range; the
+        message says what the run has.
+    """
+    alg, k = parse_member(text)
+    algs = result["algorithms"]
+    if alg == "polish":
+        pol = result.get("polish")
+        sols = pol.get("solutions") if isinstance(pol, dict) else None
+        ok = [j for j, s in enumerate(sols or []) if isinstance(s, dict) and s.get("accepted")
+              and isinstance(s.get("x"), list)]
+        if not ok:
+            raise ValueError(f"polish:{k}: the run has no accepted polished motion")
+        if k not in ok:
+            raise ValueError(f"polish:{k}: not an accepted polished motion (the run has "
+                             f"polish:{', polish:'.join(map(str, ok))})")
+        s = sols[k]
+        return Member(f"polish:{k}", "polish", k, np.asarray(s["x"], float),
+                      np.asarray(s["f"], float), np.asarray(s["g"], float),
+                      np.asarray(pol["zmin"], float), np.asarray(pol["zmax"], float))
+    if alg not in algs:
+        raise ValueError(f"{text}: {alg!r} is not an algorithm of this run (it has: "
+                         f"{', '.join(algs)}; or polish)")
+    entry = algs[alg]
+    front = entry.get("front") if isinstance(entry.get("front"), dict) else {}
+    n = len(front.get("x") or [])
+    if n == 0:
+        raise ValueError(f"{text}: {alg} has no front members")
+    if k >= n:
+        raise ValueError(f"{text}: {alg}'s front has members {alg}:0 to {alg}:{n - 1}")
+    g = (front.get("g_dense") or front.get("g"))[k]
+    return Member(f"{alg}:{k}", alg, k, np.asarray(front["x"][k], float),
+                  np.asarray(front["f"][k], float), np.asarray(g, float),
+                  np.asarray(entry["zmin"], float), np.asarray(entry["zmax"], float))
+
+
+def member_refinements(result: dict) -> list[tuple[str, str, dict]]:
+    """The accepted refinements of front members (``motplan refine --member``,
+    ``result.json`` ``member_refinements``): ``("member", str(j), entry)``; their
+    samples are ``member_{j}_*`` in ``samples.npz``."""
+    recs = result.get("member_refinements")
+    if not isinstance(recs, list):
+        return []
+    return [("member", str(j), s) for j, s in enumerate(recs)
+            if isinstance(s, dict) and s.get("accepted") and isinstance(s.get("trajectory"), dict)]

@@ -42,8 +42,8 @@ from symbolic.numeric import constraint_values, min_eccentricity_np, physics_np
 from symbolic.obstacles import penalty_numpy
 from symbolic.task import Task
 
-from .runfolder import (check_record, load_result, load_samples, polished_solutions, solutions,
-                        task_from_result)
+from .runfolder import (check_record, load_result, load_samples, member_refinements,
+                        polished_solutions, solutions, task_from_result)
 
 TOL = 1e-9
 CROSSCHECK_TOL = 1e-8
@@ -260,16 +260,18 @@ def verify_run(run_dir, factor: int = 20) -> dict:
         names = result["constraints"]  # what the run folder says (same order)
     samples = load_samples(run_dir)
     sols, problems = [], []
-    for alg, which, sol in solutions(result) + polished_solutions(result):
-        key = f"polish.solutions[{which}]" if alg == "polish" else f"algorithms.{alg}.{which}"
+    for alg, which, sol in solutions(result) + polished_solutions(result) + \
+            member_refinements(result):
+        key = {"polish": f"polish.solutions[{which}]",
+               "member": f"member_refinements[{which}]"}.get(alg, f"algorithms.{alg}.{which}")
         check_record(sol["trajectory"], f"{where}: key '{key}.trajectory'",
                      task.robot.n_joints)
         rep = check_solution(task, sol, int(factor), _compiled_arrays(samples, alg, which), names)
-        rep = {"algorithm": alg, "which": which,
+        rep = {"algorithm": alg, "which": which, **({"member": sol.get("member")} if alg == "member" else {}),
                "accepted": sol.get("accepted") if which == "refined" else None,
                "status": sol.get("status") if which == "refined" else None, **rep}
         sols.append(rep)
-        head = f"{alg} {which}"
+        head = f"refined member {sol.get('member')}" if alg == "member" else f"{alg} {which}"
         for v in rep["violations"]:
             problems.append(f"{head}: {v['name']} exceeds its limit by {v['value']:+.4g} "
                             f"at t = {v['time']:.4f} s")
@@ -303,6 +305,8 @@ def format_report(report: dict) -> str:
         L.append("  no solution with a trajectory in this run")
     for s in report["solutions"]:
         head = f"{s['algorithm']} {s['which']}"
+        if s["algorithm"] == "member":  # motplan refine --member: member_refinements[which]
+            head = f"member_refinements[{s['which']}] (refined {s.get('member')})"
         if s["which"] == "refined":
             head += f" (status {s['status']}, {'accepted' if s['accepted'] else 'not accepted'})"
         L += ["", f"{head}: T = {s['duration']:.4f} s, {s['n_dense']} dense samples"]

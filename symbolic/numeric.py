@@ -193,7 +193,8 @@ def _forward(robot: Robot, q, qd, qdd, gravity: bool) -> dict:
     return out
 
 
-def link_kinematics_np(robot: Robot, Q, QD, QDD, gravity: bool = True) -> dict:
+def link_kinematics_np(robot: Robot, Q, QD, QDD, gravity: bool = True,
+                       flange_only: bool = False) -> dict:
     """Angular velocity, angular acceleration and specific force of the links and the flange.
 
     Parameters
@@ -216,17 +217,20 @@ def link_kinematics_np(robot: Robot, Q, QD, QDD, gravity: bool = True) -> dict:
         link i's rotation in the base frame. For a DH robot also the pre-chain keys
         ``omega``, ``omegad``, ``acc`` (..., n, 3) in DH frame i+1 (the flange is entry
         ``[..., n-1, :]``), ``R`` (rotation of DH frame i+1 in DH frame i) and ``R0``
-        (DH frame i+1 in the base frame), (..., n, 3, 3).
+        (DH frame i+1 in the base frame), (..., n, 3, 3). With ``flange_only``, the
+        three ``flange_*`` keys alone (half the time: the report's curves of 100,000
+        samples, :mod:`motplan.report_data`).
     """
     q, qd, qdd, lead = _batch3(robot, Q, QD, QDD)
     kin = _forward(robot, q, qd, qdd, gravity)
     w, wd, acc = kin["omega"], kin["omegad"], kin["acc"]
     Rt, pt = robot.tip[:3, :3], robot.tip[:3, 3]
     out = {"flange_omega": _rt(Rt, w[:, -1]), "flange_omegad": _rt(Rt, wd[:, -1]),
-           "flange_acc": _rt(Rt, _shift(w[:, -1], wd[:, -1], acc[:, -1], pt)),
-           "link_omega": w, "link_omegad": wd, "link_acc": acc,
-           "link_R0": _links(robot, q)[..., :3, :3]}
-    if robot.dh is not None:
+           "flange_acc": _rt(Rt, _shift(w[:, -1], wd[:, -1], acc[:, -1], pt))}
+    if not flange_only:
+        out.update(link_omega=w, link_omegad=wd, link_acc=acc,
+                   link_R0=_links(robot, q)[..., :3, :3])
+    if robot.dh is not None and not flange_only:
         out.update(_dh_lists(robot, q, w, wd, acc))
     return {k: v.reshape(lead + v.shape[1:]) for k, v in out.items()}
 

@@ -1,0 +1,126 @@
+"""``motplan refine RUN --member ALG:K``: one front member refined into its run folder.
+
+The member is refined exactly as the run refines (:func:`motplan.runner.refine_all`,
+:func:`refine.stage.refine_pick`): the run's own refinement options (its scenario's
+``[refine]`` table under its profile), warm-started from the member, certified feasible
+at every instant by the dense certificate, and accepted only when it is certified and,
+for a member that is feasible, not worse on the scalarisation it minimised. Two
+scalarisations, the two the run uses:
+
+- ``member`` (default): the achievement (Chebyshev) scalarisation at the member's own
+  place, unit weights and the member as the reference point
+  (:func:`refine.polish.member_options`, as the front polishing refines its members): a
+  negative value improves every objective at once, so the refined motion keeps the
+  trade-off the member was chosen for;
+- ``pick``: the scalarisation the fuzzy pick is refined with (``[refine] objective``,
+  by default ``1 - mu_avg`` on the front's ranges), which moves the member toward the
+  run's compromise.
+
+Both normalise on the ranges of the front the member belongs to (its algorithm's, or
+the polishing's for ``polish:J``). The outcome is appended to ``result.json`` as
+``member_refinements[j]`` (one entry per member and scalarisation: a second refinement
+of the same replaces the first), with the record a refined pick has (status, reason,
+certificate, trajectory...), and an accepted motion's per-node arrays go into
+``samples.npz`` as ``member_{j}_*``; ``motplan verify`` re-checks every accepted one.
+Both files are rewritten atomically (samples first), so an interruption leaves the old
+folder or the new one.
+"""
+from __future__ import annotations
+
+import io
+import time
+from pathlib import Path
+
+import numpy as np
+
+from refine.polish import member_options
+
+from .errors import UserError
+from .records import solution
+from .runfolder import (RESULT_FILE, SAMPLES_FILE, RunFolderError, load_result, load_samples,
+                        member, write_bytes_atomic, write_json_atomic)
+
+SCALARISATIONS = ("member", "pick")
+
+
+def _scenario(data: dict):
+    from .scenario import scenario_from_dict
+    raw = data.get("scenario")
+    if not isinstance(raw, dict):
+        raise UserError(data["_path"], "scenario", "missing: the run cannot be refined again")
+    return scenario_from_dict(raw, str(data.get("scenario_source") or data["_path"]),
+                              data.get("profile"))
+
+
+def load_member(run_dir, key: str):
+    """``(result, member)`` of a run folder, or a :class:`UserError` naming the file and
+    ``--member`` (exit code 2)."""
+    try:
+        data = load_result(run_dir)
+    except RunFolderError as exc:
+        raise UserError(exc.file, exc.key, exc.reason) from None
+    try:
+        return data, member(data, key)
+    except ValueError as exc:
+        raise UserError(data["_path"], "--member", str(exc)) from None
+    except (KeyError, TypeError, IndexError) as exc:
+        raise UserError(data["_path"], "--member", f"malformed front record "
+                        f"({type(exc).__name__}: {exc})") from None
+
+
+def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int = 1,
+                  problem=None) -> dict:
+    """Refine front member ``key`` of the run folder ``run_dir`` (module docstring) and
+    record it; returns the ``member_refinements`` entry (with ``"index"``: its j).
+
+    Raises
+    ------
+    UserError
+        The folder is not a readable run, ``key`` is not a member of it, or
+        ``scalarisation`` is not one of :data:`SCALARISATIONS`.
+    """
+    from .runner import refine_all, refine_options
+    if scalarisation not in SCALARISATIONS:
+        raise UserError(None, "--scalarisation", f"{scalarisation!r} is not one of "
+                        f"{', '.join(SCALARISATIONS)}")
+    run_dir = Path(run_dir)
+    data, m = load_member(run_dir, key)
+    sc = _scenario(data)
+    if problem is None:
+        problem = sc.problem()
+    if m.x.shape != (problem.n_var,):
+        raise UserError(data["_path"], "--member", f"{key}: {m.x.size} decision variables, "
+                        f"the run's problem has {problem.n_var}")
+    base = refine_options(sc.refine, threads)
+    opts = member_options(base, m.f) if scalarisation == "member" else base
+    t0 = time.perf_counter()
+    ref = refine_all(problem, {key: (m.x, m.zmin, m.zmax, opts)}, parallel=False)[key]
+    entry = {
+        "member": m.key, "scalarisation": scalarisation, "objective": opts.objective,
+        "weights": None if opts.weights is None else list(opts.weights),
+        "reference": None if opts.reference is None else list(opts.reference),
+        "zmin": m.zmin.tolist(), "zmax": m.zmax.tolist(), "start_f": m.f.tolist(),
+        "status": ref.status, "accepted": bool(ref.accepted),
+        "reason": ref.reason.replace("the pick is kept", "the member is kept")
+        .replace("the pick touched", "the member touched").replace("infeasible pick", "infeasible member"),
+        **solution(problem, ref.x, ref.f, ref.g, m.zmin, m.zmax, ref.certificate),
+        "iterations": ref.iterations, "time": ref.time, "method": ref.method,
+        "threads": int(threads), "exchange": ref.exchange,
+        "objective_before": ref.objective_before, "objective_after": ref.objective_after,
+        "wall_time": time.perf_counter() - t0}
+    recs = data.get("member_refinements")
+    recs = list(recs) if isinstance(recs, list) else []
+    j = next((i for i, r in enumerate(recs) if isinstance(r, dict) and r.get("member") == m.key
+              and r.get("scalarisation") == scalarisation), len(recs))
+    recs[j:j + 1] = [entry]
+    samples = load_samples(run_dir) or {}
+    samples = {k: v for k, v in samples.items() if not k.startswith(f"member_{j}_")}
+    if ref.accepted:
+        samples.update({f"member_{j}_{q}": v for q, v in problem.sample(ref.x).items()})
+    buf = io.BytesIO()
+    np.savez(buf, **samples)
+    write_bytes_atomic(run_dir / SAMPLES_FILE, buf.getvalue())
+    out = {k: v for k, v in data.items() if k != "_path"}
+    out["member_refinements"] = recs
+    write_json_atomic(run_dir / RESULT_FILE, out)
+    return {**entry, "index": j}
