@@ -422,16 +422,24 @@
 
   // ------------------------------------------------------------------ boot
   async function boot() {
+    const tm = window.motplanReport.timings = {};
+    const mark = function (k) { tm[k] = Math.round(performance.now()); };
     header();
     const js = await inflate(document.getElementById("plotly-packed").textContent);
+    mark("inflated");
     await loadScript(js);
+    mark("plotly");
     await decodeCurves();
+    mark("curves");
     await parcoords();
+    mark("parcoords");
     tableEvents();
     refresh();
+    mark("table");
     let first = M.pick.indexOf(true);
     if (first < 0) first = 0;
     if (N) await choose(first);
+    mark("member");
     window.motplanReport.ready = true;
   }
   boot().catch(function (e) {
