@@ -125,6 +125,9 @@ def execute_campaign_run(run: RunSpec, refine_threads: int = 1) -> dict:
     opts = RunOptions(algorithms=(run.algorithm,), refine=run.refine, seed=run.seed,
                       progress=_stop_when_abandoned(), refine_threads=refine_threads)
     result = execute_run(sc, run.folder, opts, resume=True, plots=False)
+    if not (Path(run.folder) / "report.html").exists():  # the campaign's index links it
+        from .report import write_report
+        write_report(run.folder)
     rec = result["algorithms"][run.algorithm]
     return {"id": run.id, "state": state, "pid": os.getpid(), "host": socket.gethostname(),
             "time": time.perf_counter() - t0, "started": started, "finished": time.time(),
@@ -327,6 +330,8 @@ def execute_campaign(campaign: Campaign, out_dir, *, client=None, scheduler=None
         elif not failed:
             stats = ex.submit(write_statistics, campaign, runs, out_dir)
         files = [] if stats is None else stats.result()
+    if not failed:
+        files.append(write_campaign_index(campaign, runs, out_dir))
     return {"runs": runs, "outcomes": outcomes, "failed": failed, "files": files,
             "time": time.perf_counter() - t0}
 
@@ -451,6 +456,17 @@ def campaign_records(runs) -> tuple[list, dict]:
                 "units": res.get("objective_units")}
         records.append(run_record(res, r.scenario, r.variant, r.seed))
     return records, meta
+
+
+def write_campaign_index(campaign: Campaign, runs, out_dir) -> Path:
+    """``index.html``: one page linking every run's ``report.html`` (written for a run
+    that lacks one, e.g. a campaign folder from before reports)."""
+    from .report import REPORT_FILE, write_index, write_report
+    for r in runs:
+        if not (Path(r.folder) / REPORT_FILE).exists():
+            write_report(r.folder)
+    return write_index(out_dir, [(r.id, Path(r.folder)) for r in runs],
+                       f"Campaign {campaign.name}: the runs' reports")
 
 
 def write_statistics(campaign: Campaign, runs, out_dir) -> list:

@@ -216,6 +216,12 @@ def test_campaign_equals_runs_alone(client, tmp_path):
     assert "| nsga2 vs mode | HV |" in md
     for f in ("hv_boxplot.png", "attainment_z1_z2.png"):
         assert (tmp_path / "camp" / "figures" / f).stat().st_size > 1000
+    # one page links every run's interactive report (motplan.report)
+    index = (tmp_path / "camp" / "index.html").read_text()
+    assert tmp_path / "camp" / "index.html" in res["files"]
+    for r in c.runs(tmp_path / "camp"):
+        rel = (Path(r.folder) / "report.html").relative_to(tmp_path / "camp").as_posix()
+        assert f'href="{rel}"' in index and (Path(r.folder) / "report.html").stat().st_size > 1e5
 
 
 def test_tail_threads_default_to_the_local_cores():

@@ -58,6 +58,9 @@ def test_runfolder_is_the_bottom():
     ("summary", {"runner", "plots", "export", "verify", "cli"}),
     ("animate", {"runner", "plots", "export", "verify", "cli", "campaign"}),
     ("axis_scale", set(MODULES) - {"axis_scale"}),
+    ("report", {"runner", "plots", "export", "verify", "cli", "campaign", "members"}),
+    ("report_data", set(MODULES) - {"runfolder", "report_data"}),
+    ("members", {"plots", "export", "verify", "cli", "campaign", "report"}),
 ])
 def test_upper_modules_do_not_import_the_runner_or_each_other(module, forbidden):
     assert not set(_imports(module)) & forbidden, _imports(module)
