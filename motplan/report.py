@@ -52,12 +52,30 @@ ALG_NAMES = {"nsga2": "NSGA-II", "mode": "MODE"}
 
 @functools.lru_cache(maxsize=1)
 def plotly_js_packed() -> tuple[str, str]:
-    """``(version, base64 of zlib-compressed plotly.min.js)`` from the ``plotly`` package
-    (0.16 s at level 6, once per process)."""
+    """``(version, base64 of zlib-compressed plotly.min.js)`` from the ``plotly`` package:
+    compressed once (0.16-0.2 s at level 6) and kept in the compile cache folder (private,
+    :func:`symbolic.codegen.ensure_cache_dir`) by the plotly version and the bundle's
+    hash, else once per process."""
+    import hashlib
+
     import plotly
     from plotly.offline import get_plotlyjs
     js = get_plotlyjs().encode()
-    return plotly.__version__, base64.b64encode(zlib.compress(js, 6)).decode("ascii")
+    tag = f"{plotly.__version__}-{hashlib.sha256(js).hexdigest()[:16]}"
+    cached = None
+    try:
+        from symbolic.codegen import ensure_cache_dir
+        cached = ensure_cache_dir() / f"plotly-{tag}.min.js.zlib.b64"
+        return plotly.__version__, cached.read_text(encoding="ascii")
+    except Exception:  # noqa: BLE001 -- no usable cache: compress here
+        pass
+    packed = base64.b64encode(zlib.compress(js, 6)).decode("ascii")
+    if cached is not None:
+        try:
+            write_bytes_atomic(cached, packed.encode("ascii"))
+        except OSError:
+            pass
+    return plotly.__version__, packed
 
 
 def _asset(name: str) -> str:

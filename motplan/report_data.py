@@ -33,7 +33,7 @@ import numpy as np
 from refine.polish import nondominated
 from symbolic import grasp, obstacles
 from symbolic.model import MAXIMIZE
-from symbolic.numeric import link_frames_np, link_kinematics_np
+from symbolic.numeric import link_frames_np, link_kinematics_np, point_np
 from symbolic.trajectory import Parameterisation
 
 from .runfolder import member_refinements, polished_solutions
@@ -126,10 +126,12 @@ def member_curves(task, param: Parameterisation, records: list, n_t: int = N_T) 
     spec = grasp.object_specific_force(kin["flange_omega"], kin["flange_omegad"],
                                        kin["flange_acc"], task.payload_com, np.cross)
     f1, f2 = grasp.finger_forces(task.gripper, (task.payload_mass * spec).T)
-    frames = link_frames_np(task.robot, Q)
-    pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3]
-           for i, off in obstacles.collision_offsets(task.robot, task.tool_offset,
-                                                     task.collision_points)]
+    offsets = obstacles.collision_offsets(task.robot, task.tool_offset, task.collision_points)
+    if all(i == n for i, _ in offsets):  # the flange's points only: no other frame needed
+        pts = [point_np(task.robot, Q, off) for _, off in offsets]
+    else:
+        frames = link_frames_np(task.robot, Q)
+        pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3] for i, off in offsets]
     tt = t.reshape(-1)
     cl = [np.min([obstacles.clearance(obs, obstacles.eccentricity(obs, p.T, tt)) for p in pts],
                  axis=0) for obs in task.obstacles]

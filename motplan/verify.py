@@ -267,7 +267,8 @@ def verify_run(run_dir, factor: int = 20) -> dict:
         check_record(sol["trajectory"], f"{where}: key '{key}.trajectory'",
                      task.robot.n_joints)
         rep = check_solution(task, sol, int(factor), _compiled_arrays(samples, alg, which), names)
-        rep = {"algorithm": alg, "which": which, **({"member": sol.get("member")} if alg == "member" else {}),
+        rep = {"algorithm": alg, "which": which,
+               **({"member": sol.get("member")} if alg == "member" else {}),
                "accepted": sol.get("accepted") if which == "refined" else None,
                "status": sol.get("status") if which == "refined" else None, **rep}
         sols.append(rep)

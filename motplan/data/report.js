@@ -184,7 +184,7 @@
     document.getElementById("count").textContent = rows.length;
     const head = COLS.map(function (c, j) {
       const mark = state.sortCol === j ? (state.sortDir > 0 ? " \u25b2" : " \u25bc") : "";
-      return "<th data-col='" + j + "'>" + esc(c.name) + mark + "</th>";
+      return "<th data-col='" + j + "'" + (c.text ? " class='text'" : "") + ">" + esc(c.name) + mark + "</th>";
     }).join("");
     document.querySelector("#members thead").innerHTML = "<tr>" + head + "</tr>";
     document.querySelector("#members tbody").innerHTML = rows.map(function (i) {
