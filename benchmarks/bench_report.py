@@ -3,7 +3,9 @@ default run), and, with --screenshot, the README's picture of it taken by headle
 Chromium (the browser the tests drive: tests/motplan/test_report_browser.py).
 
 Run: ``python benchmarks/bench_report.py RUN_DIR [--repeat 3] [--screenshot PNG]``
-(RUN_DIR from ``motplan run --out RUN_DIR``; the README's numbers: the default run).
+(RUN_DIR from ``motplan run --out RUN_DIR``; the README's numbers: the default run; its
+picture: ``motplan run examples/puma560_workcell.toml``, written to
+examples/figures/report.png).
 The first write in a process also compresses plotly.js (about 0.16 s); both are printed.
 """
 from __future__ import annotations
@@ -66,9 +68,14 @@ def main():
         times.append(time.perf_counter() - t0)
     size = path.stat().st_size
     print(f"{path}: {size / 1e6:.2f} MB; write {times[0]:.2f} s the first time in a process "
-          f"(with compressing plotly.js), then " + ", ".join(f"{t:.2f}" for t in times[1:]) + " s")
+          f"(plotly.js compressed or read from the cache), then " + ", ".join(f"{t:.2f}" for t in times[1:]) + " s")
     if args.screenshot:
         tm = screenshot(path, args.screenshot)
+        from PIL import Image  # kept small for the repository: 1100 px wide, 256 colours
+        im = Image.open(args.screenshot).convert("RGB")
+        im = im.resize((1100, round(im.size[1] * 1100 / im.size[0])), Image.LANCZOS)
+        im.quantize(colors=256, method=Image.Quantize.FASTOCTREE).save(args.screenshot,
+                                                                        optimize=True)
         print(f"{args.screenshot}: written; the page's load timings [ms]: {tm}")
 
 

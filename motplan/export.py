@@ -164,7 +164,9 @@ def select_member(result: dict, key: str, which: str = "refined") -> Selection:
             return Selection(m.key, "refined", ok[-1])
         why = (f"its refinement was not accepted ({done[-1].get('reason')})" if done else
                f"it has not been refined (motplan refine RUN --member {m.key})")
-        note = f"{m.key}: {why}; exporting the front member"
+        # a polished motion is a refinement already: exported as it is, without a note
+        note = "" if m.algorithm == "polish" and not done else \
+            f"{m.key}: {why}; exporting the front member"
     else:
         note = ""
     from symbolic.trajectory import Parameterisation

@@ -178,6 +178,8 @@ def report_data(run_dir, result: dict | None = None) -> dict:
         "run_dir": str(run_dir.resolve()), "run_arg": shlex.quote(str(run_dir.resolve())),
         "scenario": scenario_lines(result, task), "verdicts": verdicts(result),
         "algorithms": algs, "alg_names": [ALG_NAMES.get(a, a) for a in algs],
+        "polished_label": "on the polished front" if isinstance(result.get("polish"), dict)
+        else "non-dominated (all fronts)",
         "objectives": _axes(F),
         "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
                        "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],

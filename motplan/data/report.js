@@ -94,7 +94,7 @@
     const d = [{ label: "front", values: order.map(function (i) { return sources.indexOf(M.source[i]); }),
       tickvals: sources.map(function (_, j) { return j; }), ticktext: srcNames,
       range: [-0.5, sources.length - 0.5] },
-    { label: "on the polished front", values: order.map(function (i) { return M.polished[i] ? 1 : 0; }),
+    { label: D.polished_label, values: order.map(function (i) { return M.polished[i] ? 1 : 0; }),
       tickvals: [0, 1], ticktext: ["no", "yes"], range: [-0.3, 1.3] }];
     D.objectives.forEach(function (ax, k) {
       const dim = { label: ax.name + (ax.unit ? " [" + ax.unit + "]" : "") +
@@ -425,6 +425,10 @@
     const tm = window.motplanReport.timings = {};
     const mark = function (k) { tm[k] = Math.round(performance.now()); };
     header();
+    if (typeof DecompressionStream === "undefined") {
+      throw new Error("this browser has no DecompressionStream (it needs Chrome or Edge 80+, " +
+        "Firefox 113+ or Safari 16.4+)");
+    }
     const js = await inflate(document.getElementById("plotly-packed").textContent);
     mark("inflated");
     await loadScript(js);
