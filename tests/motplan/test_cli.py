@@ -64,7 +64,8 @@ def test_run_prints_the_tables_and_writes_the_run_folder(cli_run):
     summary = (out / "summary.md").read_text()
     assert summary.strip() and summary.strip() in proc.stdout
     names = {p.name for p in out.iterdir()}
-    assert names == {"result.json", "samples.npz", "summary.md", "figures"}  # no checkpoint, no temp
+    assert names == {"result.json", "samples.npz", "summary.md", "figures",  # no checkpoint,
+                     "report.html"}  # no temporary file
     figs = sorted((out / "figures").glob("*.png"))
     assert {p.name for p in figs} >= {"path3d.png", "front_parallel.png", "convergence.png",
                                       *(f"motion_{a}_{w}.png" for a in ALGS

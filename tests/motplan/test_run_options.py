@@ -155,7 +155,8 @@ def test_refine_flag_overrides_the_scenario(cli, refine_off_toml, tmp_path, flag
     assert re.search(r"; run time \d+\.\d\d s \(building the model \d+\.\d\d s\)", proc.stdout)
     last = proc.stdout.rstrip().splitlines()[-1]
     assert re.fullmatch(rf"run folder: {re.escape(str(out))}  \(\d+\.\d s in all: the run "
-                        r"\d+\.\d s, then writing the folder\)", last), last
+                        r"\d+\.\d s, then writing the folder; report\.html in \d+\.\d s\)",
+                        last), last
 
 
 def test_campaign_line_names_the_parts_of_a_runs_time():
