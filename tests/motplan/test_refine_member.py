@@ -67,7 +67,7 @@ def test_the_refinements_are_recorded_certified_and_not_worse(refined_run):
 
 
 def test_the_samples_hold_the_accepted_refinements(refined_run):
-    with np.load(refined_run.path / "samples.npz") as z:
+    with np.load(refined_run.path / "samples.npz", allow_pickle=False) as z:
         keys = set(z.files)
     for j, r in enumerate(refined_run.result["member_refinements"]):
         assert (f"member_{j}_q" in keys) == r["accepted"]
