@@ -20,8 +20,9 @@ package (no server, no CDN). The page is one file that works from ``file://``:
   the numpy model, quantised to 8 bits per curve, second differences, zlib) are
   computed here, in Python, and drawn by plotly.js when a member is chosen.
 
-Measured on the default paper run (812 members: 300 + 500 evolutionary, 12 refined):
-see the README (size and write time). :func:`write_report` writes atomically.
+Measured on the default paper run (809 members: 300 + 500 evolutionary, 9 refined;
+the 2-core machine under a load of 6-7): 4.0 MB, written in 1.2-1.6 s, of which the
+curves take 0.9 s (README). :func:`write_report` writes atomically.
 """
 from __future__ import annotations
 

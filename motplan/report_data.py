@@ -12,8 +12,9 @@
   centre point, the smallest signed clearance to each obstacle over the collision
   points, and the finger forces. All members at once: the NURBS basis on the common
   normalised grid is shared (one matrix product per member), and the kinematics run
-  once on the stacked samples (measured on the default paper run, 812 members x 121
-  instants: about 0.5 s, against 10 s member by member through ``physics_np``);
+  once on the stacked samples (measured on the default paper run, 809 members x 101
+  instants: 0.9 s on the loaded 2-core machine, against 10 s member by member through
+  ``physics_np``);
 - :func:`pack_curves`: the curves for the page, quantised per member and channel to
   ``bits`` (lo/hi kept as float32), second differences along time (a curve is smooth,
   so they are small: measured on the default run, 1.25 MB compressed against 1.39 MB
