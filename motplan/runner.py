@@ -89,13 +89,15 @@ def _binding(g, names, k=5) -> list:
 def certified_front(problem, res) -> tuple[np.ndarray | None, np.ndarray]:
     """``(g_dense, F)``: the dense constraint bounds (k, n_constr) of the final front's members
     when the search found feasible ones (:meth:`symbolic.problem.TrajectoryProblem.certify`,
-    else None), and their objectives as reported, z3 from the check grid. Only members
+    else None), and their objectives as reported: on the check grid (integrals over the
+    whole motion; :meth:`symbolic.problem.TrajectoryProblem.certify_objectives`). Only members
     whose every bound is <= 0 are reported as the feasible front."""
     if len(res.X) == 0:
         return None, res.F
-    G, _, z3 = problem.certify(res.X)
+    G, _, Fd = problem.certify_objectives(res.X)
     F = np.array(res.F, float)
-    F[:, 2] = z3
+    ok = np.all(np.isfinite(F), axis=1)
+    F[ok] = Fd[ok]  # the integrals over the whole motion, z3 from the check grid
     return (G if res.feasible else None), F
 
 

@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from symbolic.grid import lobatto_grid
+from symbolic.grid import lobatto_grid, uniform_grid
 from symbolic.model import MAXIMIZE, OBJECTIVES, QUANTITIES, constraint_names
 from symbolic.numeric import constraint_values, min_eccentricity_np, physics_np
 from symbolic.obstacles import penalty_numpy
@@ -130,12 +130,17 @@ def _reported(v, n: int) -> np.ndarray:
 
 
 def _crosscheck(task: Task, rec: dict, f_rep, compiled: dict | None) -> dict:
-    """numpy against the compiled model at the search grid's nodes."""
-    grid = lobatto_grid(np.asarray(rec["knots"], float), task.trajectory.nodes)
+    """numpy against the compiled model: the objectives on the check grid's nodes (the
+    reported integrals, :meth:`symbolic.problem.TrajectoryProblem.certify_objectives`),
+    the physics at the search grid's nodes (``samples.npz``)."""
+    knots = np.asarray(rec["knots"], float)
+    grid = lobatto_grid(knots, task.trajectory.nodes)
+    cgrid = uniform_grid(knots, task.trajectory.check_nodes)
     T = float(rec["duration"])
     ph = physics_np(task, rec, T * grid.u, grid.span)
-    re_min = min_eccentricity_np(task, ph).min(axis=0) if task.obstacles else np.zeros(0)
-    f_nodes = objectives_from(task, ph, T, grid.weights, re_min)
+    ph_c = physics_np(task, rec, T * cgrid.u, cgrid.span)
+    re_min = min_eccentricity_np(task, ph_c).min(axis=0) if task.obstacles else np.zeros(0)
+    f_nodes = objectives_from(task, ph_c, T, cgrid.weights, re_min)
     keep = [0, 1, 3, 4, 5]  # z3 comes from interval bounds, not from node values
     df = np.abs(f_nodes - f_rep)[keep] / np.maximum(1e-12, np.abs(f_rep[keep]))
     out = {"n_nodes": grid.n_nodes, "max_rel_f_diff": _f(np.nanmax(df)) if np.any(np.isfinite(df)) else None,

@@ -191,7 +191,8 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     x0 = np.asarray(x0, float)
     f0, g0 = problem.evaluate_one(x0)
     cert0, _ = certificate(problem, x0)
-    f0[2] = cert0.z3  # the penalty as reported (on the check grid)
+    # the objectives as reported: integrals on the check grid, z3 the certificate's
+    f0 = problem.reported_objectives(x0, cert0.z3)
     kw = dict(weights=opts.weights, reference=opts.reference)
     s0 = float(scalarize(f0, zmin, zmax, MAXIMIZE, opts.objective, **kw))
     nlp, solver = _solver(problem, opts)
@@ -272,7 +273,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
                            "feasible": True, "worst": cert1.worst[0], "value": cert1.worst[1],
                            "alpha": alpha})
     f1, g1 = problem.evaluate_one(x1)
-    f1[2] = cert1.z3
+    f1 = np.where(np.isfinite(f1), problem.reported_objectives(x1, cert1.z3), f1)
     s1 = float(scalarize(f1, zmin, zmax, MAXIMIZE, opts.objective, **kw))
     finite = bool(np.all(np.isfinite(f1)) and np.all(np.isfinite(g1)))
     gmax0, gmax1 = float(np.max(cert0.g)), float(np.max(cert1.g))
@@ -321,8 +322,7 @@ def _toward(problem, x0, x1, re_lb, score, s0, alphas):
         cert, _ = certificate(problem, x)
         if not cert.feasible or _re_short(cert, re_lb, problem):
             continue
-        f, _ = problem.evaluate_one(x)
-        f[2] = cert.z3
+        f = problem.reported_objectives(x, cert.z3)
         if score(f) < s0:
             return x, cert, alpha
     return None

@@ -107,12 +107,20 @@ def lobatto_grid(knots, nodes_per_span: int) -> Grid:
 
 
 def uniform_grid(knots, nodes_per_span: int) -> Grid:
-    """Per span, ``nodes_per_span`` evenly spaced nodes, both knots included, with
-    composite trapezoid weights (the certification grid)."""
+    """Per span, ``nodes_per_span`` evenly spaced nodes, both knots included (the
+    certification grid), with composite Simpson weights for an odd count (exact for the
+    cubic pieces of a span: the squared jerk of a cubic NURBS) and composite trapezoid
+    weights for an even one. The reported objectives are these integrals
+    (:attr:`symbolic.model.TrajectoryModel.certify`)."""
     m = int(nodes_per_span)
     if m < 2:
         raise ValueError(f"nodes_per_span: need at least 2 nodes, got {m}")
     x = np.linspace(0.0, 1.0, m)
-    w = np.full(m, 1.0 / (m - 1))
-    w[[0, -1]] /= 2.0
+    h = 1.0 / (m - 1)
+    if m % 2:
+        w = np.full(m, 2.0 * h / 3.0)
+        w[1::2] = 4.0 * h / 3.0
+    else:
+        w = np.full(m, h)
+    w[[0, -1]] = h / 3.0 if m % 2 else h / 2.0
     return _grid(knots, x, w)

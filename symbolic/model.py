@@ -379,16 +379,19 @@ class TrajectoryModel:
 
     @cached_property
     def certify(self) -> ca.Function:
-        """``x -> (g, re_min, z3)``: the constraint bounds (plus :data:`CERT_ALLOWANCE`),
-        each obstacle's certified
-        smallest eccentricity and the penalty z3 on the dense check grid. The run reports
-        this z3: on the search grid a short, deep dip of r_e between two nodes is not a
+        """``x -> (g, re_min, f)``: the constraint bounds (plus :data:`CERT_ALLOWANCE`),
+        each obstacle's certified smallest eccentricity and the six objectives on the
+        dense check grid (composite trapezoid integrals over 64 intervals per span). The
+        run reports these objectives: the search grid's Gauss-Lobatto quadrature is exact
+        for polynomials but not across the kink Coulomb friction puts in the power where
+        a joint reverses (a polished UR5 motion's z2 was 0.16 % off the dense integral),
+        and for z3 on the search grid a short, deep dip of r_e between two nodes is not a
         cubic (a work-cell pick passing 6e-4 of a semi-axis from the fixture's centre
         gave 1.8e8 against 2.67e6 densely); the check grid's intervals are ten times
         shorter."""
         x, (f, g, re_min) = self._over(self.check_grid)
-        fn = ca.Function("certify", [x], [g + CERT_ALLOWANCE, re_min, f[2]], ["x"],
-                         ["g", "re_min", "z3"])
+        fn = ca.Function("certify", [x], [g + CERT_ALLOWANCE, re_min, f], ["x"],
+                         ["g", "re_min", "f"])
         assert not fn.has_free()
         return fn
 
@@ -413,10 +416,10 @@ class TrajectoryModel:
         return ca.Function("evaluate", [X], [F, G], ["X"], ["F", "G"])
 
     def certify_chunk(self, chunk: int) -> ca.Function:
-        """``certify`` over ``chunk`` decision vectors: X -> G (n_constr x chunk), RE, Z3."""
+        """``certify`` over ``chunk`` decision vectors: X -> G (n_constr x chunk), RE, F."""
         X = ca.MX.sym("X", self.param.n_var, chunk)
-        G, RE, Z3 = self.certify.map(chunk)(X)
-        return ca.Function("certify_batch", [X], [G, RE, Z3], ["X"], ["G", "RE", "Z3"])
+        G, RE, F = self.certify.map(chunk)(X)
+        return ca.Function("certify_batch", [X], [G, RE, F], ["X"], ["G", "RE", "F"])
 
     @cached_property
     def samples(self) -> ca.Function:

@@ -82,9 +82,24 @@ class TrajectoryProblem:
         """Constraint bounds (P, n_constr), each obstacle's certified smallest eccentricity
         (P, n_obstacles) and the obstacle penalty z3 (P,) of decision vectors X on the
         dense check grid (:attr:`symbolic.model.TrajectoryModel.certify`)."""
+        G, RE, F = self.certify_objectives(X)
+        return G, RE, F[:, 2].copy()
+
+    def certify_objectives(self, X) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`certify` with all six objectives (P, 6) on the dense check grid instead
+        of z3 alone: what a run reports for a certified trajectory (the integrals over
+        the whole motion, z3 from the dense eccentricities)."""
         X = self._check_X(X, "certify")
-        G, RE, Z3 = self._batch["certify_batch"](X, (self.n_constr, self.model.n_obs, 1))
-        return G, RE, Z3[:, 0]
+        return self._batch["certify_batch"](X, (self.n_constr, self.model.n_obs, self.n_obj))
+
+    def reported_objectives(self, x, z3: float | None = None) -> np.ndarray:
+        """The objectives (6,) a run reports for decision vector ``x``: the integrals on the
+        dense check grid (:meth:`certify_objectives`), z3 replaced by ``z3`` if given (a
+        certificate's, :func:`symbolic.certify.certificate`)."""
+        f = np.array(self.certify_objectives(np.asarray(x, float)[None, :])[2][0], float)
+        if z3 is not None:
+            f[2] = z3
+        return f
 
     def evaluate_one(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(f (6,), g (n_constr,)) of one decision vector, through the ``trajectory`` Function."""

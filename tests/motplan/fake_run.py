@@ -49,8 +49,7 @@ def _mu_avg(F, zmin, zmax):
 
 def _solution(problem, x, f, g, mu):
     cert = certificate(problem, x)[0].to_dict()
-    f = np.array(f, float)
-    f[2] = cert["z3"]  # reported from the check grid, as motplan.runner does
+    f = problem.reported_objectives(x, cert["z3"])  # on the check grid, as motplan.runner does
     return {"x": x.tolist(), "f": f.tolist(), "g": g.tolist(), "mu_avg": float(mu),
             "max_constraint": float(max(cert["g"])), "certificate": cert,
             "trajectory": problem.param.to_record(x)}

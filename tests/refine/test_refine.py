@@ -30,10 +30,14 @@ def test_refined_paper_pick_is_feasible_and_not_worse(paper_problem, paper_pick)
     x0, zmin, zmax = paper_pick
     ref = refine_pick(paper_problem, x0, zmin, zmax)
     assert ref.accepted, ref.reason
-    # re-evaluated with the exact model at the same samples
+    # re-evaluated with the exact model: constraints at the search nodes, objectives as
+    # reported (the check grid's integrals; z3 the certificate's)
     f, g = paper_problem.evaluate_one(ref.x)
     assert np.max(g) <= 1e-6
-    np.testing.assert_array_equal(f, ref.f)
+    np.testing.assert_array_equal(paper_problem.reported_objectives(ref.x, ref.certificate["z3"]), ref.f)
+    # and the two quadratures of the same motion agree closely (z1 exactly)
+    assert f[0] == ref.f[0]
+    np.testing.assert_allclose(f, ref.f, rtol=1e-3)
     f0, _ = paper_problem.evaluate_one(x0)
     s0 = scalarize(f0, zmin, zmax, MAXIMIZE)
     assert scalarize(f, zmin, zmax, MAXIMIZE) <= s0

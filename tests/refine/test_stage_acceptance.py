@@ -52,6 +52,9 @@ def scripted(monkeypatch, f_of, certs, xs):
     obs = Obstacle("o", [1.0, 0.0, 0.0], [0.05, 0.05, 0.05])
     problem = SimpleNamespace(
         evaluate_one=lambda x: (np.array(f_of[float(x[0])], float), np.full(N_G, -0.2)),
+        # the objectives as reported: the same scripted values, z3 the certificate's
+        reported_objectives=lambda x, z3=None: np.array(
+            [v if (k != 2 or z3 is None) else z3 for k, v in enumerate(f_of[float(x[0])])], float),
         sample=lambda x: {"re": np.full((5, 1), 3.0)},
         task=SimpleNamespace(obstacles=(obs,)), model=SimpleNamespace(points=[(6, None)], n_obs=1),
         xl=np.zeros(3), xu=np.full(3, 10.0), param=None)

@@ -163,3 +163,19 @@ def test_refinement_of_a_motion_breaking_a_finger_force_is_feasible(force_case):
     rep = check_solution(p.task, {"trajectory": p.param.to_record(ref.x), "f": ref.f,
                                   "certificate": ref.certificate})
     assert not rep["violations"] and rep["certificate_ok"]
+
+
+def test_check_grid_weights_integrate_cubics_exactly_per_span():
+    """The reported objectives are the check grid's integrals (TrajectoryModel.certify):
+    Simpson per span for an odd node count, exact for a cubic on each span (the squared
+    jerk of a cubic NURBS is a quadratic per span); trapezoid for an even count.
+    Reference: int_0^1 of u^3 = 1/4 and of |u - 0.3| (a kink inside a span) = 0.29."""
+    from symbolic.grid import uniform_grid
+    knots = np.array([0, 0, 0, 0, 0.3, 0.6, 1, 1, 1, 1.0])
+    g = uniform_grid(knots, 65)
+    assert np.sum(g.weights * g.u ** 3) == pytest.approx(0.25, abs=1e-15)
+    assert np.sum(g.weights) == pytest.approx(1.0, abs=1e-15)
+    kink = uniform_grid(np.array([0, 0, 0, 0, 1, 1, 1, 1.0]), 65)
+    assert np.sum(kink.weights * np.abs(kink.u - 0.3)) == pytest.approx(0.29, rel=1e-3)
+    even = uniform_grid(knots, 4)  # trapezoid: exact for linear functions only
+    assert np.sum(even.weights * even.u) == pytest.approx(0.5, abs=1e-15)
