@@ -3,8 +3,9 @@
 The run reports every motion with a certificate (:mod:`symbolic.certify`): bounds of
 every constraint over the whole motion, from the compiled model. :func:`verify_run`
 re-evaluates every reported pick and refinement from its DESIGN section-3 record with
-numpy code (:func:`symbolic.numeric.physics_np`: NURBS, RNEA, grasp, obstacles) and by
-another method -- dense sampling and zooming instead of interpolation bounds:
+an independent numpy implementation (:mod:`symbolic.reference`: NURBS, kinematics,
+Newton-Euler, grasp, obstacles, written from the paper and DESIGN.md and sharing no
+physics function with the model) and by another method -- dense sampling and zooming instead of interpolation bounds:
 
 - Dense grid, span by span: each knot span gets ``factor * (nodes - 1) + 1`` evenly
   spaced times, both knots included and evaluated from the span's own side (the jerk
@@ -38,8 +39,7 @@ import numpy as np
 
 from symbolic.grid import lobatto_grid
 from symbolic.model import MAXIMIZE, OBJECTIVES, QUANTITIES, constraint_names
-from symbolic.numeric import constraint_values, min_eccentricity_np, physics_np
-from symbolic.obstacles import penalty_numpy
+from symbolic import reference as ref
 from symbolic.task import Task
 
 from .runfolder import (check_record, load_result, load_samples, member_refinements,
@@ -71,7 +71,7 @@ def dense_times(rec: dict, per_span: int) -> tuple[np.ndarray, np.ndarray, np.nd
 
 def _scores(task: Task, ph: dict) -> np.ndarray:
     """Columns to maximise: the 5 n + 2 constraint values, then ``-min r_e`` per obstacle."""
-    return np.concatenate([constraint_values(task, ph), -min_eccentricity_np(task, ph)], axis=1)
+    return np.concatenate([ref.constraint_values(task, ph), -ref.min_eccentricity(task, ph)], axis=1)
 
 
 def _zoom(task: Task, rec: dict, u, span, S) -> tuple[np.ndarray, np.ndarray]:
@@ -88,7 +88,7 @@ def _zoom(task: Task, rec: dict, u, span, S) -> tuple[np.ndarray, np.ndarray]:
     hi = np.minimum(u[np.minimum(k + 1, M - 1)], hi_span)
     for _ in range(ZOOM_ROUNDS):
         sub = np.linspace(lo, hi, ZOOM_POINTS, axis=1)  # (K, P)
-        ph = physics_np(task, rec, T * sub.ravel(), np.repeat(sp, ZOOM_POINTS))
+        ph = ref.physics(task, rec, T * sub.ravel(), np.repeat(sp, ZOOM_POINTS))
         vals = _scores(task, ph).reshape(K, ZOOM_POINTS, K)[np.arange(K), :, np.arange(K)]
         j = np.argmax(vals, axis=1)
         v = vals[np.arange(K), j]
@@ -110,7 +110,7 @@ def _simpson(n: int) -> np.ndarray:
 
 def objectives_from(task: Task, ph: dict, T: float, weights: np.ndarray, re_min) -> np.ndarray:
     """z1..z6 (DESIGN 4) from per-point arrays with quadrature ``weights`` on [0, 1]."""
-    z3 = float(np.sum(penalty_numpy(re_min))) if len(re_min) else 0.0
+    z3 = float(np.sum(ref.penalty(re_min))) if len(re_min) else 0.0
     return np.array([T, T * weights @ ph["power_sq"], z3, T * weights @ np.sum(ph["jerk"] ** 2, axis=1),
                      T * weights @ np.sum(ph["qdd"] ** 2, axis=1), weights @ ph["manip"]])
 
@@ -133,8 +133,8 @@ def _crosscheck(task: Task, rec: dict, f_rep, compiled: dict | None) -> dict:
     """numpy against the compiled model at the search grid's nodes."""
     grid = lobatto_grid(np.asarray(rec["knots"], float), task.trajectory.nodes)
     T = float(rec["duration"])
-    ph = physics_np(task, rec, T * grid.u, grid.span)
-    re_min = min_eccentricity_np(task, ph).min(axis=0) if task.obstacles else np.zeros(0)
+    ph = ref.physics(task, rec, T * grid.u, grid.span)
+    re_min = ref.min_eccentricity(task, ph).min(axis=0) if task.obstacles else np.zeros(0)
     f_nodes = objectives_from(task, ph, T, grid.weights, re_min)
     keep = [0, 1, 3, 4, 5]  # z3 comes from interval bounds, not from node values
     df = np.abs(f_nodes - f_rep)[keep] / np.maximum(1e-12, np.abs(f_rep[keep]))
@@ -176,7 +176,7 @@ def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | Non
     per_span = factor * (task.trajectory.nodes - 1) + 1
     per_span += 1 - per_span % 2  # odd, for Simpson's rule
     t, u, span = dense_times(rec, per_span)
-    ph = physics_np(task, rec, t, span)
+    ph = ref.physics(task, rec, t, span)
     S = _scores(task, ph)
     best, tbest = _zoom(task, rec, u, span, S)
     n_obs = len(task.obstacles)
@@ -196,7 +196,7 @@ def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | Non
             unbounded.append(name)
     clear = []
     for o, obs in enumerate(task.obstacles):
-        ph_o = physics_np(task, rec, np.array([tbest[n_c + o]]))
+        ph_o = ref.physics(task, rec, np.array([tbest[n_c + o]]))
         npts = ph_o["re"].shape[1] // n_obs
         cl_pts = ph_o["clearance"][0, o * npts:(o + 1) * npts]
         clear.append({"obstacle": obs.name, "min_clearance": _f(cl_pts.min()),

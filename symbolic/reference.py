@@ -1,0 +1,355 @@
+"""An independent numpy reference of a task's physics, for ``motplan verify``.
+
+Written from the paper and DESIGN.md alone; it calls no physics function of the model
+(neither the CasADi model nor its numpy twin :mod:`symbolic.numeric`, nor
+:mod:`symbolic.grasp`, :mod:`symbolic.obstacles`, :mod:`symbolic.nurbs`,
+:meth:`symbolic.robot.Robot.with_payload`). What it reads from the model's data
+structures is data: the robot's chain (``origins``, ``axes``, ``tip``), link inertials,
+friction coefficients and limits, and the task's numbers. Where the formulation could
+differ from the model's, it does, so that the two agreeing means something:
+
+- NURBS (DESIGN 3): each joint's numerator ``sum B_i w_i V_ij`` and the denominator
+  ``sum B_i w_i`` as piecewise polynomials (``scipy.interpolate.PPoly.from_spline``),
+  each sample evaluated on its own knot span's polynomial (one-sided at the knots), and
+  the rational derivatives by Leibniz' rule ``(W q)^(k) = N^(k)``.
+- Kinematics: the chain ``link i = link i-1 @ origins[i] @ Rot(axes[i], q_i)``, the
+  flange ``link n-1 @ tip`` (DESIGN 2), joint rotations by
+  ``scipy.spatial.transform.Rotation.from_rotvec``. Geometric Jacobian
+  ``[z_i x (p - o_i); z_i]``; manipulability ``|det J|`` (n = 6),
+  ``sqrt(det(J J^T))`` (n > 6), ``sqrt(det(J^T J))`` (n < 6, as the model documents).
+- Inverse dynamics: Newton-Euler written entirely in the *base* frame (the model
+  works in link frames), gravity as an upward base acceleration, friction of eq. (12)
+  ``f_c sign(qd) + f_d qd`` (sign 0 at rest, ``|qd| <= QD_REST``), motor inertia
+  ``I_m qdd`` (DESIGN 2). The payload is a separate point-mass body at ``r_G`` on the
+  flange (the model lumps it into the last link's inertials).
+- Grasp, paper section 2.4 / DESIGN 5: the object's specific force ``a_G - g`` at
+  ``r_G`` (eqs. 27-28, from the base-frame recursion), the load ``L = m (a_G - g)`` in
+  the gripper (= flange) frame; eq. (25) as the 2x2 system
+
+      F1 (cos psi1 + mu1 sin psi1) - F2 (cos psi2 + mu2 sin psi2) = L_y
+      F1 (mu1 cos psi1 - sin psi1) + F2 (mu2 cos psi2 - sin psi2) = L_t
+
+  solved by ``numpy.linalg.solve`` (``L_t = |L_z|`` for the planar grasp, else
+  ``sqrt(L_x^2 + L_z^2)``), and eq. (26)'s torque
+  ``N = r_A F1 (sin psi1 - mu1 cos psi1) - r_B F2 (sin psi2 - mu2 cos psi2) - d_G L_y``,
+  ``d_G`` the distance of ``r_G`` from the squeezing line (the tool y axis through the
+  tool centre point).
+- Obstacles, eqs. (21)-(24): eccentricity ``r_e`` of eq. (23) in the obstacle's frame
+  (centre ``c0 + v t``, orientation ``Rz(omega t)``), the penalty ``1 / (min r_e)^2``
+  when ``min r_e <= 1`` (floor 1e-6), signed clearance ``(sqrt(r_e) - 1) min(axes)``;
+  collision points: the tool centre point, and for the whole-arm check every joint
+  origin and flange, and the midpoint of each pair of consecutive ones more than
+  1e-9 m apart.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import BSpline, PPoly
+from scipy.spatial.transform import Rotation
+
+from .robot import QD_REST
+
+QUANTITIES = ("q", "qd", "qdd", "jerk", "tau")  # DESIGN 4: the constraint rows, joint-major
+RE_FLOOR = 1e-6  # floor of min r_e in the penalty (DESIGN 4, eqs. 22/24)
+_BINOM = ((1,), (1, 1), (1, 2, 1), (1, 3, 3, 1))
+
+
+# ---------------------------------------------------------------------- NURBS
+def _pieces(knots, coef, degree):
+    """PPoly coefficients (degree + 1, intervals) of the spline with coefficients ``coef``
+    (n_ctrl,), or (degree + 1, intervals, k) for ``coef`` (n_ctrl, k)."""
+    coef = np.asarray(coef, float)
+    if coef.ndim == 2:
+        return np.stack([_pieces(knots, c, degree) for c in coef.T], axis=-1)
+    return PPoly.from_spline(BSpline(knots, coef, degree)).c
+
+
+def motion(rec: dict, t, span=None) -> dict:
+    """``q``, ``qd``, ``qdd``, ``jerk`` (M, n) of the DESIGN section-3 record at times
+    ``t`` (M,) [s]; ``span`` (M,) the knot span each time belongs to (default: the span
+    holding it, the last non-empty one at u = 1)."""
+    T = float(rec["duration"])
+    knots = np.asarray(rec["knots"], float)
+    w = np.asarray(rec["weights"], float)
+    V = np.asarray(rec["control_points"], float)
+    p = int(rec["degree"])
+    t = np.asarray(t, float)
+    u = np.clip(t / T, 0.0, 1.0)
+    nonempty = np.flatnonzero(np.diff(knots) > 0)
+    if span is None:
+        span = np.searchsorted(knots, u, side="right") - 1
+        span = np.clip(span, nonempty[0], nonempty[-1])
+    span = np.broadcast_to(np.asarray(span, int), u.shape)
+    u = np.clip(u, knots[span], knots[span + 1])
+    cN = _pieces(knots, V * w[:, None], p)  # (p+1, intervals, n)
+    cW = _pieces(knots, w, p)  # (p+1, intervals)
+    s = u - knots[span]
+
+    def derivs(c):  # value and derivatives 1..3 of the local polynomials at s
+        c = c[:, span]  # (p+1, M, ...)
+        out = []
+        for k in range(4):
+            powers = p - np.arange(p + 1)  # exponent of each row
+            val = np.zeros(c.shape[1:])
+            for r, e in enumerate(powers):
+                if e < k:
+                    continue
+                fac = float(np.prod(np.arange(e - k + 1, e + 1)))  # e! / (e-k)!
+                sk = s ** (e - k)
+                val = val + fac * c[r] * (sk[:, None] if c.ndim == 3 else sk)
+            out.append(val)
+        return out
+
+    N, W = derivs(cN), derivs(cW)
+    q = []
+    for k in range(4):
+        acc = N[k].copy()
+        for j in range(1, k + 1):
+            acc -= _BINOM[k][j] * W[j][:, None] * q[k - j]
+        q.append(acc / W[0][:, None])
+    return {"t": t, "q": q[0], "qd": q[1] / T, "qdd": q[2] / T ** 2, "jerk": q[3] / T ** 3}
+
+
+# ---------------------------------------------------------------------- kinematics
+def _chain(robot, q):
+    """Per joint i, base frame: rotation of link i (M, 3, 3), its origin (M, 3) (on
+    joint i's axis) and the axis (M, 3); and the flange pose (R (M, 3, 3), p (M, 3))."""
+    M, n = q.shape
+    R, p = np.broadcast_to(np.eye(3), (M, 3, 3)), np.zeros((M, 3))
+    Rs, ps, zs = [], [], []
+    for i in range(n):
+        O = robot.origins[i]
+        p = p + R @ O[:3, 3]
+        R = R @ O[:3, :3]
+        a = np.asarray(robot.axes[i], float)
+        a = a / np.linalg.norm(a)
+        zs.append(R @ a)
+        R = R @ Rotation.from_rotvec(q[:, i, None] * a).as_matrix()
+        Rs.append(R)
+        ps.append(p)
+    Rf = R @ robot.tip[:3, :3]
+    pf = p + R @ robot.tip[:3, 3]
+    return np.stack(Rs, 1), np.stack(ps, 1), np.stack(zs, 1), Rf, pf
+
+
+def flange_pose(robot, q) -> np.ndarray:
+    """Flange pose in the base frame, (M, 4, 4), for joint angles ``q`` (M, n)."""
+    q = np.atleast_2d(np.asarray(q, float))
+    *_, Rf, pf = _chain(robot, q)
+    T = np.zeros((len(q), 4, 4))
+    T[:, :3, :3], T[:, :3, 3], T[:, 3, 3] = Rf, pf, 1.0
+    return T
+
+
+def jacobian(robot, q) -> np.ndarray:
+    """Geometric Jacobian of the flange origin, base frame, (M, 6, n)."""
+    q = np.atleast_2d(np.asarray(q, float))
+    _, ps, zs, _, pf = _chain(robot, q)
+    lin = np.cross(zs, pf[:, None, :] - ps)
+    return np.concatenate([lin, zs], axis=2).transpose(0, 2, 1)
+
+
+def manipulability(robot, q) -> np.ndarray:
+    """Manipulability (M,) (module docstring)."""
+    J = jacobian(robot, q)
+    n = J.shape[2]
+    if n == 6:
+        return np.abs(np.linalg.det(J))
+    G = J @ J.transpose(0, 2, 1) if n > 6 else J.transpose(0, 2, 1) @ J
+    return np.sqrt(np.maximum(np.linalg.det(G), 0.0))
+
+
+# ---------------------------------------------------------------------- dynamics
+def _accel(a0, wd, w, r):
+    """Acceleration of a point at ``r`` from a point with acceleration ``a0`` on a body
+    turning at ``w`` with angular acceleration ``wd`` (all (M, 3), one frame)."""
+    return a0 + np.cross(wd, r) + np.cross(w, np.cross(w, r))
+
+
+def newton_euler(robot, q, qd, qdd, payload=None, friction=True, gravity=True) -> dict:
+    """Joint torques by Newton-Euler in the base frame.
+
+    Parameters
+    ----------
+    robot : Robot
+    q, qd, qdd : ndarray, shape (M, n)
+        Joint positions [rad], velocities [rad/s], accelerations [rad/s^2].
+    payload : (float, ndarray (3,)) or None
+        A point mass [kg] at a flange-frame position [m], carried by the last link.
+    friction, gravity : bool
+
+    Returns
+    -------
+    dict
+        ``tau`` (M, n) [N m]; ``flange_R`` (M, 3, 3); ``spec_G`` (M, 3), the specific
+        force ``a - g`` [m/s^2] of the payload point (``payload`` given, else of the
+        flange origin) in the flange frame.
+    """
+    q, qd, qdd = (np.atleast_2d(np.asarray(x, float)) for x in (q, qd, qdd))
+    M, n = q.shape
+    Rs, ps, zs, Rf, pf = _chain(robot, q)
+    w, wd = np.zeros((M, 3)), np.zeros((M, 3))
+    a_o = np.tile([0.0, 0.0, robot.gravity if gravity else 0.0], (M, 1))  # base origin
+    p_prev = np.zeros((M, 3))
+    W, WD, AO = [], [], []
+    for i in range(n):
+        a_o = _accel(a_o, wd, w, ps[:, i] - p_prev)  # joint i's origin, still on link i-1
+        z = zs[:, i]
+        wd = wd + z * qdd[:, i, None] + np.cross(w, z * qd[:, i, None])
+        w = w + z * qd[:, i, None]
+        p_prev = ps[:, i]
+        W.append(w), WD.append(wd), AO.append(a_o)
+    # bodies: link i (centre of mass and inertia in link frame i), then the payload point
+    f_next, n_next, p_next = np.zeros((M, 3)), np.zeros((M, 3)), None  # about p_next
+    if payload is not None:
+        m_p, r_p = payload
+        pG = pf + Rf @ np.asarray(r_p, float)
+        aG = _accel(AO[-1], WD[-1], W[-1], pG - ps[:, -1])
+        f_next = m_p * aG
+        p_next = pG
+    else:
+        aG = _accel(AO[-1], WD[-1], W[-1], pf - ps[:, -1])
+    tau = np.empty((M, n))
+    for i in reversed(range(n)):
+        R = Rs[:, i]
+        c = ps[:, i] + R @ robot.com[i]
+        I = R @ np.asarray(robot.inertia[i], float) @ R.transpose(0, 2, 1)
+        F = robot.mass[i] * _accel(AO[i], WD[i], W[i], c - ps[:, i])
+        Nc = np.einsum("mij,mj->mi", I, WD[i]) + np.cross(W[i], np.einsum("mij,mj->mi", I, W[i]))
+        moment = Nc + np.cross(c - ps[:, i], F)  # about the joint origin
+        if p_next is not None:
+            moment = moment + n_next + np.cross(p_next - ps[:, i], f_next)
+        f_next, n_next, p_next = F + f_next, moment, ps[:, i]
+        tau[:, i] = np.einsum("mi,mi->m", moment, zs[:, i])
+    tau = tau + robot.motor_inertia * qdd
+    if friction:
+        sgn = np.where(np.abs(qd) <= QD_REST, 0.0, np.sign(qd))
+        tau = tau + robot.fc * sgn + robot.fd * qd
+    return {"tau": tau, "flange_R": Rf, "spec_G": np.einsum("mji,mj->mi", Rf, aG)}
+
+
+# ---------------------------------------------------------------------- grasp
+def finger_forces(gripper, load) -> np.ndarray:
+    """Eq. (25) solved for ``(F1, F2)`` (M, 2) [N], ``load`` (M, 3) [N] in the gripper frame."""
+    (mu1, mu2), (p1, p2) = gripper.mu, gripper.psi
+    A = np.array([[np.cos(p1) + mu1 * np.sin(p1), -(np.cos(p2) + mu2 * np.sin(p2))],
+                  [mu1 * np.cos(p1) - np.sin(p1), mu2 * np.cos(p2) - np.sin(p2)]])
+    load = np.atleast_2d(load)
+    lt = np.abs(load[:, 2]) if gripper.planar else np.hypot(load[:, 0], load[:, 2])
+    rhs = np.stack([load[:, 1], lt], axis=1)
+    return np.linalg.solve(A, rhs.T).T
+
+
+def grasp_torque(gripper, forces, load, d_g: float) -> np.ndarray:
+    """Eq. (26): the torque N [N m] the grasp transmits, (M,)."""
+    (mu1, mu2), (p1, p2), (ra, rb) = gripper.mu, gripper.psi, gripper.r_ab
+    F1, F2 = forces[:, 0], forces[:, 1]
+    return (ra * F1 * (np.sin(p1) - mu1 * np.cos(p1)) - rb * F2 * (np.sin(p2) - mu2 * np.cos(p2))
+            - d_g * np.atleast_2d(load)[:, 1])
+
+
+def squeeze_distance(r_g, tool) -> float:
+    """Distance [m] of the point ``r_g`` from the squeezing line (the y axis through the
+    tool centre point ``tool``; both in the flange frame)."""
+    d = np.asarray(r_g, float) - np.asarray(tool, float)
+    return float(np.linalg.norm(d - d[1] * np.array([0.0, 1.0, 0.0])))
+
+
+# ---------------------------------------------------------------------- obstacles
+def eccentricity(obs, p, t) -> np.ndarray:
+    """Eq. (23) for points ``p`` (M, 3) at times ``t`` (M,): ``r_e`` (M,)."""
+    t = np.asarray(t, float)
+    d = np.asarray(p, float) - (obs.center + t[:, None] * obs.velocity)
+    ang = obs.spin * t
+    c, s = np.cos(ang), np.sin(ang)
+    Rz = np.zeros((len(t), 3, 3))  # Rz(omega t); the body frame sees R^T d
+    Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = c, -s, s, c, 1.0
+    local = np.einsum("mji,mj->mi", Rz, d)
+    return np.sum((local / obs.semi_axes) ** 2, axis=1)
+
+
+def clearance(obs, re) -> np.ndarray:
+    """Signed clearance [m]: ``(sqrt(r_e) - 1) min(axes)``."""
+    return (np.sqrt(re) - 1.0) * np.min(obs.semi_axes)
+
+
+def penalty(re_min) -> np.ndarray:
+    """Eqs. (22)/(24) per obstacle from its minimum ``r_e``."""
+    re_min = np.asarray(re_min, float)
+    return np.where(re_min <= 1.0, 1.0 / np.maximum(re_min, RE_FLOOR) ** 2, 0.0)
+
+
+def collision_points(robot, q, tool_offset, mode: str) -> list:
+    """Base-frame points (M, 3) checked against obstacles (module docstring), in the
+    order: tool centre point, then per joint origin 1..n-1 and the flange (index n):
+    the origin, then the midpoint towards the previous one."""
+    Rs, ps, _, Rf, pf = _chain(robot, np.atleast_2d(q))
+    pts = [pf + Rf @ np.asarray(tool_offset, float)]
+    if mode == "arm":
+        n = robot.n_joints
+        origins = [ps[:, i] for i in range(n)] + [pf]
+        for i in range(1, n + 1):
+            step = origins[i] - origins[i - 1]
+            if np.linalg.norm(step[0]) > 1e-9:  # fixed geometry: the same at every sample
+                pts += [origins[i], origins[i] - step / 2]
+    return pts
+
+
+# ---------------------------------------------------------------------- a task's trajectory
+def physics(task, rec: dict, t, span=None) -> dict:
+    """Per-sample arrays of the trajectory ``rec`` at times ``t`` (M,) [s]: ``t``; ``q``,
+    ``qd``, ``qdd``, ``jerk``, ``tau`` (M, n); ``forces`` (M, 2) [N]; ``load`` (M, 3) [N];
+    ``grasp_torque``, ``manip``, ``power_sq`` (M,); ``tool`` (M, 3) [m]; ``re``,
+    ``clearance`` (M, n_obstacles * n_points), obstacle-major (the keys of
+    :meth:`symbolic.problem.TrajectoryProblem.sample`)."""
+    m = motion(rec, t, span)
+    q, qd, qdd = m["q"], m["qd"], m["qdd"]
+    robot = task.robot
+    payload = (task.payload_mass, task.payload_com) if task.payload_in_dynamics else None
+    dyn = newton_euler(robot, q, qd, qdd, payload=payload)
+    tau = dyn["tau"]
+    if payload is None:  # the load still follows the object's centre
+        dyn_g = newton_euler(robot, q, qd, qdd, payload=(task.payload_mass, task.payload_com),
+                             friction=False)
+        spec = dyn_g["spec_G"]
+    else:
+        spec = dyn["spec_G"]
+    load = task.payload_mass * spec
+    forces = finger_forces(task.gripper, load)
+    pts = collision_points(robot, q, task.tool_offset, task.collision_points)
+    re, cl = [], []
+    for obs in task.obstacles:
+        for p in pts:
+            e = eccentricity(obs, p, m["t"])
+            re.append(e)
+            cl.append(clearance(obs, e))
+    M = len(m["t"])
+    stack = (lambda v: np.stack(v, axis=1)) if re else (lambda v: np.zeros((M, 0)))
+    d_g = squeeze_distance(task.payload_com, task.tool_offset)
+    m.update(tau=tau, forces=forces, load=load,
+             grasp_torque=grasp_torque(task.gripper, forces, load, d_g),
+             manip=manipulability(robot, q), tool=pts[0],
+             power_sq=np.sum((tau * qd) ** 2, axis=1), re=stack(re), clearance=stack(cl))
+    return m
+
+
+def constraint_values(task, ph: dict) -> np.ndarray:
+    """The 5 n + 2 normalised constraints (DESIGN 4), (M, 5 n + 2), ``<= 0`` satisfied:
+    ``|q_j - mid_j| / half_j - 1`` for the range ``[q_lower, q_upper]``, ``|y_j| / y_max
+    - 1`` for qd, qdd, jerk, tau, then ``|F_k - c| / h - 1`` for ``[f_min, f_max]``."""
+    r = task.robot
+    lo, hi = np.asarray(r.q_lower, float), np.asarray(r.q_upper, float)
+    parts = [np.abs(ph["q"] - (lo + hi) / 2) / ((hi - lo) / 2) - 1.0]
+    for k, lim in (("qd", r.qd_max), ("qdd", r.qdd_max), ("jerk", r.jerk_max), ("tau", r.tau_max)):
+        parts.append(np.abs(ph[k]) / np.asarray(lim, float) - 1.0)
+    g = task.gripper
+    c, h = (g.f_min + g.f_max) / 2, (g.f_max - g.f_min) / 2
+    parts.append(np.abs(ph["forces"] - c) / h - 1.0)
+    return np.concatenate(parts, axis=1)
+
+
+def min_eccentricity(task, ph: dict) -> np.ndarray:
+    """Per obstacle the smallest ``r_e`` over its collision points, (M, n_obstacles)."""
+    n_obs = len(task.obstacles)
+    M = len(ph["t"])
+    return ph["re"].reshape(M, n_obs, -1).min(axis=2) if n_obs else np.zeros((M, 0))
