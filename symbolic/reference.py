@@ -303,34 +303,38 @@ def physics(task, rec: dict, t, span=None) -> dict:
     ``clearance`` (M, n_obstacles * n_points), obstacle-major (the keys of
     :meth:`symbolic.problem.TrajectoryProblem.sample`)."""
     m = motion(rec, t, span)
-    q, qd, qdd = m["q"], m["qd"], m["qdd"]
+    m.update(state_physics(task, m["q"], m["qd"], m["qdd"], m["t"]))
+    return m
+
+
+def state_physics(task, q, qd, qdd, t) -> dict:
+    """The physics of :func:`physics` at joint states ``q``, ``qd``, ``qdd`` (M, n) and
+    times ``t`` (M,) [s] (the obstacles move): ``tau``, ``forces``, ``load``,
+    ``grasp_torque``, ``manip``, ``tool``, ``power_sq``, ``re``, ``clearance``."""
+    q, qd, qdd = (np.atleast_2d(np.asarray(x, float)) for x in (q, qd, qdd))
+    t = np.broadcast_to(np.asarray(t, float), (len(q),))
     robot = task.robot
-    payload = (task.payload_mass, task.payload_com) if task.payload_in_dynamics else None
-    dyn = newton_euler(robot, q, qd, qdd, payload=payload)
+    obj = (task.payload_mass, task.payload_com)
+    dyn = newton_euler(robot, q, qd, qdd, payload=obj if task.payload_in_dynamics else None)
     tau = dyn["tau"]
-    if payload is None:  # the load still follows the object's centre
-        dyn_g = newton_euler(robot, q, qd, qdd, payload=(task.payload_mass, task.payload_com),
-                             friction=False)
-        spec = dyn_g["spec_G"]
-    else:
-        spec = dyn["spec_G"]
+    # the load follows the object's centre even when its mass is left out of the torques
+    spec = dyn["spec_G"] if task.payload_in_dynamics else \
+        newton_euler(robot, q, qd, qdd, payload=obj, friction=False)["spec_G"]
     load = task.payload_mass * spec
     forces = finger_forces(task.gripper, load)
     pts = collision_points(robot, q, task.tool_offset, task.collision_points)
     re, cl = [], []
     for obs in task.obstacles:
         for p in pts:
-            e = eccentricity(obs, p, m["t"])
+            e = eccentricity(obs, p, t)
             re.append(e)
             cl.append(clearance(obs, e))
-    M = len(m["t"])
-    stack = (lambda v: np.stack(v, axis=1)) if re else (lambda v: np.zeros((M, 0)))
+    stack = (lambda v: np.stack(v, axis=1)) if re else (lambda v: np.zeros((len(q), 0)))
     d_g = squeeze_distance(task.payload_com, task.tool_offset)
-    m.update(tau=tau, forces=forces, load=load,
-             grasp_torque=grasp_torque(task.gripper, forces, load, d_g),
-             manip=manipulability(robot, q), tool=pts[0],
-             power_sq=np.sum((tau * qd) ** 2, axis=1), re=stack(re), clearance=stack(cl))
-    return m
+    return {"tau": tau, "forces": forces, "load": load,
+            "grasp_torque": grasp_torque(task.gripper, forces, load, d_g),
+            "manip": manipulability(robot, q), "tool": pts[0],
+            "power_sq": np.sum((tau * qd) ** 2, axis=1), "re": stack(re), "clearance": stack(cl)}
 
 
 def constraint_values(task, ph: dict) -> np.ndarray:
