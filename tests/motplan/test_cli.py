@@ -338,6 +338,11 @@ def test_an_infeasible_task_is_reported_not_an_error(cli, tmp_path):
         assert f"{binding[0]['constraint']} ({binding[0]['value']:.3g})" in proc.stdout
         assert rec["refined"] is not None  # refinement still attempted, and reported
     assert "## Objectives (Table IV)" in proc.stdout
+    # verify's other branch on a real (not edited) run: the picks break the jerk limit
+    proc = cli.run("verify", out, "--factor", 2)
+    assert proc.returncode == 1, cli.describe(proc)
+    assert "VIOLATIONS:" in proc.stdout and "nsga2 pick: jerk" in proc.stdout
+    assert proc.stdout.strip().splitlines()[-1].startswith("result: PROBLEMS")
 
 
 # ---------------------------------------------------------------------- progress output
