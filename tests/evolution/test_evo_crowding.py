@@ -48,4 +48,21 @@ def test_fronts_computed_separately_and_skips():
     assert np.all(np.isnan(d[lab < 0]))
     for k in range(3):
         idx = np.flatnonzero(lab == k)
-        assert np.array_equal(d[idx], crowding_distance(F[idx]))
+        np.testing.assert_allclose(d[idx], _deb_crowding(F[idx]), rtol=1e-12)
+    # and a whole front of distinct points: the textbook loop again
+    np.testing.assert_allclose(crowding_distance(F), _deb_crowding(F), rtol=1e-12)
+
+
+def _deb_crowding(F):
+    """Deb et al. (2002), Fig. "crowding-distance-assignment", written as the loop of the
+    paper (an independent reference for fronts of distinct points with no flat objective):
+    per objective, sort, ends infinite, interior (f[i+1] - f[i-1]) / (f_max - f_min)."""
+    n, m = F.shape
+    d = np.zeros(n)
+    for j in range(m):
+        order = sorted(range(n), key=lambda i: F[i, j])
+        d[order[0]] = d[order[-1]] = np.inf
+        span = F[order[-1], j] - F[order[0], j]
+        for a in range(1, n - 1):
+            d[order[a]] += (F[order[a + 1], j] - F[order[a - 1], j]) / span
+    return d

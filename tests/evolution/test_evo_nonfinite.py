@@ -1,6 +1,7 @@
 """Numerical faults: NaN/inf individuals are infeasible with the worst violation."""
 
 import numpy as np
+import pytest
 
 from evolution import MODE, NSGA2, hypervolume, minimize
 from evolution.problem import check_problem, evaluate_batch
@@ -37,7 +38,11 @@ def test_run_with_faults_finishes_with_a_finite_feasible_pick():
         assert np.isfinite(pick.mu_avg).all()
         x = r.X[pick.index]
         assert x[0] <= 4.0 and x[1] >= 0.5  # not from the faulty region
-        hypervolume(r.F, [150, 60])  # metrics accept the reported front
+        # metrics accept the reported front: its hypervolume is the 2-D sweep's (the
+        # dominated area as a sum of rectangles, written here) and inside the box
+        hv = hypervolume(r.F, [150, 60])
+        assert hv == pytest.approx(_sweep_hv(r.F, (150.0, 60.0)), rel=1e-12)
+        assert 0 < hv < 150 * 60
         bad = r.state.nonfinite
         assert np.all(r.pop_cv[bad] == np.inf)
 
@@ -50,3 +55,14 @@ def test_all_faulty_population_does_not_crash():
 
     r = minimize(AllNaN(), NSGA2(pop_size=10), n_gen=3, seed=0)
     assert r.n_nonfinite == 40 and not r.feasible
+
+
+def _sweep_hv(F, ref):
+    """Area dominated by the 2-D points ``F`` up to ``ref``: sorted by f1, each
+    non-dominated point adds the rectangle up to the previous best f2."""
+    area, f2_best = 0.0, ref[1]
+    for f1, f2 in sorted(map(tuple, np.asarray(F, float))):
+        if f1 < ref[0] and f2 < f2_best:
+            area += (ref[0] - f1) * (f2_best - f2)
+            f2_best = f2
+    return area

@@ -228,3 +228,38 @@ def test_plot_animate_through_the_command_line(cli, tmp_path):
     assert proc.returncode == 2 and proc.stderr.startswith("usage: motplan plot ")
     assert "--solution needs --animate" in proc.stderr
     assert cli.tree(folder) == before
+
+
+def test_grasp_path_and_scatter_figures_draw_the_run_s_numbers(tmp_path, drawn):
+    """What three more figures draw, against sources outside the plotting code: the
+    finger forces and the tool path of each motion from the independent reference
+    (symbolic.reference, eqs. 25 and the chain's forward kinematics) at the plotted
+    times, and the front scatter's points from result.json's fronts."""
+    from symbolic import reference as ref
+    folder = make_run(tmp_path / "run", algorithms=("nsga2", "mode"), refined=False)
+    res = json.loads((folder / "result.json").read_text())
+    run = plots._Run(folder)
+    (folder / "figures").mkdir()
+    plots.fig_grasp(run, folder / "figures" / "g.png")
+    plots.fig_path3d(run, folder / "figures" / "p.png")
+    plots.fig_front_scatter(run, folder / "figures" / "s.png")
+    grasp_fig, path_fig, scatter_fig = drawn
+    assert len(run.solutions) == 2
+    for s in run.solutions:
+        rec = res["algorithms"][s.alg][s.which]["trajectory"]
+        for k, ax in enumerate(grasp_fig.axes[:2]):
+            (ln,) = [ln for ln in ax.lines if ln.get_label() == s.label]
+            t = np.asarray(ln.get_xdata())
+            assert t[0] == 0.0 and t[-1] == pytest.approx(rec["duration"]) and len(t) > 100
+            np.testing.assert_allclose(ln.get_ydata(), ref.physics(run.task, rec, t)["forces"][:, k],
+                                       rtol=0, atol=1e-9)
+        (ln,) = [ln for ln in path_fig.axes[0].lines if ln.get_label().startswith(s.label + " (T")]
+        x, y, z = ln.get_data_3d()
+        tool = ref.physics(run.task, rec, s.dense["t"])["tool"]
+        np.testing.assert_allclose(np.c_[x, y, z], tool, rtol=0, atol=1e-12)
+    ax = scatter_fig.axes[1]  # row z2, column z1
+    offsets = [np.asarray(c.get_offsets()) for c in ax.collections]
+    for alg in ("nsga2", "mode"):
+        F = np.asarray(res["algorithms"][alg]["front"]["f"])
+        assert any(o.shape == (len(F), 2) and np.allclose(o, F[:, [0, 1]], rtol=0, atol=0)
+                   for o in offsets), alg

@@ -550,12 +550,15 @@ def test_workcell_straight_path_hits_obstacles_and_ends_are_clear(workcell_probl
     # the file's comment, 30.28, was read off 100 samples, which miss the bottom of the
     # dips). The search grid's interpolant is within 2 % (a short deep dip between two
     # nodes is not a cubic: 0.7 % here); the check grid's z3, the one a run reports, 1e-4.
-    from symbolic import obstacles
-    from symbolic.numeric import point_np
-    m = p.param.motion(x, np.linspace(0.0, 1.0, 200001))
-    tool = point_np(p.task.robot, m["q"], p.task.tool_offset).T
-    re_min = [obstacles.eccentricity(o, tool, m["t"]).min() for o in p.task.obstacles]
-    ref = obstacles.penalty_numpy(re_min).sum()
+    # The dense reference is symbolic.reference (NURBS, kinematics, eqs. 22-23), which
+    # shares no function with the model.
+    from symbolic import reference
+    rec = p.param.to_record(x)
+    t = np.linspace(0.0, x[0], 200001)
+    q = reference.motion(rec, t)["q"]
+    tool = reference.collision_points(p.task.robot, q, p.task.tool_offset, "tool")[0]
+    re_min = [reference.eccentricity(o, tool, t).min() for o in p.task.obstacles]
+    ref = reference.penalty(re_min).sum()
     assert f[2] == pytest.approx(ref, rel=0.02)
     assert p.certify(x[None])[2][0] == pytest.approx(ref, rel=1e-4)
     assert g.max() <= 0  # otherwise feasible

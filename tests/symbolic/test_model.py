@@ -162,8 +162,10 @@ def test_obstacle_penalty_and_certified_eccentricity(paper_problem):
     # rebuilt here from the tool path at the nodes, r_e's time derivative by finite
     # differences (not CasADi's AD) and the interpolant sampled densely. The certificate's
     # r_e bound (the Bezier hull on the check grid) lies below the true minimum (numpy,
-    # 200 points per check interval) and within 1e-3 of it.
-    from symbolic.numeric import point_np
+    # 200 points per check interval) and within 1e-3 of it. The tool path, r_e (eq. 23)
+    # and the penalty (eqs. 22/24) come from symbolic.reference, which shares no function
+    # with the model.
+    from symbolic import reference as ref
     p = paper_problem
     x = p.param.straight_line(6.0)
     f, _ = p.evaluate_one(x)
@@ -174,15 +176,16 @@ def test_obstacle_penalty_and_certified_eccentricity(paper_problem):
         out = []
         for o in p.task.obstacles:
             def re(tt, span, o=o):
-                q = p.param.motion(x, tt / T, span)["q"]
-                return obstacles.eccentricity(o, point_np(p.task.robot, q, p.task.tool_offset).T, tt)
+                q = ref.motion(p.param.to_record(x), tt, span)["q"]
+                tool = ref.collision_points(p.task.robot, q, p.task.tool_offset, "tool")[0]
+                return ref.eccentricity(o, tool, tt)
             out.append((re, re(t, grid.span), _fd(re, t, grid.span, grid.nodes_per_span)))
         return t, out
 
     grid = p.model.grid
     t, res = rows(grid)
     hermite_min = [_hermite_dense(v, d, t, grid.a, grid.b).min() for _, v, d in res]
-    assert f[2] == pytest.approx(obstacles.penalty_numpy(hermite_min).sum(), rel=1e-6)
+    assert f[2] == pytest.approx(ref.penalty(hermite_min).sum(), rel=1e-6)
     assert f[2] > 0  # DESIGN 2: prism 2's sphere contains the start region
     _, re_cert, _ = p.certify(x[None])
     cg = p.model.check_grid
