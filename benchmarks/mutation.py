@@ -9,6 +9,7 @@ pyproject.toml::
 
     source_paths = ["symbolic", "evolution", "refine", "motplan"]
     only_mutate = ["<module file>"]
+    also_copy = ["examples"]
     pytest_add_cli_args_test_selection = [<its test files>]
 
 and runs ``mutmut run --max-children 1`` there, then ``mutmut results`` (survivors by
@@ -59,6 +60,7 @@ def run_module(name: str, keep: Path | None) -> dict:
             fh.write("\n[tool.mutmut]\n"
                      f"source_paths = {_toml_list(['symbolic', 'evolution', 'refine', 'motplan'])}\n"
                      f"only_mutate = {_toml_list([path])}\n"
+                     f"also_copy = {_toml_list(['examples'])}\n"
                      f"pytest_add_cli_args_test_selection = {_toml_list(tests)}\n")
         t0 = time.perf_counter()
         run = subprocess.run([*MUTMUT, "run", "--max-children", "1"], cwd=tmp, capture_output=True,
