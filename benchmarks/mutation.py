@@ -33,9 +33,11 @@ REPO = Path(__file__).resolve().parents[1]
 MUTMUT = [sys.executable, "-m", "mutmut"]
 
 MODULES = {
-    "grasp": ("symbolic/grasp.py", ["tests/symbolic/test_reference.py"]),
+    "grasp": ("symbolic/grasp.py", ["tests/symbolic/test_reference.py",
+                                    "tests/symbolic/test_grasp_obstacles.py"]),
     "obstacles": ("symbolic/obstacles.py", ["tests/symbolic/test_reference.py",
-                                            "tests/symbolic/test_model.py"]),
+                                            "tests/symbolic/test_model.py",
+                                            "tests/symbolic/test_grasp_obstacles.py"]),
     "decision": ("evolution/decision.py", ["tests/evolution/test_evo_decision.py",
                                            "tests/motplan/test_verdicts.py::test_the_recorded_pick_maximises_z6"]),
     "stage": ("refine/stage.py", ["tests/refine/test_stage_acceptance.py",

@@ -36,5 +36,53 @@ def test_explicit_ranges_rescore_a_new_point():
 
 
 def test_rejects_nonfinite():
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="^fuzzy membership needs finite objective values$"):
         fuzzy_pick(np.array([[0.0, np.nan]]))
+
+
+def test_maximised_objective_away_from_zero():
+    # z2 maximised on [2, 6] (z6, the manipulability, never starts at 0): mu2 = (z2 - 2) / 4
+    mu, lo, hi = membership([[1.0, 3.0], [3.0, 6.0], [2.0, 2.0]], maximize=[False, True])
+    np.testing.assert_allclose(mu, [[1.0, 0.25], [0.0, 1.0], [0.5, 0.0]])
+    assert lo.tolist() == [1.0, 2.0] and hi.tolist() == [3.0, 6.0]
+
+
+def test_clip_both_ends():
+    # on the ranges zmin = (0, 0), zmax = (4, 2): z1 = -1 gives 1.25 -> 1, z2 = 3 gives -0.5 -> 0
+    mu, _, _ = membership([[-1.0, 3.0]], zmin=[0, 0], zmax=[4, 2])
+    np.testing.assert_allclose(mu, [[1.25, -0.5]])
+    mu, _, _ = membership([[-1.0, 3.0]], zmin=[0, 0], zmax=[4, 2], clip=True)
+    np.testing.assert_array_equal(mu, [[1.0, 0.0]])
+
+
+def test_pick_on_given_ranges_and_clipping():
+    # a refinement scored on the EA front's ranges zmin = (0, 0), zmax = (4, 4): rows
+    # A = (-4, 3) (far beyond the best z1, bad z2) and B = (1, 1):
+    # unclipped A = (2 + 0.25)/2 = 1.125, B = (0.75 + 0.75)/2 = 0.75 -> A;
+    # clipped   A = (1 + 0.25)/2 = 0.625, B = 0.75 -> B. Own ranges [-4, 1], [1, 3]: A = 0.5, B = 0.5 -> A
+    F = np.array([[-4.0, 3.0], [1.0, 1.0]])
+    p = fuzzy_pick(F, zmin=[0, 0], zmax=[4, 4])
+    assert p.index == 0 and np.allclose(p.mu_avg, [1.125, 0.75])
+    assert p.zmin.tolist() == [0, 0] and p.zmax.tolist() == [4, 4]
+    p = fuzzy_pick(F, zmin=[0, 0], zmax=[4, 4], clip=True)
+    assert p.index == 1 and np.allclose(p.mu_avg, [0.625, 0.75])
+    assert np.allclose(fuzzy_pick(F).mu_avg, [0.5, 0.5])
+    p = fuzzy_pick(F, zmin=[0, 0])  # only zmin given: zmax from F (1, 3)
+    assert p.zmax.tolist() == [1.0, 3.0] and np.allclose(p.mu_avg, [(5 / 1 + 0) / 2, (0 + 2 / 3) / 2])
+
+
+def test_flags_and_ranges_of_the_wrong_length_are_errors():
+    # one flag for three objectives (e.g. another problem's) must not broadcast silently
+    F = np.ones((2, 3))
+    for kw in ({"maximize": [True]}, {"zmin": [0.0]}, {"zmax": [1.0]}):
+        with pytest.raises(ValueError):
+            membership(F, **kw)
+
+
+def test_flat_objective_gives_no_warning():
+    # a flat objective is ordinary (z3 = 0 over a collision-free front): no 0/0 warning
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mu, _, _ = membership([[1.0, 0.0], [2.0, 0.0]])
+    assert mu[:, 1].tolist() == [1.0, 1.0]
