@@ -107,3 +107,70 @@ def test_a_colliding_pick_made_clear_is_accepted_even_if_worse(monkeypatch, pick
         assert ref.x[0] == 2.0 and "clear of every obstacle" in ref.reason
     else:
         assert ref.x[0] == 1.0 and "worse on the fuzzy objective" in ref.reason
+
+
+# ---------------------------------------------------------------------- the reported record
+# What a refinement reports goes into result.json (status, objectives, mu_avg, the largest
+# certified constraint, iterations, the rounds of the exchange); these check every field
+# against hand values. Fuzzy scalarisation on ZMIN = 0, ZMAX = 10 (refine.scalarize):
+# mean of z_k / 10 over z1..z5 and (10 - z6) / 10, i.e. 1 - mu_avg.
+def test_an_accepted_refinement_reports_the_exact_model_s_numbers(monkeypatch):
+    f = {1.0: [4, 4, 5.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [2, 2, 0.0, 2, 2, 8]}
+    c2 = cert(True, 1.2)
+    certs = {1.0: cert(True, 0.5, 5.0), 2.0: c2, 3.0: cert(False, 1.05)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.status == "Solve_Succeeded" and ref.method == "fuzzy"
+    np.testing.assert_array_equal(ref.x, [2.0, 0, 0])
+    np.testing.assert_array_equal(ref.x_ipopt, [2.0, 0, 0])
+    np.testing.assert_array_equal(ref.f, [3, 3, 0, 3, 3, 7])  # z3 from the certificate
+    np.testing.assert_array_equal(ref.g, np.full(N_G, -0.2))
+    assert ref.objective_before == pytest.approx((4 * 0.4 + 0.5 + 0.4) / 6)  # z3 = 5 of the pick
+    assert ref.objective_after == pytest.approx((4 * 0.3 + 0.0 + 0.3) / 6)
+    assert ref.mu_avg == pytest.approx(1 - 1.5 / 6)
+    assert ref.max_constraint == -0.2
+    solves = [r for r in ref.exchange if r["status"] != "line search"]
+    assert ref.iterations == 10 * len(solves) and 0 < ref.time < 60
+    assert ref.certificate == c2.to_dict()
+    first = ref.exchange[0]
+    assert first == {"status": "Solve_Succeeded", "iterations": 10, "points": 0, "feasible": True,
+                     "worst": "q1", "value": -0.2}
+    assert [r["points"] for r in solves] == list(range(len(solves)))  # one instant added per round
+
+
+def test_a_rejected_refinement_reports_the_pick_s_numbers(monkeypatch):
+    f = {1.0: [4, 4, 5.0, 4, 4, 6], 3.0: [2, 2, 0.0, 2, 2, 8]}
+    c0 = cert(True, 0.5, 5.0)
+    p = scripted(monkeypatch, f, {1.0: c0, 3.0: cert(False, 1.05)}, xs=[[3.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert not ref.accepted and ref.status == "Solve_Succeeded"
+    np.testing.assert_array_equal(ref.x, [1.0, 0, 0])
+    np.testing.assert_array_equal(ref.x_ipopt, [3.0, 0, 0])
+    np.testing.assert_array_equal(ref.f, [4, 4, 5, 4, 4, 6])
+    np.testing.assert_array_equal(ref.g, np.full(N_G, -0.2))
+    assert ref.objective_before == pytest.approx(2.5 / 6)
+    assert ref.objective_after == pytest.approx((4 * 0.2 + 0.2) / 6)
+    assert ref.mu_avg == pytest.approx(1 - 2.5 / 6) and ref.max_constraint == -0.2
+    assert ref.certificate == c0.to_dict() and ref.method == "fuzzy"
+    assert ref.reason == ("the refined trajectory is not feasible at every instant (q1 +0.001 at "
+                          f"t = 1.000 s after {len(ref.exchange)} round(s)); the pick is kept")
+
+
+@pytest.mark.parametrize("alpha, near", [(0.94, True), (0.8, False)])
+def test_a_line_search_point_is_accepted_and_reported(monkeypatch, alpha, near):
+    """IPOPT's motion (x[0] = 3) breaks a limit between nodes; a point on the way from the
+    feasible pick (x[0] = 1) is certified: right after the first round (alpha among
+    ALPHAS_NEAR) or after the exchange has used every slot (alpha = 0.8, ALPHAS only)."""
+    x_line = 1.0 + alpha * (3.0 - 1.0)
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 3.0: [2, 2, 0.0, 2, 2, 8], x_line: [3, 3, 0.0, 3, 3, 7]}
+    c = cert(True, 2.0)
+    certs = {1.0: cert(True, 2.0), 3.0: cert(False, 1.05), x_line: c}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.reason == "refined: feasible at every instant and not worse"
+    assert ref.x[0] == x_line and ref.certificate == c.to_dict()
+    np.testing.assert_array_equal(ref.f, [3, 3, 0, 3, 3, 7])
+    last = ref.exchange[-1]
+    assert last == {"status": "line search", "iterations": 0, "points": 0 if near else 4,
+                    "feasible": True, "worst": "q1", "value": -0.2, "alpha": alpha}
+    assert len(ref.exchange) == (2 if near else 6)  # near: 1 solve; else 5 solves (4 slots)
