@@ -45,7 +45,7 @@ def test_whole_arm_points_of_a_dh_robot_with_joint_offsets():
     # a DH table with non-zero theta offsets (common in vendor tables; the PUMA's are 0):
     # the points along the links must follow the joints, as the reference computes them
     t = puma560_table()
-    t["theta"] = np.array([0.3, -0.4, 0.25, 0.0, 0.6, -0.2])
+    t["theta"] = np.array([0.3, -0.4, 0.25, 0.0, 1.0, -0.2])  # (1.0: a whole radian too)
     robot = Robot.from_dh(t.pop("name"), t.pop("a"), t.pop("alpha"), t.pop("d"), t.pop("theta"), **t)
     task = replace(paper_task(), robot=robot, collision_points="arm")
     f = TrajectoryModel(task).physics
