@@ -1,8 +1,12 @@
 """Plain-numpy kinematics and inverse dynamics of a serial chain, vectorised over samples.
 
-A second implementation of the CasADi models (no CasADi here): ``motplan verify``
-re-checks trajectories with it, and benchmarks use it as "plain numpy evaluation of
-the same torques". Conventions are those of ``robot.py``: link frame i is
+A second implementation of the CasADi models (no CasADi here) for the figures, the
+pre-flight checks, the animation and the certificate's Coulomb sign; benchmarks use it
+as "plain numpy evaluation of the same torques". It shares the grasp and obstacle
+formulas with the model (:mod:`symbolic.grasp`, :mod:`symbolic.obstacles`), so
+``motplan verify`` uses :mod:`symbolic.reference` instead, which shares none.
+
+Conventions are those of ``robot.py``: link frame i is
 ``parent @ origins[i] @ Rot(axes[i], q_i)``, the flange ``link n-1 @ tip``; centres of
 mass and inertia tensors (about the centre of mass) in link frame i; gravity along -z
 of the base; motor inertia on the diagonal; friction of eq. (12).
@@ -16,7 +20,7 @@ A task's trajectory, from its DESIGN section-3 record, in the same numpy terms:
 :func:`physics_np` (per-sample motion, torques, grasp forces, tool path, obstacle
 eccentricities and clearances), :func:`constraint_values` (the 32 normalised
 constraints), :func:`objectives_np` (z1..z6 by :func:`quadrature`) and
-:func:`min_eccentricity_np`; ``motplan verify`` and the figures use them.
+:func:`min_eccentricity_np`; the figures use them.
 """
 from __future__ import annotations
 
