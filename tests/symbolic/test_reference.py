@@ -9,7 +9,8 @@ References, in layers:
   physics function, so their agreement (1e-9) checks both;
 - pinocchio (pip ``pin``): joint torques and the object's acceleration (eqs. 27-28,
   ``getFrameClassicalAcceleration``) on the PUMA built from the paper's DH table with
-  pinocchio's own SE3 algebra (tests/symbolic/test_pinocchio.py's builder);
+  pinocchio's own SE3 algebra, and the torques of the UR5 and Panda read by pinocchio
+  from the same URDF files (tests/symbolic/test_pinocchio.py's builders);
 - hand derivations: eq. (25) for two psi != 0 grasps (Cramer's rule on paper, below),
   eq. (26)'s torque, the squeezing-line distance, and an ellipsoid's signed clearance
   against the true distance found numerically by ``scipy.optimize.minimize``.
@@ -125,6 +126,33 @@ def test_reference_against_pinocchio_torques_and_object_acceleration():
         spec = acc - R.T @ np.array([0.0, 0.0, -9.81])  # specific force a - g, flange frame
         np.testing.assert_allclose(mine["spec_G"][k], spec, rtol=0, atol=TOL)
     assert np.abs(mine["tau"]).max() > 10.0
+
+
+@pytest.mark.parametrize("arm", ["ur5", "panda"])
+def test_reference_against_pinocchio_on_the_urdf_arms(arm):
+    """Torques of the URDF arms with a payload, pinocchio reading the same files itself
+    (test_pinocchio.py's loaders: the UR5's quarter turns at full precision, the Panda
+    without its finger joints); the reference takes the payload as its own body."""
+    pin = pytest.importorskip("pinocchio")  # an optional third-party reference (test extra)
+    import test_pinocchio as tp
+    from symbolic.urdf import load_urdf
+    if arm == "ur5":
+        robot, model, frame = (load_urdf(tp.UR5, tip_link="tool0", **tp._limits(6)),
+                               pin.buildModelFromXML(tp._ur5_exact()), "tool0")
+    else:
+        robot = load_urdf(tp.PANDA, tip_link="panda_hand_tcp", motor_inertia=np.full(7, 0.1),
+                          **tp._limits(7))
+        model, frame = pin.buildModelFromXML(tp._panda_without_fingers()), "panda_hand_tcp"
+        model.armature[:] = 0.1
+    tp.add_payload(model, frame, *tp.PAYLOAD)
+    data = model.createData()
+    Q, QD, QDD = tp.states(robot.n_joints, seed=71)
+    mine = ref.newton_euler(robot, Q, QD, QDD, payload=tp.PAYLOAD, friction=False)["tau"]
+    for k in range(len(Q)):
+        q_pin = pin.integrate(model, pin.neutral(model), Q[k])
+        np.testing.assert_allclose(mine[k], pin.rnea(model, data, q_pin, QD[k], QDD[k]),
+                                   rtol=0, atol=TOL)
+    assert np.abs(mine).max() > 1.0
 
 
 # ---------------------------------------------------------------------- eq. (25), (26)
