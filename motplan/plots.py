@@ -652,6 +652,9 @@ def _draw(job):
     return fn(_FORK_RUN, *args)
 
 
+_SLOW = ("fig_motion", "fig_front_parallel", "fig_front_scatter", "_animation")
+
+
 def make_figures(run_dir, workers: int | None = None, animate: bool = False,
                  solution: str | None = None) -> list[Path]:
     """Draw every figure of a run folder into ``run_dir/figures/``; returns their paths.
@@ -687,9 +690,16 @@ def make_figures(run_dir, workers: int | None = None, animate: bool = False,
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
         _FORK_RUN = run
+        # the slow figures first (4 x n grids, fronts: about 1.4 s each against 0.2-0.6 s),
+        # so that no worker is left drawing one of them alone at the end
+        order = sorted(range(len(jobs)), key=lambda i: jobs[i][0].__name__ not in _SLOW)
         try:
             with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as ex:
-                return list(ex.map(_draw, jobs))
+                drawn = list(ex.map(_draw, [jobs[i] for i in order]))
         finally:
             _FORK_RUN = None
+        out_paths = [None] * len(jobs)
+        for i, path in zip(order, drawn):
+            out_paths[i] = path
+        return out_paths
     return [fn(run, *args) for fn, args in jobs]
