@@ -216,7 +216,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
         rows = np.arange(nlp.cheb_rows.start, nlp.cheb_rows.stop)
         lbg[rows[w[CHEB_OBJECTIVES] == 0]] = -np.inf
     p_scal = parameters(opts.objective, zmin, zmax, opts.weights, opts.reference)
-    points, rounds, iters, best, last_ok = [], [], 0, None, None
+    points, rounds, iters, best, last_ok, converged = [], [], 0, None, None, None
 
     def score(f):
         return float(scalarize(f, zmin, zmax, MAXIMIZE, opts.objective, **kw))
@@ -236,6 +236,8 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
             best = (x1, cert1)
         if status in USABLE and cert1.feasible:
             last_ok = (x1, cert1, status)
+        if status in SUCCESS and cert1.feasible:
+            converged = (x1, cert1, status)
         if len(rounds) == 1 and status in USABLE and cert0.feasible and not cert1.feasible:
             # a first solution a little beyond a limit between constraint points: a point
             # just short of it on the way from the (feasible) pick is cheaper than an
@@ -259,6 +261,17 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
             lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
             points.append(pt)
         xs = np.asarray(sol["x"]).ravel()
+    if status not in SUCCESS and converged is not None and converged[0] is not x1:
+        # the last round stopped at the iteration cap: its iterate is kept only if it is
+        # at least as good as the last converged certified round -- clear of the
+        # obstacles first, then the scalarisation (a UR5 pick's third round, capped at 60
+        # iterations, was worse and the whole refinement was rejected although rounds 1
+        # and 2 had converged to feasible motions)
+        def rank(x, cert):
+            clear = bool(np.all(cert.re_min > 1.0)) if len(cert.re_min) else True
+            return (not clear, score(problem.reported_objectives(x, cert.z3)))
+        if not (status in USABLE and cert1.feasible) or rank(*converged[:2]) <= rank(x1, cert1):
+            x1, cert1, status = converged
     if last_ok is not None and not (status in USABLE and cert1.feasible):
         # a later exchange round lost what an earlier one had (the points added where an
         # obstacle's margin was short moved the dip elsewhere): the last certified round

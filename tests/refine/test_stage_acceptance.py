@@ -177,3 +177,40 @@ def test_a_line_search_point_is_accepted_and_reported(monkeypatch, alpha, near):
     assert last == {"status": "line search", "iterations": 0, "points": 0 if near else 4,
                     "feasible": True, "worst": "q1", "value": -0.2, "alpha": alpha}
     assert len(ref.exchange) == (2 if near else 6)  # near: 1 solve; else 5 solves (4 slots)
+
+
+class _StatusSolver(_Solver):
+    """IPOPT returning ``xs`` in turn with the given return statuses."""
+
+    def __init__(self, xs, statuses):
+        super().__init__(xs)
+        self.statuses = list(statuses)
+
+    def stats(self):
+        return {"return_status": self.statuses[min(self.k, len(self.statuses)) - 1],
+                "iter_count": 10}
+
+
+@pytest.mark.parametrize("capped_better", [False, True])
+def test_a_round_stopped_by_the_iteration_cap_does_not_undo_a_converged_one(monkeypatch,
+                                                                            capped_better):
+    """Round 1 converges to a certified motion (x[0] = 2) whose obstacle margin is short
+    (r_e 1.2 < 1.44), so a second round runs and stops at max_iter (x[0] = 3, certified,
+    clear). The capped iterate is kept only if it is at least as good as the converged
+    one: here worse (every objective 5 against 3) or better (1 against 3) on the fuzzy
+    scalarisation (the case seen on a UR5 pick: the whole refinement was rejected)."""
+    f3 = [1, 1, 0.0, 1, 1, 9] if capped_better else [5, 5, 0.0, 5, 5, 5]
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: f3}
+    certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.2), 3.0: cert(True, 1.3)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
+    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]],
+                           ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert [r["status"] for r in ref.exchange][:2] == ["Solve_Succeeded", "Maximum_Iterations_Exceeded"]
+    assert ref.accepted
+    if capped_better:
+        assert ref.x[0] == 3.0 and ref.status == "Maximum_Iterations_Exceeded"
+    else:
+        assert ref.x[0] == 2.0 and ref.status == "Solve_Succeeded"
