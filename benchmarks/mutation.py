@@ -32,6 +32,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 MUTMUT = [sys.executable, "-m", "mutmut"]
 
+_EXPORT_VERIFY = ["tests/motplan/test_export_verify.py", "-k",
+                  "not test_compiled_code_agrees_with_numpy_path"]
+
 MODULES = {
     "grasp": ("symbolic/grasp.py", ["tests/symbolic/test_reference.py",
                                     "tests/symbolic/test_grasp_obstacles.py"]),
@@ -42,8 +45,10 @@ MODULES = {
                                            "tests/motplan/test_verdicts.py::test_the_recorded_pick_maximises_z6"]),
     "stage": ("refine/stage.py", ["tests/refine/test_stage_acceptance.py",
                                   "tests/refine/test_stage_rejection.py"]),
-    "verify": ("motplan/verify.py", ["tests/motplan/test_export_verify.py"]),
-    "export": ("motplan/export.py", ["tests/motplan/test_export_verify.py"]),
+    # test_export_verify.py without its compiled-C case (a 4-5 s C build per mutant run);
+    # the CLI tests of verify/export need a real run (cli_run), too slow per mutant
+    "verify": ("motplan/verify.py", _EXPORT_VERIFY),
+    "export": ("motplan/export.py", _EXPORT_VERIFY),
 }
 
 
@@ -57,7 +62,10 @@ def run_module(name: str, keep: Path | None) -> dict:
     try:
         archive = subprocess.run(["git", "archive", "HEAD"], cwd=REPO, capture_output=True, check=True)
         subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive.stdout, check=True)
-        tests = [t for t in tests if (tmp / t.split("::")[0]).exists()]
+        # test files missing from this commit are dropped; pytest options ("-k", EXPR) kept
+        tests = [t for i, t in enumerate(tests)
+                 if t.startswith("-") or (i and tests[i - 1].startswith("-"))
+                 or (tmp / t.split("::")[0]).exists()]
         with open(tmp / "pyproject.toml", "a") as fh:
             fh.write("\n[tool.mutmut]\n"
                      f"source_paths = {_toml_list(['symbolic', 'evolution', 'refine', 'motplan'])}\n"
