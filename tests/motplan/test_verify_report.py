@@ -1,0 +1,218 @@
+"""The text ``motplan verify`` prints, and the verdict branches a user's run can hit.
+
+References: the expected report text is written out by hand from a hand-built report
+dict (the layout a user reads: one header per solution, the constraint table joint by
+joint, VIOLATIONS / COLLISION / MISMATCH / "(not judged)" flags, the problems and the
+result line); the verdict cases tamper one reported number of a feasible fake run
+(tests/motplan/fake_run.py) so that exactly one check must fail. Written for the
+survivors of a mutmut pass over ``motplan/verify.py`` (benchmarks/mutation.md).
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from fake_run import make_run, small_task
+
+from motplan.verify import format_report, verify_run
+from symbolic.trajectory import Parameterisation
+
+
+def _cons(worst):
+    names = ["q1", "q2", "qd1", "qd2", "qdd1", "qdd2", "jerk1", "jerk2", "tau1", "tau2", "F1", "F2"]
+    return [{"name": n, "worst": w} for n, w in zip(names, worst)]
+
+
+REPORT = {
+    "run_dir": "RUN", "factor": 20, "nodes": 6, "tolerance": 1e-9,
+    "solutions": [
+        {"algorithm": "nsga2", "which": "pick", "duration": 8.0, "n_dense": 808,
+         "crosscheck": {"n_nodes": 48, "max_rel_physics_diff": 1.5e-12, "quantity": "tau",
+                        "max_rel_f_diff": 2e-13, "ok": True},
+         "constraints": _cons([-0.5, -0.25, -1, -0.125, -0.75, -0.5, -0.1, -0.2, -0.3, -0.4, -0.6, -0.9]),
+         "violations": [], "certificate_ok": True, "unbounded": [],
+         "clearance": [{"obstacle": "box", "min_clearance": 0.1234, "min_re": 1.5, "time": 2.0,
+                        "point": 0}],
+         "objectives": [{"name": "z1_time", "dense": 8.0, "reported": 8.0, "rel_diff": 0.0,
+                         "ok": True, "judged": True},
+                        {"name": "z6_manip", "dense": 0.05, "reported": 0.0505, "rel_diff": 0.01,
+                         "ok": True, "judged": False}],
+         "manip_min": 0.0123},
+        {"algorithm": "mode", "which": "refined", "status": "Solve_Succeeded", "accepted": False,
+         "duration": 7.5, "n_dense": 101,
+         "crosscheck": {"n_nodes": 48, "max_rel_physics_diff": None, "quantity": None,
+                        "max_rel_f_diff": None, "ok": False},
+         "constraints": _cons([0.05, -0.5, -1, -1, -1, -1, -1, -1, -1, -1, -1, -0.01]),
+         "violations": [{"name": "q1", "value": 0.05, "time": 1.25}],
+         "certificate_ok": False, "unbounded": ["q1", "F2"],
+         "clearance": [{"obstacle": "bar", "min_clearance": -0.01, "min_re": 0.9, "time": 3.5,
+                        "point": 2}],
+         "objectives": [{"name": "z2_energy", "dense": 123.456789, "reported": None,
+                         "rel_diff": 0.19, "ok": False, "judged": True}],
+         "manip_min": 1e-5},
+        {"algorithm": "member", "which": "0", "member": "nsga2:3", "status": "Solve_Succeeded",
+         "accepted": True, "duration": 9.0, "n_dense": 5,
+         "crosscheck": {"n_nodes": 48, "max_rel_physics_diff": 0.0, "quantity": "tau",
+                        "max_rel_f_diff": float("nan"), "ok": True},
+         "constraints": _cons([-1] * 12), "violations": [], "certificate_ok": True,
+         "unbounded": [], "clearance": [], "objectives": [], "manip_min": 0.5},
+    ],
+    "violations": [{"algorithm": "mode", "which": "refined", "name": "q1", "value": 0.05,
+                    "time": 1.25}],
+    "problems": ["mode refined: q1 exceeds its limit by +0.05 at t = 1.2500 s", "another"],
+    "ok": False,
+}
+
+EXPECTED = """\
+motplan verify: RUN
+  dense check: 20 x the search's 5 intervals per knot span (+ peak zoom); violation tolerance 1e-09
+
+nsga2 pick: T = 8.0000 s, 808 dense samples
+  cross-check at the 48 search nodes: physics max rel. diff 1.50e-12 (tau), objectives max rel. diff 2.00e-13  OK
+  worst normalised constraint values (<= 0 satisfied):
+              joint 1   joint 2
+    q         -0.5000   -0.2500
+    qd        -1.0000   -0.1250
+    qdd       -0.7500   -0.5000
+    jerk      -0.1000   -0.2000
+    tau       -0.3000   -0.4000
+    F         -0.6000   -0.9000   (fingers 1, 2)
+  no constraint violated
+  certificate: every reported bound holds
+  obstacle box: min clearance +0.1234 m (r_e 1.5) at t = 2.0000 s, point 0
+  objective            dense      reported  rel. diff
+  z1_time                  8             8   0.00e+00
+  z6_manip              0.05        0.0505   1.00e-02  (not judged)
+  min manipulability over the dense samples: 0.0123
+
+mode refined (status Solve_Succeeded, not accepted): T = 7.5000 s, 101 dense samples
+  cross-check at the 48 search nodes: objectives max rel. diff n/a  MISMATCH
+  worst normalised constraint values (<= 0 satisfied):
+              joint 1   joint 2
+    q         +0.0500   -0.5000
+    qd        -1.0000   -1.0000
+    qdd       -1.0000   -1.0000
+    jerk      -1.0000   -1.0000
+    tau       -1.0000   -1.0000
+    F         -1.0000   -0.0100   (fingers 1, 2)
+  VIOLATIONS:
+    q1     +0.05 at t = 1.2500 s
+  certificate: BOUND BELOW THE DENSE VALUE for q1, F2
+  obstacle bar: min clearance -0.0100 m (r_e 0.9) at t = 3.5000 s, point 2  COLLISION
+  objective            dense      reported  rel. diff
+  z2_energy          123.457           n/a   1.90e-01  MISMATCH
+  min manipulability over the dense samples: 1e-05
+
+member_refinements[0] (refined nsga2:3): T = 9.0000 s, 5 dense samples
+  cross-check at the 48 search nodes: physics max rel. diff 0.00e+00 (tau), objectives max rel. diff n/a  OK
+  worst normalised constraint values (<= 0 satisfied):
+              joint 1   joint 2
+    q         -1.0000   -1.0000
+    qd        -1.0000   -1.0000
+    qdd       -1.0000   -1.0000
+    jerk      -1.0000   -1.0000
+    tau       -1.0000   -1.0000
+    F         -1.0000   -1.0000   (fingers 1, 2)
+  no constraint violated
+  certificate: every reported bound holds
+  objective            dense      reported  rel. diff
+  min manipulability over the dense samples: 0.5
+
+problems:
+  mode refined: q1 exceeds its limit by +0.05 at t = 1.2500 s
+  another
+result: PROBLEMS -- 1 violation(s), 2 problem(s)"""
+
+
+def test_report_text_by_hand():
+    assert format_report(REPORT) == EXPECTED
+
+
+def test_report_of_an_empty_and_of_a_clean_run():
+    empty = dict(REPORT, solutions=[], violations=[], problems=[], ok=False)
+    assert format_report(empty).splitlines()[2:] == [
+        "  no solution with a trajectory in this run", "",
+        "result: PROBLEMS -- 0 violation(s), 0 problem(s)"]
+    clean = dict(REPORT, solutions=REPORT["solutions"][:1], violations=[], problems=[], ok=True)
+    text = format_report(clean)
+    assert text.endswith("\n  min manipulability over the dense samples: 0.0123\n\n"
+                         "result: OK -- 0 violation(s), 0 problem(s)")
+    assert "problems:" not in text and "no solution" not in text
+
+
+# ---------------------------------------------------------------------- verdict branches
+@pytest.fixture(scope="module")
+def feasible(tmp_path_factory):
+    task = small_task()
+    x = Parameterisation.from_task(task).straight_line(14.0)  # slow and smooth: feasible
+    return make_run(tmp_path_factory.mktemp("ok"), task, algorithms=("nsga2",), refined=False,
+                    xs={"nsga2": x[None]})
+
+
+def _tamper(folder, tmp_path, edit):
+    import shutil
+    dst = tmp_path
+    shutil.copytree(folder, dst, dirs_exist_ok=True)
+    res = json.loads((dst / "result.json").read_text())
+    edit(res["algorithms"]["nsga2"]["pick"], dst)
+    (dst / "result.json").write_text(json.dumps(res))
+    return dst
+
+
+def test_a_feasible_run_is_ok_and_its_report_says_so(feasible):
+    rep = verify_run(feasible, factor=2)
+    assert rep["ok"] and rep["problems"] == [] and rep["violations"] == []
+    (s,) = rep["solutions"]
+    assert s["feasible"] and s["certificate_ok"] and s["objectives_ok"] and s["crosscheck"]["ok"]
+    assert s["max_constraint"] == max(c["worst"] for c in s["constraints"]) < 0
+    assert (rep["tolerance"], rep["crosscheck_tolerance"], rep["objective_tolerance"]) == (1e-9, 1e-8, 1e-3)
+    # collisions are an objective (z3), not a limit: the start touches prism2, still OK;
+    # the clearance is taken where r_e is smallest, so their signs agree (r_e = 1 on the surface)
+    assert [c["obstacle"] for c in s["clearance"]] == ["prism1", "prism2", "wall"]
+    assert [c["min_clearance"] > 0 for c in s["clearance"]] == [c["min_re"] > 1 for c in s["clearance"]]
+    assert not s["collision_free"] and s["manip_min"] > 0
+    assert format_report(rep).endswith("result: OK -- 0 violation(s), 0 problem(s)")
+
+
+def test_z1_is_judged_exactly_and_z6_not_at_all(feasible, tmp_path):
+    def z1(sol, _):
+        sol["f"][0] *= 1 + 1e-12  # a duration off by 1e-12 is not the motion's duration
+    rep = verify_run(_tamper(feasible, tmp_path / "z1", z1), factor=2)
+    objs = {o["name"]: o for o in rep["solutions"][0]["objectives"]}
+    assert not objs["z1_time"]["ok"] and objs["z1_time"]["judged"]
+    assert [p.split(" reported")[0] for p in rep["problems"]] == ["nsga2 pick: objective z1_time"]
+
+    def z6(sol, _):
+        sol["f"][5] *= 1.05  # z6 is shown, not judged densely (its kink, module docstring) ...
+    rep = verify_run(_tamper(feasible, tmp_path / "z6", z6), factor=2)
+    s = rep["solutions"][0]
+    objs = {o["name"]: o for o in s["objectives"]}
+    assert objs["z6_manip"]["ok"] and not objs["z6_manip"]["judged"] and s["objectives_ok"]
+    assert objs["z6_manip"]["rel_diff"] == pytest.approx(0.05, rel=0.1)
+    # ... but the node cross-check of the reported integrals still catches it
+    assert s["crosscheck"]["objective"] == "z6_manip" and not s["crosscheck"]["ok"]
+    assert rep["problems"] == ["nsga2 pick: numpy and the compiled model disagree at the nodes"]
+
+
+def test_a_compiled_model_mismatch_is_a_problem(feasible, tmp_path):
+    def edit(sol, dst):
+        with np.load(dst / "samples.npz", allow_pickle=False) as z:
+            arrays = dict(z)
+        arrays["nsga2_pick_tau"] = arrays["nsga2_pick_tau"] * (1 + 1e-6)
+        np.savez(dst / "samples.npz", **arrays)
+    rep = verify_run(_tamper(feasible, tmp_path, edit), factor=2)
+    cc = rep["solutions"][0]["crosscheck"]
+    assert not cc["ok"] and cc["quantity"] == "tau" and cc["max_rel_physics_diff"] > 1e-8
+    assert rep["problems"] == ["nsga2 pick: numpy and the compiled model disagree at the nodes"]
+    assert not rep["ok"]
+
+
+def test_a_certified_bound_below_the_dense_value_is_a_problem(feasible, tmp_path):
+    def edit(sol, _):
+        sol["certificate"]["g"][6] = -5.0  # qd1 "certified" far below what the motion reaches
+    rep = verify_run(_tamper(feasible, tmp_path, edit), factor=2)
+    s = rep["solutions"][0]
+    assert not s["certificate_ok"] and s["unbounded"] == ["qd1"]
+    assert rep["problems"] == ["nsga2 pick: certified bound below the dense worst value for qd1"]
+    assert s["constraints"][6]["name"] == "qd1" and s["constraints"][6]["certified"] == -5.0
