@@ -32,7 +32,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 MUTMUT = [sys.executable, "-m", "mutmut"]
 
-_EXPORT_VERIFY = ["tests/motplan/test_export_verify.py", "-k",
+_EXPORT_VERIFY = ["tests/motplan/test_export_verify.py", "tests/motplan/test_export_select.py",
+                  "tests/motplan/test_verify_report.py", "-k",
                   "not test_compiled_code_agrees_with_numpy_path"]
 
 MODULES = {
