@@ -216,3 +216,67 @@ def test_a_certified_bound_below_the_dense_value_is_a_problem(feasible, tmp_path
     assert not s["certificate_ok"] and s["unbounded"] == ["qd1"]
     assert rep["problems"] == ["nsga2 pick: certified bound below the dense worst value for qd1"]
     assert s["constraints"][6]["name"] == "qd1" and s["constraints"][6]["certified"] == -5.0
+
+
+def test_the_zoom_finds_the_peak_between_dense_samples(feasible):
+    """Each worst value is refined inside the bracket around the dense grid's extremum:
+    against a brute-force sampling of that bracket (2001 points, the reference) the zoomed
+    value closes the gap left by the dense grid to 1 %, and is never below either."""
+    from motplan.verify import dense_times
+    from symbolic import reference as ref
+    from motplan.runfolder import load_result, task_from_result
+    res = load_result(feasible)
+    task, sol = task_from_result(res), res["algorithms"]["nsga2"]["pick"]
+    rec, T = sol["trajectory"], sol["trajectory"]["duration"]
+    rep = verify_run(feasible, factor=1)
+    s = rep["solutions"][0]
+    t, u, span = dense_times(rec, s["per_span"])
+    ph = ref.physics(task, rec, t, span)
+    S = np.concatenate([ref.constraint_values(task, ph), -ref.min_eccentricity(task, ph)], axis=1)
+    knots = np.asarray(rec["knots"], float)
+    zoomed = [c["worst"] for c in s["constraints"]] + [-c["min_re"] for c in s["clearance"]]
+    times = [c["time"] for c in s["constraints"]] + [c["time"] for c in s["clearance"]]
+    gained = 0
+    for c, (best, tb) in enumerate(zip(zoomed, times)):
+        k = int(np.argmax(S[:, c]))
+        sp = span[k]
+        lo = max(u[max(k - 1, 0)], knots[sp])
+        hi = min(u[min(k + 1, len(u) - 1)], knots[sp + 1])
+        ub = np.linspace(lo, hi, 2001)
+        col = np.concatenate([ref.constraint_values(task, p := ref.physics(task, rec, T * ub, np.full(ub.size, sp))),
+                              -ref.min_eccentricity(task, p)], axis=1)[:, c]
+        brute, dense = col.max(), S[k, c]
+        assert best >= dense and lo * T - 1e-12 <= tb <= hi * T + 1e-12
+        assert best == pytest.approx(brute, abs=1e-12 + 0.01 * (brute - dense)), c
+        gained += brute - dense > 1e-6
+    assert gained >= 5  # most peaks lie between the samples of so coarse a grid
+
+
+def test_a_cell_without_obstacles_verifies_with_z3_zero(tmp_path):
+    from dataclasses import replace
+    task = replace(small_task(), obstacles=())
+    x = Parameterisation.from_task(task).straight_line(14.0)
+    folder = make_run(tmp_path / "free", task, algorithms=("nsga2",), refined=False, xs={"nsga2": x[None]})
+    rep = verify_run(folder, factor=4)
+    s = rep["solutions"][0]
+    assert rep["ok"] and s["clearance"] == [] and s["collision_free"]
+    z3 = s["objectives"][2]
+    assert z3["name"] == "z3_obstacle" and z3["dense"] == 0.0 == z3["reported"] and z3["ok"]
+
+
+@pytest.mark.parametrize("bad", [None, "abc", [1.0, 2.0]], ids=["missing", "text", "short"])
+def test_malformed_reported_numbers_are_problems_not_crashes(feasible, tmp_path, bad):
+    """A run folder edited by hand or from an older format: a missing or malformed ``f``
+    reads as "not reported" (every judged objective a problem), a missing certificate as
+    no bound (every constraint unbounded)."""
+    def edit(sol, _):
+        sol["f"] = bad
+        sol["certificate"] = bad
+    rep = verify_run(_tamper(feasible, tmp_path, edit), factor=1)
+    s = rep["solutions"][0]
+    assert [o["reported"] for o in s["objectives"]] == [None] * 6
+    assert [o["ok"] for o in s["objectives"]] == [False] * 5 + [True]
+    assert s["unbounded"] == [c["name"] for c in s["constraints"]] and not s["certificate_ok"]
+    assert all(c["certified"] is None for c in s["constraints"])
+    assert s["crosscheck"]["max_rel_f_diff"] is None and not s["crosscheck"]["ok"]
+    assert not rep["ok"] and "objective z1_time reported None against" in format_report(rep)
