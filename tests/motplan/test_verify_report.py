@@ -278,5 +278,56 @@ def test_malformed_reported_numbers_are_problems_not_crashes(feasible, tmp_path,
     assert [o["ok"] for o in s["objectives"]] == [False] * 5 + [True]
     assert s["unbounded"] == [c["name"] for c in s["constraints"]] and not s["certificate_ok"]
     assert all(c["certified"] is None for c in s["constraints"])
-    assert s["crosscheck"]["max_rel_f_diff"] is None and not s["crosscheck"]["ok"]
+    assert s["crosscheck"]["max_rel_f_diff"] is None and s["crosscheck"]["objective"] is None
+    assert not s["crosscheck"]["ok"]
     assert not rep["ok"] and "objective z1_time reported None against" in format_report(rep)
+
+
+def _edit_samples(key, change):
+    def edit(sol, dst):
+        with np.load(dst / "samples.npz", allow_pickle=False) as z:
+            arrays = dict(z)
+        arrays[key] = change(arrays[key])
+        np.savez(dst / "samples.npz", **arrays)
+    return edit
+
+
+@pytest.mark.parametrize("k", [0, 1, 3, 4, 5])
+def test_the_node_cross_check_catches_what_the_dense_check_cannot(feasible, tmp_path, k):
+    """A reported objective off by 1e-6 (relative) is far inside the dense check's 0.1 %,
+    but the cross-check recomputes it from the same nodes to 1e-8 and names it (z3 is not
+    cross-checked: the run takes it from interval bounds)."""
+    def edit(sol, _):
+        sol["f"][k] *= 1 + 1e-6
+    rep = verify_run(_tamper(feasible, tmp_path, edit), factor=2)
+    cc = rep["solutions"][0]["crosscheck"]
+    assert not cc["ok"] and cc["objective"] == ("z1_time", "z2_energy", "", "z4_jerk", "z5_accel",
+                                                 "z6_manip")[k]
+    assert cc["max_rel_f_diff"] == pytest.approx(1e-6, rel=1e-3)
+    assert "nsga2 pick: numpy and the compiled model disagree at the nodes" in rep["problems"]
+
+
+def test_physics_tolerance_is_relative_to_the_scale_or_absolute_below_one(feasible, tmp_path):
+    tau = 1 + 5e-9  # relative 5e-9 of torques of tens of N m: inside the 1e-8 tolerance
+    rep = verify_run(_tamper(feasible, tmp_path / "a", _edit_samples("nsga2_pick_tau", lambda a: a * tau)), 2)
+    cc = rep["solutions"][0]["crosscheck"]
+    assert rep["ok"] and cc["quantity"] == "tau" and 4e-9 < cc["max_rel_physics_diff"] < 6e-9
+    # the manipulability is below 1: 1.5e-8 absolute is 1.5e-8 against the 1e-8 tolerance
+    rep = verify_run(_tamper(feasible, tmp_path / "b", _edit_samples("nsga2_pick_manip", lambda a: a + 1.5e-8)), 2)
+    cc = rep["solutions"][0]["crosscheck"]
+    assert not cc["ok"] and cc["quantity"] == "manip"
+    assert cc["max_rel_physics_diff"] == pytest.approx(1.5e-8, rel=1e-3)
+
+
+def test_stale_or_absent_samples(feasible, tmp_path):
+    # samples.npz from another motion of another shape: a mismatch naming the array
+    rep = verify_run(_tamper(feasible, tmp_path / "s", _edit_samples("nsga2_pick_forces", lambda a: a[:-1])), 2)
+    cc = rep["solutions"][0]["crosscheck"]
+    assert not cc["ok"] and cc["quantity"] == "forces" and cc["max_rel_physics_diff"] == np.inf
+    # without samples.npz (an optional cache) only the objectives are cross-checked
+    dst = _tamper(feasible, tmp_path / "n", lambda sol, dst: (dst / "samples.npz").unlink())
+    rep = verify_run(dst, factor=2)
+    cc = rep["solutions"][0]["crosscheck"]
+    assert rep["ok"] and cc["ok"] and cc["max_rel_physics_diff"] is None and cc["quantity"] is None
+    assert cc["objective"] in ("z1_time", "z2_energy", "z4_jerk", "z5_accel", "z6_manip")
+    assert "cross-check at the 48 search nodes: objectives max rel. diff" in format_report(rep)
