@@ -331,3 +331,18 @@ def test_stale_or_absent_samples(feasible, tmp_path):
     assert rep["ok"] and cc["ok"] and cc["max_rel_physics_diff"] is None and cc["quantity"] is None
     assert cc["objective"] in ("z1_time", "z2_energy", "z4_jerk", "z5_accel", "z6_manip")
     assert "cross-check at the 48 search nodes: objectives max rel. diff" in format_report(rep)
+
+
+def test_dense_grid_size_and_check_solution_defaults(feasible):
+    from motplan.runfolder import load_result, task_from_result
+    from motplan.verify import check_solution
+    # 1 x 5 intervals + 1 = 6 is even: made odd upwards (7), never coarser than the 6 nodes
+    s = verify_run(feasible, factor=1)["solutions"][0]
+    assert s["per_span"] == 7 and s["n_dense"] == 8 * 7
+    # check_solution's defaults: factor 20 (101 per span), the task's constraint names
+    res = load_result(feasible)
+    one = check_solution(task_from_result(res), res["algorithms"]["nsga2"]["pick"])
+    assert one["per_span"] == 101 and one["crosscheck"]["max_rel_physics_diff"] is None
+    assert [c["name"] for c in one["constraints"]] == res["constraints"]
+    twenty = verify_run(feasible)["solutions"][0]
+    assert [c["worst"] for c in one["constraints"]] == [c["worst"] for c in twenty["constraints"]]
