@@ -17,6 +17,8 @@ name) and ``mutmut export-cicd-stats`` (mutmut's own counts), printed as Markdow
 
     python benchmarks/mutation.py grasp obstacles decision     # some modules
     python benchmarks/mutation.py --keep DIR grasp             # keep the copy (mutmut show)
+    python benchmarks/mutation.py --json before.json verify    # ... write tests, commit, then
+    python benchmarks/mutation.py --only-from before.json verify   # rerun its survivors only
 """
 from __future__ import annotations
 
@@ -57,7 +59,7 @@ def _toml_list(items) -> str:
     return "[" + ", ".join(json.dumps(str(i)) for i in items) + "]"
 
 
-def run_module(name: str, keep: Path | None) -> dict:
+def run_module(name: str, keep: Path | None, only: list | None = None) -> dict:
     path, tests = MODULES[name]
     tmp = Path(tempfile.mkdtemp(prefix=f"mutmut-{name}-"))
     try:
@@ -74,14 +76,16 @@ def run_module(name: str, keep: Path | None) -> dict:
                      f"also_copy = {_toml_list(['examples'])}\n"
                      f"pytest_add_cli_args_test_selection = {_toml_list(tests)}\n")
         t0 = time.perf_counter()
-        run = subprocess.run([*MUTMUT, "run", "--max-children", "1"], cwd=tmp, capture_output=True,
-                             text=True)
+        run = subprocess.run([*MUTMUT, "run", "--max-children", "1", *(only or [])], cwd=tmp,
+                             capture_output=True, text=True)
         wall = time.perf_counter() - t0
         res = subprocess.run([*MUTMUT, "results"], cwd=tmp, capture_output=True, text=True)
         subprocess.run([*MUTMUT, "export-cicd-stats"], cwd=tmp, capture_output=True, text=True)
         stats_file = tmp / "mutants" / "mutmut-cicd-stats.json"
         stats = json.loads(stats_file.read_text()) if stats_file.exists() else {}
         survivors = [ln.strip() for ln in res.stdout.splitlines() if ln.strip()]
+        if only:  # the other mutants are "not checked" in this run
+            survivors = [ln for ln in survivors if ln.split(":")[0] in only]
         if keep is not None:
             dest = keep / name
             if dest.exists():
@@ -99,6 +103,9 @@ def main(argv=None) -> int:
     ap.add_argument("modules", nargs="*", default=list(MODULES), help=", ".join(MODULES))
     ap.add_argument("--keep", type=Path, help="keep each module's copy (with mutants/) here")
     ap.add_argument("--json", type=Path, help="also write the raw results here")
+    ap.add_argument("--only-from", type=Path,
+                    help="a previous run's --json: rerun only the mutants it did not kill (a "
+                         "rerun after new tests; killed ones stay killed, tests are only added)")
     args = ap.parse_args(argv)
     bad = [m for m in args.modules if m not in MODULES]
     if bad:
@@ -111,7 +118,15 @@ def main(argv=None) -> int:
           "no tests | other | wall |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name in args.modules:
-        r = run_module(name, args.keep)
+        only = None
+        if args.only_from:
+            prev = {p["module"]: p for p in json.loads(args.only_from.read_text())}
+            only = [ln.split(":")[0] for ln in prev[MODULES[name][0]]["not_killed"]]
+            if not only:
+                continue
+        r = run_module(name, args.keep, only)
+        if only:
+            r["rerun_of"] = len(only)
         out.append(r)
         s = r["stats"]
         known = ("killed", "survived", "timeout", "no_tests", "total")
