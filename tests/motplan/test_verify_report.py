@@ -172,7 +172,53 @@ def test_a_feasible_run_is_ok_and_its_report_says_so(feasible):
     assert [c["obstacle"] for c in s["clearance"]] == ["prism1", "prism2", "wall"]
     assert [c["min_clearance"] > 0 for c in s["clearance"]] == [c["min_re"] > 1 for c in s["clearance"]]
     assert not s["collision_free"] and s["manip_min"] > 0
+    objs = s["objectives"]
+    f = json.loads((feasible / "result.json").read_text())["algorithms"]["nsga2"]["pick"]["f"]
+    assert [o["reported"] for o in objs] == f
+    assert [o["judged"] for o in objs] == [True] * 5 + [False]
+    assert [o["maximize"] for o in objs] == [False] * 5 + [True]  # z6 is maximised (DESIGN 4)
     assert format_report(rep).endswith("result: OK -- 0 violation(s), 0 problem(s)")
+
+
+def test_small_objectives_are_judged_relatively(feasible, tmp_path):
+    # z5 is about 0.14: 0.5 % of it is 7e-4 absolute, still a problem at the 0.1 % tolerance
+    def edit(sol, _):
+        sol["f"][4] *= 1.005
+    rep = verify_run(_tamper(feasible, tmp_path, edit), factor=2)
+    z5 = rep["solutions"][0]["objectives"][4]
+    assert z5["dense"] < 1 and not z5["ok"] and z5["rel_diff"] == pytest.approx(0.005, rel=0.05)
+
+
+def test_a_bound_equal_to_the_dense_worst_value_holds(feasible, tmp_path):
+    worst = [c["worst"] for c in verify_run(feasible, factor=2)["solutions"][0]["constraints"]]
+
+    def edit(sol, _):
+        sol["certificate"]["g"] = worst  # attained bounds: tight, not violated
+    rep = verify_run(_tamper(feasible, tmp_path, edit), factor=2)
+    assert rep["solutions"][0]["certificate_ok"] and rep["ok"]
+
+
+def test_clearance_is_reported_where_and_at_which_point_it_is_smallest(tmp_path):
+    from dataclasses import replace
+    from symbolic import reference as ref
+    from motplan.runfolder import load_result, task_from_result
+    task = replace(small_task(), collision_points="arm")
+    x = Parameterisation.from_task(task).straight_line(14.0)
+    folder = make_run(tmp_path / "arm", task, algorithms=("nsga2",), refined=False, xs={"nsga2": x[None]})
+    res = load_result(folder)
+    task, rec = task_from_result(res), res["algorithms"]["nsga2"]["pick"]["trajectory"]
+    s = verify_run(folder, factor=2)["solutions"][0]
+    n_obs = len(task.obstacles)
+    points = set()
+    for o, c in enumerate(s["clearance"]):
+        ph = ref.physics(task, rec, np.array([c["time"]]))
+        npts = ph["clearance"].shape[1] // n_obs
+        cl, re = ph["clearance"][0, o * npts:(o + 1) * npts], ph["re"][0, o * npts:(o + 1) * npts]
+        assert c["obstacle"] == task.obstacles[o].name and npts > 1
+        assert c["min_clearance"] == cl.min() and c["point"] == int(np.argmin(cl))
+        assert c["min_re"] == pytest.approx(re.min(), rel=1e-12)
+        points.add(c["point"])
+    assert points != {0}  # not every closest point is the first one
 
 
 def test_z1_is_judged_exactly_and_z6_not_at_all(feasible, tmp_path):
