@@ -392,3 +392,71 @@ def test_dense_grid_size_and_check_solution_defaults(feasible):
     assert [c["name"] for c in one["constraints"]] == res["constraints"]
     twenty = verify_run(feasible)["solutions"][0]
     assert [c["worst"] for c in one["constraints"]] == [c["worst"] for c in twenty["constraints"]]
+
+
+@pytest.mark.parametrize("factor", [True, 2.0, "3", 0])
+def test_factor_must_be_an_integer(feasible, factor):
+    with pytest.raises(ValueError, match=r"^factor: must be an integer >= 1, got "):
+        verify_run(feasible, factor=factor)
+
+
+@pytest.mark.parametrize("where", ["pick", "polish", "member"])
+def test_a_malformed_record_names_its_key(feasible, tmp_path, where):
+    """Every checked solution's record is validated against the task (n joints) first, and
+    the error names the key of result.json where it sits."""
+    res = json.loads((feasible / "result.json").read_text())
+    pick = res["algorithms"]["nsga2"]["pick"]
+    bad = dict(pick, accepted=True, member="nsga2:0",
+               trajectory=dict(pick["trajectory"],
+                               control_points=[row[:-1] for row in pick["trajectory"]["control_points"]]))
+    key = {"pick": "algorithms.nsga2.pick", "polish": "polish.solutions[1]",
+           "member": "member_refinements[0]"}[where]
+    if where == "pick":
+        res["algorithms"]["nsga2"]["pick"] = bad
+    elif where == "polish":
+        res["polish"] = {"solutions": [dict(pick, accepted=True), bad]}
+    else:
+        res["member_refinements"] = [bad]
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "result.json").write_text(json.dumps(res))
+    with pytest.raises(ValueError) as exc:
+        verify_run(tmp_path / "r", factor=1)
+    msg = str(exc.value)
+    assert msg.startswith(f"{tmp_path / 'r' / 'result.json'}: key '{key}.trajectory'.control_points: "
+                          "expected finite shape (n_ctrl, 6), got "), msg
+
+
+def test_member_and_polished_refinements_are_checked_and_named(feasible, tmp_path):
+    def edit(sol, dst):
+        res = json.loads((dst / "result.json").read_text())
+        ref_ = dict(sol, accepted=True, status="Solve_Succeeded", member="nsga2:0")
+        ref_["f"] = [v * 1.01 for v in sol["f"]]
+        res["member_refinements"] = [dict(sol, accepted=False, member="nsga2:0"), ref_]
+        res["polish"] = {"solutions": [dict(sol, accepted=True)]}
+        (dst / "result.json").write_text(json.dumps(res))
+    dst = _tamper(feasible, tmp_path, lambda sol, dst: None)
+    edit(json.loads((dst / "result.json").read_text())["algorithms"]["nsga2"]["pick"], dst)
+    rep = verify_run(dst, factor=2)
+    got = [(s["algorithm"], s["which"], s.get("member", "-"), s["accepted"]) for s in rep["solutions"]]
+    assert got == [("nsga2", "pick", "-", None), ("polish", "0", "-", None), ("member", "1", "nsga2:0", None)]
+    assert {p.split(":")[0] for p in rep["problems"]} == {"refined member nsga2"}
+    assert any(p.startswith("refined member nsga2:0: objective z2_energy") for p in rep["problems"])
+    assert "member_refinements[1] (refined nsga2:0): T = " in format_report(rep)
+
+
+def test_the_run_folders_constraint_names_are_used(feasible, tmp_path):
+    names = [f"c{i}" for i in range(32)]
+
+    def edit(sol, dst):
+        sol["certificate"]["g"][0] = -5.0
+    dst = _tamper(feasible, tmp_path, edit)
+    res = json.loads((dst / "result.json").read_text())
+    default = list(res["constraints"])
+    res["constraints"] = names
+    (dst / "result.json").write_text(json.dumps(res))
+    s = verify_run(dst, factor=1)["solutions"][0]
+    assert [c["name"] for c in s["constraints"]] == names and s["unbounded"] == ["c0"]
+    res["constraints"] = names[:5]  # not one per constraint: the task's own names
+    (dst / "result.json").write_text(json.dumps(res))
+    s = verify_run(dst, factor=1)["solutions"][0]
+    assert [c["name"] for c in s["constraints"]] == default and s["unbounded"] == ["q1"]
