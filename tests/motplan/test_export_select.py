@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from fake_run import make_run
 
-from motplan.export import (REST_EPS, controller_times, export_trajectory, select_member,
-                            select_solution)
+from motplan.export import (REST_EPS, ExportNote, controller_times, export_csv, export_trajectory,
+                            select_member, select_solution)
 from motplan.runfolder import load_result
 
 
@@ -178,3 +178,18 @@ def test_member_export_default_file_name(run, tmp_path):
         assert ex.algorithm == "mode:0"
     finally:
         ex.path.unlink()
+
+
+def test_export_csv_writes_where_asked_and_warns_at_the_callers_line(tmp_path):
+    import warnings
+    run = make_run(tmp_path / "r", algorithms=("nsga2",), refined=False)
+    out = tmp_path / "sub" / "mine.csv"
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        got = export_csv(run, out, "nsga2", "refined", 5.0)
+    assert got == out and out.is_file() and not list(run.glob("trajectory_*.csv"))
+    assert len(np.loadtxt(out, delimiter=",", skiprows=1)) == len(controller_times(
+        load_result(run)["algorithms"]["nsga2"]["pick"]["trajectory"]["duration"], 5.0))
+    # the fallback note is a warning pointing at this call, not at export.py
+    (note,) = [x for x in w if issubclass(x.category, ExportNote)]
+    assert note.filename == __file__ and "no refinement" in str(note.message)
