@@ -45,6 +45,10 @@ def test_controller_times_by_hand():
     # 0.7 * 10 = 7.000000000000001 and 0.3 * 10 = 3.0000000000000004 in float64
     assert len(controller_times(0.7, 10.0)) == 8 and controller_times(0.7, 10.0)[-1] == 0.7
     assert len(controller_times(0.3, 10.0)) == 4
+    # only a hair (1e-9 of a tick) is merged into the last tick: half a microsecond at 1 kHz
+    # is a real last row after the tick at 1 s
+    t = controller_times(1.0 + 5e-7, 1000.0)
+    assert len(t) == 1002 and t[-2] == 1.0 and t[-1] == 1.0 + 5e-7
 
 
 @pytest.mark.parametrize("rate", [0.0, -5.0, float("nan"), float("inf")])
@@ -133,6 +137,13 @@ def test_default_algorithm_ranks_feasible_first(res):
 
 
 def test_no_pick_errors_name_the_key(res):
+    with pytest.raises(ValueError) as exc:
+        select_solution(res, which="worst")
+    assert str(exc.value) == "which: expected one of refined, pick, best, got 'worst'"
+    del res["_path"]  # a result dict not read from a folder: the file is named by default
+    res["algorithms"]["nsga2"]["pick"] = None
+    with pytest.raises(ValueError, match=r"^result\.json: key 'algorithms\.nsga2\.pick': no pick"):
+        select_solution(res, "nsga2")
     res["_path"] = "RUN/result.json"
     res["algorithms"]["nsga2"]["pick"] = {"trajectory": None}
     with pytest.raises(ValueError) as exc:
