@@ -57,6 +57,13 @@ def test_bad_rate_is_named(run, tmp_path, rate):
         export_trajectory(run, tmp_path / "x.csv", rate=rate)
 
 
+def test_documented_defaults_refined_at_1_khz(run, tmp_path):
+    ex = export_trajectory(run, tmp_path / "d.csv", algorithm="nsga2")
+    assert ex.which == "refined" and ex.n_rows == len(controller_times(ex.duration, 1000.0))
+    slow = export_trajectory(run, tmp_path / "s.csv", algorithm="nsga2", rate=0.5)  # < 1 Hz is fine
+    assert slow.n_rows == len(controller_times(slow.duration, 0.5))
+
+
 def test_rows_and_rest_threshold(run, tmp_path):
     ex = export_trajectory(run, tmp_path / "t.csv", algorithm="nsga2", which="pick", rate=50.0)
     data = np.loadtxt(ex.path, delimiter=",", skiprows=1)
