@@ -287,7 +287,6 @@ class _SideRun:
                                                           os.getpid()), daemon=True)
         self.proc.start()
         send.close()
-        self.pending = None
 
     @staticmethod
     def _child(problem, scenario, opts, name, send, parent):
@@ -327,7 +326,7 @@ class _SideRun:
 
     def wait(self, opts, signals):
         """``(result, history)`` of the side run, or None if a signal came first."""
-        pending = self.pending
+        pending = None
         while pending is None:
             if signals.caught is not None:
                 self.stop()
