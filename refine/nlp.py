@@ -63,7 +63,14 @@ class RefineNLP:
     then the five Chebyshev rows (``cheb_rows``). Within a point the rows are
     ``qd (n), qdd (n), jerk (n), tau (n), F1, F2, r_e (n_re)`` for n joints. ``x`` is the
     decision vector and the epigraph variable ``s``. ``p`` holds the scalarisation
-    (:data:`N_SCAL`) then, per slot, ``u`` and the four basis rows (``4 * n_ctrl``)."""
+    (:data:`N_SCAL`) then, per slot, ``u`` and the four basis rows (``4 * n_ctrl``).
+
+    ``point`` is the per-point part of the NLP as one SX Function: a node's or a slot's
+    constraint rows and the four integrands ``c = (power^2, sum jerk^2, sum qdd^2,
+    manipulability)`` whose node quadratures ``S`` give the objectives; ``psi`` is the rest
+    (the objective and the Chebyshev rows from ``T``, ``S`` and ``s``). The NLP's own
+    ``f`` and ``g`` are built from the same expressions, and :mod:`refine.hessian` builds
+    the Lagrangian's Hessian from these pieces."""
 
     nlp: dict
     n_x: int
@@ -76,6 +83,10 @@ class RefineNLP:
     n_re: int
     n_points: int
     cheb_rows: slice
+    point: ca.Function | None = None  # (q, qd, qdd, jerk, t) -> (rows, c) of one point (SX)
+    psi: ca.Function | None = None  # (T, S, s, p_scal) -> (f, Chebyshev rows) (SX)
+    inner: object = None  # the grid of the joint-motion rows between the nodes
+    model: object = None  # the (smoothed) TrajectoryModel it was built from
 
     def block(self, k: int) -> slice:
         """The rows of point ``k`` (nodes first, then slots) in ``g``."""
@@ -129,8 +140,6 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     x = xx[:n_var]
     n_slot_p = 1 + 4 * n_ctrl
     p = ca.MX.sym("p", N_SCAL + K * n_slot_p)
-    offset, scale, w, ref = p[0:6], p[6:12], p[12:18], p[18:24]
-    a_sum, b_cheb = p[24], p[25]
     T, (q, qd, qdd, jerk, _), t = model.joint_motion_mx(x)
     # the slots: normalised time and basis rows from the parameters
     S = ca.reshape(p[N_SCAL:], n_slot_p, K)
@@ -197,26 +206,49 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     lbg.append(np.full(kin.numel(), -1.0 + MARGIN)), ubg.append(np.full(kin.numel(), 1.0 - MARGIN))
 
     wq = ca.DM(grid.weights)
-    z = [T, T * ca.mtimes(ph["power_sq"], wq), 0.0,
-         T * ca.mtimes(ca.sum1(jerk ** 2), wq), T * ca.mtimes(ca.sum1(qdd ** 2), wq),
-         ca.mtimes(ph["manip"], wq)]
+    S = [ca.mtimes(ph["power_sq"], wq), ca.mtimes(ca.sum1(jerk ** 2), wq),
+         ca.mtimes(ca.sum1(qdd ** 2), wq), ca.mtimes(ph["manip"], wq)]
+    s = xx[n_var]
+    first = sum(a.size for a in lbg)
+    obj, cheb = _objective(T, S, s, p[:N_SCAL])
+    for row in cheb:
+        g.append(row)
+        lbg.append(np.zeros(1)), ubg.append(np.full(1, np.inf))
+    cheb_rows = slice(first, first + len(cheb))
+    # the same pieces as SX Functions, for refine.hessian
+    ys = [ca.SX.sym(k, nj) for k in ("q", "qd", "qdd", "jerk")] + [ca.SX.sym("t")]
+    pt = lean(ys[0], ys[1], ys[2], ys[4])
+    pt = dict(zip(keep, pt))
+    rows_1, _, _ = point_rows(ys[1], ys[2], ys[3], pt["tau"], pt["load"], 1)
+    c_1 = ca.vertcat(pt["power_sq"], ca.sum1(ys[3] ** 2), ca.sum1(ys[2] ** 2), pt["manip"])
+    point = ca.Function("nlp_rows", ys, [ca.vertcat(rows_1, pt["re"]), c_1],
+                        ["q", "qd", "qdd", "jerk", "t"], ["rows", "c"])
+    Ts, Ss, ss, ps = ca.SX.sym("T"), ca.SX.sym("S", 4), ca.SX.sym("s"), ca.SX.sym("p", N_SCAL)
+    fo, co = _objective(Ts, [Ss[i] for i in range(4)], ss, ps)
+    psi = ca.Function("nlp_psi", [Ts, Ss, ss, ps], [fo, ca.vertcat(*co)],
+                      ["T", "S", "s", "p"], ["f", "cheb"])
+    nlp = {"x": xx, "p": p, "f": obj, "g": ca.vertcat(*g)}
+    return RefineNLP(nlp, xx.numel(), n_var, np.concatenate(lbg), np.concatenate(ubg),
+                     R, P, K, n_re, len(model.points), cheb_rows, point, psi, inner,
+                     model)
+
+
+def _objective(T, S, s, p):
+    """The scalarised objective and the five Chebyshev rows (:func:`build_nlp`) from
+    the duration ``T``, the node quadratures ``S`` (of power^2, sum jerk^2, sum qdd^2
+    and manipulability), the epigraph variable ``s`` and the scalarisation parameters
+    ``p`` (:data:`N_SCAL`); MX or SX."""
+    offset, scale, w, ref = p[0:6], p[6:12], p[12:18], p[18:24]
+    a_sum, b_cheb = p[24], p[25]
+    z = [T, T * S[0], 0.0, T * S[1], T * S[2], S[3]]
     zn = [(z[i] - offset[i]) * scale[i] for i in range(6)]
     zn[2] = 0.0  # the penalty z3 is replaced by the obstacle constraints
     log1p_exp = lambda a: ca.log1p(ca.exp(-ca.fabs(a))) + ca.fmax(a, 0)  # noqa: E731, stable
     clipped = [soft_clip(v, log1p_exp) if i != 2 else 0.0 for i, v in enumerate(zn)]
-    s = xx[n_var]
-    first = sum(a.size for a in lbg)
-    for i in range(6):
-        if i == 2:
-            continue
-        g.append(s - w[i] * (zn[i] - ref[i]))
-        lbg.append(np.zeros(1)), ubg.append(np.full(1, np.inf))
-    cheb_rows = slice(first, first + 5)
+    cheb = [s - w[i] * (zn[i] - ref[i]) for i in range(6) if i != 2]
     obj = (a_sum * sum(w[i] * clipped[i] for i in range(6)) / ca.sum1(w)
            + b_cheb * (s + RHO * sum(w[i] * zn[i] for i in range(6))))
-    nlp = {"x": xx, "p": p, "f": obj, "g": ca.vertcat(*g)}
-    return RefineNLP(nlp, xx.numel(), n_var, np.concatenate(lbg), np.concatenate(ubg),
-                     R, P, K, n_re, len(model.points), cheb_rows)
+    return obj, cheb
 
 
 INNER = (0.25, 0.5, 0.75)  # where, within each interval between nodes, the joint motion is bounded

@@ -30,6 +30,7 @@ SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 STOPPED = ("Maximum_Iterations_Exceeded", "Maximum_CpuTime_Exceeded", "Maximum_WallTime_Exceeded")
 USABLE = SUCCESS + STOPPED
 CHEB_OBJECTIVES = [0, 1, 3, 4, 5]  # the objectives of the NLP's Chebyshev rows (no z3)
+HESSIANS = ("points", "casadi")
 
 
 @dataclass
@@ -46,6 +47,7 @@ class RefineOptions:
     ipopt: dict = field(default_factory=dict)
     compile: bool = False
     expand: bool = True  # the NLP as one SX graph (solver module docstring)
+    hessian: str = "points"  # "points": refine.hessian's (compiled with the problem); "casadi"
     threads: int = 1  # threads of the per-point evaluations when not expanded (build_nlp)
     exchange_rounds: int = 6  # restarts with added constraint points (module docstring)
     slots: int = 16  # constraint points the exchange can add
@@ -54,6 +56,9 @@ class RefineOptions:
         if self.objective not in METHODS:
             raise ValueError(f"refine field 'objective': {self.objective!r} is not one of "
                              f"{', '.join(METHODS)}")
+        if self.hessian not in HESSIANS:
+            raise ValueError(f"refine field 'hessian': {self.hessian!r} is not one of "
+                             f"{', '.join(HESSIANS)}")
         if isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1:
             raise ValueError(f"refine field 'threads': expected an integer >= 1, got "
                              f"{self.threads!r}")
@@ -124,7 +129,7 @@ def solvers(problem) -> dict:
 def _solver(problem, opts: RefineOptions):
     task = problem.task
     key = (opts.friction_eps, opts.max_iter, opts.compile, opts.expand, opts.threads,
-           opts.slots, tuple(sorted((k, repr(v)) for k, v in opts.ipopt.items())))
+           opts.slots, opts.hessian, tuple(sorted((k, repr(v)) for k, v in opts.ipopt.items())))
     cache = solvers(problem)
     if key not in cache:  # one solver for every scalarisation (build_nlp)
         nlp = build_nlp(task, opts.friction_eps, threads=opts.threads, n_slots=opts.slots)
@@ -146,6 +151,8 @@ def _solver(problem, opts: RefineOptions):
         ipopt.update(opts.ipopt)
         sopts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
                  "expand": bool(opts.expand)}
+        if opts.hessian == "points" and not opts.compile:  # (compile: the whole NLP's own)
+            sopts["hess_lag"] = _point_hessian(problem, nlp)
         solver = ca.nlpsol("refine", "ipopt", nlp.nlp, sopts)
         if opts.compile:
             from symbolic.codegen import find_compiler
@@ -153,6 +160,23 @@ def _solver(problem, opts: RefineOptions):
                 solver = ca.nlpsol("refine", "ipopt", str(compiled_nlp_library(nlp, solver)), sopts)
         cache[key] = (nlp, solver)
     return cache[key]
+
+
+def _point_hessian(problem, nlp):
+    """The Lagrangian's Hessian of :mod:`refine.hessian`, its per-point pieces compiled
+    into the problem's cache folder when the problem is compiled (about 8 s once per
+    task and CasADi version, then cached), else evaluated in CasADi's VM."""
+    from symbolic.codegen import compile_functions
+
+    from .hessian import FLAGS, hessian_function, point_functions
+    model = nlp.model
+    hp, cg = point_functions(nlp, model.param, problem.task.robot.n_joints)
+    lib = getattr(problem, "library", None)
+    if lib is not None and lib.compiled and lib.path is not None:
+        funcs = compile_functions([hp, cg], f"refine_hess_{problem.task.robot.name}",
+                                  cache_dir=lib.path.parent, flags=FLAGS).functions
+        hp, cg = funcs["refine_hp"], funcs["refine_cg"]
+    return hessian_function(nlp, model, hp, cg)
 
 
 def prepare(problem, options: RefineOptions | None = None) -> None:

@@ -1,0 +1,122 @@
+"""The Hessian of the refinement NLP's Lagrangian, point by point, in compiled C.
+
+IPOPT spent about 40 % of a refinement in CasADi's own ``nlp_hess_l`` (the expanded NLP
+as one SX graph in CasADi's virtual machine: about 20 ms an iteration on the paper task,
+measured with IPOPT's timing statistics); compiling that graph is no way out (its C did
+not compile within 10 minutes). The Lagrangian is a sum over points, so its Hessian is
+assembled here from small pieces:
+
+    L(x) = Psi(T, S(x), s) + sum_p lam_p . rows(y_p(x)) + lam_in . kin(x)
+
+with ``y_p = (q, qd, qdd, jerk, t)`` of point ``p`` (nodes and exchange slots),
+``S_j = sum_nodes w_p c_j(y_p)`` the quadratures of the objectives' integrands and
+``Psi`` the objective plus the Chebyshev rows (:func:`refine.nlp.build_nlp`). Then
+
+    H = J_u' (d2 Psi / du2) J_u                      u = (T, S, s)
+      + sum_p [ J_p' H_p J_p + sum_k g_pk d2 y_pk / dx2 ]
+      + d2 (lam_in . kin) / dx2
+
+where ``H_p, g_p`` are the Hessian and gradient in ``y`` of
+``l_p = lam_p . rows + mu_p . c`` with ``mu_p = w_p dPsi/dS`` at the nodes (0 at the
+slots). One compiled C function gives a point's term (``refine_hp``: 25 inputs in
+``y``, then the chain to ``x``), another a node's integrands and their Jacobian
+(``refine_cg``); CasADi maps them over the points. The joint motion between the nodes
+is linear in the control points, so its term is small and stays in CasADi's VM.
+
+Measured on the paper task (``tests/refine/test_hessian.py`` checks it against CasADi's
+own Hessian): 1.2 ms for the 64 points' terms against 20 ms.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .nlp import N_SCAL, RefineNLP, slot_parameters
+
+FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: 12 s to compile, 1.2 ms a Hessian (-O0: 1.4 s, 2.9 ms)
+
+
+def _motion(param, n_joints, x, col):
+    """``y = (q, qd, qdd, jerk, t)`` (stacked) of decision vector ``x`` at a point given
+    by ``col = (u, B0, B1, B2, B3)`` (:func:`refine.nlp.slot_parameters`)."""
+    n_ctrl = param.n_ctrl
+    T = x[0]
+    V = ca.horzcat(ca.repmat(ca.DM(param.start), 1, 3),
+                   ca.reshape(x[1:param.n_var], n_joints, param.n_free),
+                   ca.repmat(ca.DM(param.goal), 1, 3))
+    u = col[0]
+    ys = [ca.mtimes(V, col[1 + m * n_ctrl:1 + (m + 1) * n_ctrl]) / T ** m for m in range(4)]
+    return ca.vertcat(*ys, T * u)
+
+
+def point_functions(nlp: RefineNLP, param, n_joints):
+    """The two per-point SX Functions to compile: ``refine_hp(x, col, lam, mu)`` -> the
+    upper triangle of ``d2/dx2 [lam . rows(y(x)) + mu . c(y(x))]``, and
+    ``refine_cg(x, col, w)`` -> ``(w c, w dc/dx)`` (``x`` without the epigraph variable)."""
+    n_var = param.n_var
+    x = ca.SX.sym("x", n_var)
+    col = ca.SX.sym("col", 1 + 4 * param.n_ctrl)
+    R = nlp.rows
+    lam, mu, w = ca.SX.sym("lam", R), ca.SX.sym("mu", 4), ca.SX.sym("w")
+    # the Hessian in y (25 variables for 6 joints), then the chain rule to x
+    yv = ca.SX.sym("y", 4 * n_joints + 1)
+    parts = [yv[i * n_joints:(i + 1) * n_joints] for i in range(4)] + [yv[4 * n_joints]]
+    rows, c = nlp.point(*parts)
+    Hy, gy = ca.hessian(ca.dot(lam, rows) + ca.dot(mu, c), yv)
+    fy = ca.Function("hy", [yv, lam, mu], [Hy, gy])
+    y = _motion(param, n_joints, x, col)
+    J = ca.jacobian(y, x)
+    Hy_x, gy_x = fy(y, lam, mu)
+    g = ca.SX.sym("g", y.numel())
+    curv = ca.substitute(ca.hessian(ca.dot(g, y), x)[0], g, gy_x)  # sum_k g_k d2y_k/dx2
+    H = ca.triu(ca.mtimes([J.T, Hy_x, J]) + curv)
+    hp = ca.Function("refine_hp", [x, col, lam, mu], [H], {"cse": True})
+    cy = ca.Function("c", [yv], [c])(y)
+    cg = ca.Function("refine_cg", [x, col, w], [w * cy, w * ca.jacobian(cy, x)], {"cse": True})
+    return hp, cg
+
+
+def hessian_function(nlp: RefineNLP, model, hp, cg) -> ca.Function:
+    """``hess_lag(x, p, lam_f, lam_g)`` for ``casadi.nlpsol`` (its upper triangle), from the
+    per-point Functions ``hp`` and ``cg`` of :func:`point_functions` (compiled or not)."""
+    param, grid = model.param, model.grid
+    n_var, nx = param.n_var, nlp.n_x
+    P, K, R = nlp.n_nodes, nlp.n_slots, nlp.rows
+    n_col = 1 + 4 * param.n_ctrl
+    xx = ca.MX.sym("x", nx)
+    p = ca.MX.sym("p", N_SCAL + K * n_col)
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", nlp.lbg.size)
+    x, s = xx[:n_var], xx[n_var]
+    nodes = ca.DM(slot_parameters(param, list(zip(grid.u, grid.span)), P).reshape(P, n_col).T)
+    wq = ca.DM(grid.weights).T
+    S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, wq)
+    # the objective and the Chebyshev rows in u = (T, S, s)
+    u = ca.SX.sym("u", 6)
+    ps, lf, lc = ca.SX.sym("p", N_SCAL), ca.SX.sym("lf"), ca.SX.sym("lc", nlp.cheb_rows.stop
+                                                                      - nlp.cheb_rows.start)
+    fo, co = nlp.psi(u[0], u[1:5], u[5], ps)
+    Hu, gu = ca.hessian(lf * fo + ca.dot(lc, co), u)
+    psi_d = ca.Function("psi_d", [u, ps, lf, lc], [Hu, gu[1:5]])
+    Hpsi, dS = psi_d(ca.vertcat(x[0], S, s), p[:N_SCAL], lam_f, lam_g[nlp.cheb_rows])
+    e = lambda i: ca.DM(np.eye(nx)[i:i + 1])  # noqa: E731
+    Ju = ca.vertcat(e(0), ca.horzcat(JS, ca.DM.zeros(4, nx - n_var)), e(n_var))
+    H = ca.triu(ca.mtimes([Ju.T, Hpsi, Ju]))
+    # the points: nodes, then slots (their columns are in p; their mu is 0)
+    cols = ca.horzcat(nodes, ca.reshape(p[N_SCAL:], n_col, K)) if K else nodes
+    lam = ca.reshape(lam_g[:R * (P + K)], R, P + K)
+    mu = ca.horzcat(ca.mtimes(dS, wq), ca.DM.zeros(4, K))
+    Hp = hp.map("hp_points", "serial", P + K, [0], [0])(x, cols, lam, mu)
+    # the joint motion between the nodes (linear in the control points)
+    n_kin = lam_g.numel() - R * (P + K) - (nlp.cheb_rows.stop - nlp.cheb_rows.start)
+    xs = ca.SX.sym("x", n_var)
+    lk = ca.SX.sym("lk", n_kin)
+    _, (_, qd_i, qdd_i, jerk_i, _), _ = model.joint_motion_mx(xs, nlp.inner)
+    lim = model.task.robot.limits
+    kin = ca.vertcat(*[v / ca.repmat(ca.DM(lim[k]), 1, nlp.inner.n_nodes)
+                       for k, v in zip(("qd", "qdd", "jerk"), (qd_i, qdd_i, jerk_i))])
+    hk = ca.Function("hk", [xs, lk], [ca.triu(ca.hessian(ca.dot(lk, ca.vec(kin)), xs)[0])])
+    Hk = hk(x, lam_g[R * (P + K):R * (P + K) + n_kin])
+    Hx = ca.diagcat(Hp + Hk, ca.DM.zeros(nx - n_var, nx - n_var))
+    return ca.Function("nlp_hess_l", [xx, p, lam_f, lam_g], [ca.triu(ca.densify(H + Hx))],
+                       ["x", "p", "lam_f", "lam_g"], ["hess"])

@@ -1,0 +1,101 @@
+"""refine.hessian: the Lagrangian's Hessian assembled point by point must be CasADi's own.
+
+The reference is the ``nlp_hess_l`` CasADi generates by automatic differentiation of the
+whole expanded NLP (``casadi.nlpsol(..., expand=True)``): an independent derivation of
+the same Hessian, so any error in the chain rule, the multiplier layout (nodes, slots,
+the rows between the nodes, the Chebyshev rows) or the objective's weights shows up.
+"""
+import casadi as ca
+import numpy as np
+import pytest
+
+from refine.hessian import hessian_function, point_functions
+from refine.nlp import build_nlp, parameters, slot_parameters
+
+
+@pytest.fixture(scope="module")
+def paper_nlp(paper_problem):
+    nlp = build_nlp(paper_problem.task, n_slots=3)
+    solver = ca.nlpsol("ref", "ipopt", nlp.nlp, {"expand": True, "print_time": False,
+                                                  "ipopt": {"print_level": 0, "sb": "yes"}})
+    return nlp, solver.get_function("nlp_hess_l")
+
+
+def _point(problem, rng):
+    x = problem.xl + rng.random(problem.n_var) * (problem.xu - problem.xl)
+    f, _ = problem.evaluate_one(x)
+    return x, f
+
+
+def _inputs(problem, nlp, rng, method):
+    x, f = _point(problem, rng)
+    zmin, zmax = f * 0.5, f * 1.5 + 1.0
+    weights = [1.0, 0.5, 0.0, 2.0, 1.0, 0.3]
+    p = parameters(method, zmin, zmax, weights, f * 0.8 if method == "chebyshev" else None)
+    # two of the three slots in use (their rows get multipliers too), one unused
+    slots = slot_parameters(problem.param, [(0.31, 5), (0.125, 3)], nlp.n_slots)
+    xs = np.append(x, 0.02)
+    lam_g = rng.normal(size=nlp.lbg.size)
+    return xs, np.concatenate([p, slots]), 0.7, lam_g
+
+
+@pytest.mark.parametrize("method", ["fuzzy", "chebyshev", "weighted"])
+def test_point_hessian_is_casadis_hessian(paper_problem, paper_nlp, method):
+    nlp, reference = paper_nlp
+    hp, cg = point_functions(nlp, nlp.model.param, paper_problem.task.robot.n_joints)
+    mine = hessian_function(nlp, nlp.model, hp, cg)
+    rng = np.random.default_rng(7)
+    for _ in range(2):
+        args = _inputs(paper_problem, nlp, rng, method)
+        want, got = np.array(reference(*args)), np.array(mine(*args))
+        assert got.shape == want.shape == (nlp.n_x, nlp.n_x)
+        assert np.allclose(np.tril(got, -1), 0.0)  # the upper triangle, as IPOPT takes it
+        assert np.max(np.abs(got - want)) <= 1e-11 * np.max(np.abs(want))
+
+
+def test_each_block_of_multipliers_is_used(paper_problem, paper_nlp):
+    # multipliers on one block of rows at a time, so a block read from the wrong place in
+    # lam_g (or ignored) cannot hide behind the others
+    nlp, reference = paper_nlp
+    hp, cg = point_functions(nlp, nlp.model.param, paper_problem.task.robot.n_joints)
+    mine = hessian_function(nlp, nlp.model, hp, cg)
+    rng = np.random.default_rng(3)
+    xs, p, _, _ = _inputs(paper_problem, nlp, rng, "chebyshev")
+    R, P, K = nlp.rows, nlp.n_nodes, nlp.n_slots
+    blocks = {"nodes": slice(0, R * P), "slots": slice(R * P, R * (P + K)),
+              "between nodes": slice(R * (P + K), nlp.cheb_rows.start), "chebyshev": nlp.cheb_rows}
+    for name, rows in blocks.items():
+        lam_g = np.zeros(nlp.lbg.size)
+        lam_g[rows] = rng.normal(size=rows.stop - rows.start)
+        want, got = np.array(reference(xs, p, 0.0, lam_g)), np.array(mine(xs, p, 0.0, lam_g))
+        scale = np.max(np.abs(want))
+        assert scale > 0 or name == "chebyshev", name  # these rows are curved in x
+        assert np.max(np.abs(got - want)) <= 1e-11 * max(scale, 1.0), name
+
+
+@pytest.mark.slow
+def test_compiled_pieces_agree_with_casadis_functions(paper_problem, paper_nlp, tmp_path):
+    # generated C against the in-memory CasADi Functions it was generated from
+    from refine.hessian import FLAGS
+    from symbolic.codegen import compile_functions
+    nlp, _ = paper_nlp
+    hp, cg = point_functions(nlp, nlp.model.param, paper_problem.task.robot.n_joints)
+    lib = compile_functions([hp, cg], "test_refine_hess", cache_dir=tmp_path, flags=FLAGS)
+    assert lib.compiled
+    rng = np.random.default_rng(11)
+    x, _ = _point(paper_problem, rng)
+    col = slot_parameters(paper_problem.param, [(0.44, 6)], 1)
+    lam, mu = rng.normal(size=nlp.rows), rng.normal(size=4)
+    for name, args in (("refine_hp", (x, col, lam, mu)), ("refine_cg", (x, col, 0.3))):
+        f = hp if name == "refine_hp" else cg
+        want = [np.array(v) for v in f.call(list(args))]
+        got = [np.array(v) for v in lib.functions[name].call(list(args))]
+        assert len(got) == len(want) == f.n_out()
+        for w, g in zip(want, got):
+            assert np.max(np.abs(g - w)) <= 1e-12 * max(np.max(np.abs(w)), 1.0), name
+
+
+def test_hessian_option_is_checked():
+    from refine.stage import RefineOptions
+    with pytest.raises(ValueError, match="refine field 'hessian': 'exact' is not one of points, casadi"):
+        RefineOptions(hessian="exact")
