@@ -95,8 +95,13 @@ class TrajectoryProblem:
     def reported_objectives(self, x, z3: float | None = None) -> np.ndarray:
         """The objectives (6,) a run reports for decision vector ``x``: the integrals on the
         dense check grid (:meth:`certify_objectives`), z3 replaced by ``z3`` if given (a
-        certificate's, :func:`symbolic.certify.certificate`)."""
-        f = np.array(self.certify_objectives(np.asarray(x, float)[None, :])[2][0], float)
+        certificate's, :func:`symbolic.certify.certificate`). One vector through the
+        ``certify`` Function itself: the batch Function maps it over a whole chunk, 42 ms
+        for one vector on the paper task, 8 % of a refinement."""
+        x = np.asarray(x, float)
+        if x.shape != (self.n_var,):
+            raise ValueError(f"reported_objectives: x must have shape ({self.n_var},), got {x.shape}")
+        f = np.asarray(self.library.functions["certify"](x)[2], float).ravel()
         if z3 is not None:
             f[2] = z3
         return f

@@ -329,3 +329,20 @@ def test_arm_collision_points_include_links():
     ph_tool = TrajectoryProblem(paper_task(), compiled=False).evaluate_one(x)[0][2]
     ph_arm = TrajectoryProblem(task, compiled=False).evaluate_one(x)[0][2]
     assert ph_arm >= ph_tool  # more points can only bring an obstacle closer
+
+
+def test_reported_objectives_are_the_batch_certificates_row(paper_problem):
+    # one vector through the single-vector certify Function must give, bit for bit, the
+    # row of the batch Function (a map of the same Function over a chunk), which the
+    # front's members are reported with; z3 is replaced only when given
+    rng = np.random.default_rng(5)
+    p = paper_problem
+    X = p.xl + rng.random((3, p.n_var)) * (p.xu - p.xl)
+    _, _, F = p.certify_objectives(X)
+    for k in range(3):
+        np.testing.assert_array_equal(p.reported_objectives(X[k]), F[k])
+        f = p.reported_objectives(X[k], z3=0.25)
+        assert f[2] == 0.25
+        np.testing.assert_array_equal(np.delete(f, 2), np.delete(F[k], 2))
+    with pytest.raises(ValueError, match=r"x must have shape \(31,\)"):
+        p.reported_objectives(X[:2])
