@@ -76,6 +76,12 @@ def point_functions(nlp: RefineNLP, param, n_joints):
     return hp, cg
 
 
+def _ju(JS, n_var, nx):
+    """d(T, S, s)/dx from the quadratures' Jacobian ``JS`` (4 x n_var)."""
+    e = lambda i: ca.DM(np.eye(nx)[i:i + 1])  # noqa: E731
+    return ca.vertcat(e(0), ca.horzcat(JS, ca.DM.zeros(4, nx - n_var)), e(n_var))
+
+
 def hessian_function(nlp: RefineNLP, model, hp, cg) -> ca.Function:
     """``hess_lag(x, p, lam_f, lam_g)`` for ``casadi.nlpsol`` (its upper triangle), from the
     per-point Functions ``hp`` and ``cg`` of :func:`point_functions` (compiled or not)."""
@@ -92,15 +98,9 @@ def hessian_function(nlp: RefineNLP, model, hp, cg) -> ca.Function:
     wq = ca.DM(grid.weights).T
     S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, wq)
     # the objective and the Chebyshev rows in u = (T, S, s)
-    u = ca.SX.sym("u", 6)
-    ps, lf, lc = ca.SX.sym("p", N_SCAL), ca.SX.sym("lf"), ca.SX.sym("lc", nlp.cheb_rows.stop
-                                                                      - nlp.cheb_rows.start)
-    fo, co = nlp.psi(u[0], u[1:5], u[5], ps)
-    Hu, gu = ca.hessian(lf * fo + ca.dot(lc, co), u)
-    psi_d = ca.Function("psi_d", [u, ps, lf, lc], [Hu, gu[1:5]])
-    Hpsi, dS = psi_d(ca.vertcat(x[0], S, s), p[:N_SCAL], lam_f, lam_g[nlp.cheb_rows])
-    e = lambda i: ca.DM(np.eye(nx)[i:i + 1])  # noqa: E731
-    Ju = ca.vertcat(e(0), ca.horzcat(JS, ca.DM.zeros(4, nx - n_var)), e(n_var))
+    Hpsi, dS, _ = _psi_function(nlp)(ca.vertcat(x[0], S, s), p[:N_SCAL], lam_f,
+                                     lam_g[nlp.cheb_rows])
+    Ju = _ju(JS, n_var, nx)
     H = ca.triu(ca.mtimes([Ju.T, Hpsi, Ju]))
     # the points: nodes, then slots (their columns are in p; their mu is 0)
     cols = ca.horzcat(nodes, ca.reshape(p[N_SCAL:], n_col, K)) if K else nodes
@@ -111,12 +111,72 @@ def hessian_function(nlp: RefineNLP, model, hp, cg) -> ca.Function:
     n_kin = lam_g.numel() - R * (P + K) - (nlp.cheb_rows.stop - nlp.cheb_rows.start)
     xs = ca.SX.sym("x", n_var)
     lk = ca.SX.sym("lk", n_kin)
-    _, (_, qd_i, qdd_i, jerk_i, _), _ = model.joint_motion_mx(xs, nlp.inner)
-    lim = model.task.robot.limits
-    kin = ca.vertcat(*[v / ca.repmat(ca.DM(lim[k]), 1, nlp.inner.n_nodes)
-                       for k, v in zip(("qd", "qdd", "jerk"), (qd_i, qdd_i, jerk_i))])
-    hk = ca.Function("hk", [xs, lk], [ca.triu(ca.hessian(ca.dot(lk, ca.vec(kin)), xs)[0])])
+    kin = _kin_rows(model, nlp, xs)
+    hk = ca.Function("hk", [xs, lk], [ca.triu(ca.hessian(ca.dot(lk, kin), xs)[0])])
     Hk = hk(x, lam_g[R * (P + K):R * (P + K) + n_kin])
     Hx = ca.diagcat(Hp + Hk, ca.DM.zeros(nx - n_var, nx - n_var))
     return ca.Function("nlp_hess_l", [xx, p, lam_f, lam_g], [ca.triu(ca.densify(H + Hx))],
                        ["x", "p", "lam_f", "lam_g"], ["hess"])
+
+
+def _kin_rows(model, nlp: RefineNLP, x):
+    """The NLP's rows of the joint motion between the nodes (:func:`refine.nlp.build_nlp`)
+    as one column, for SX ``x`` (without the epigraph variable)."""
+    _, (_, qd_i, qdd_i, jerk_i, _), _ = model.joint_motion_mx(x, nlp.inner)
+    lim = model.task.robot.limits
+    kin = ca.vertcat(*[v / ca.repmat(ca.DM(lim[k]), 1, nlp.inner.n_nodes)
+                       for k, v in zip(("qd", "qdd", "jerk"), (qd_i, qdd_i, jerk_i))])
+    return ca.vec(kin)
+
+
+def _psi_function(nlp: RefineNLP):
+    """``(u, p_scal, lam_f, lam_cheb) -> (d2 Psi/du2, dPsi/dS, dcheb/du)`` with
+    ``u = (T, S, s)`` and ``Psi = lam_f f + lam_cheb . cheb`` (:func:`hessian_function`)."""
+    u = ca.SX.sym("u", 6)
+    n_cheb = nlp.cheb_rows.stop - nlp.cheb_rows.start
+    ps, lf, lc = ca.SX.sym("p", N_SCAL), ca.SX.sym("lf"), ca.SX.sym("lc", n_cheb)
+    fo, co = nlp.psi(u[0], u[1:5], u[5], ps)
+    Hu, gu = ca.hessian(lf * fo + ca.dot(lc, co), u)
+    return ca.Function("psi_d", [u, ps, lf, lc], [Hu, gu[1:5], ca.jacobian(co, u)])
+
+
+def row_jacobian_function(nlp: RefineNLP, param, n_joints) -> ca.Function:
+    """``refine_jr(x, col)`` -> the transposed Jacobian (``n_var`` x rows) of a point's
+    constraint rows in ``x`` (the per-point piece of :func:`jacobian_function`)."""
+    x = ca.SX.sym("x", param.n_var)
+    col = ca.SX.sym("col", 1 + 4 * param.n_ctrl)
+    yv = ca.SX.sym("y", 4 * n_joints + 1)
+    parts = [yv[i * n_joints:(i + 1) * n_joints] for i in range(4)] + [yv[4 * n_joints]]
+    rows, _ = nlp.point(*parts)
+    Jy = ca.Function("jy", [yv], [ca.jacobian(rows, yv)])
+    y = _motion(param, n_joints, x, col)
+    J = ca.mtimes(Jy(y), ca.jacobian(y, x))
+    return ca.Function("refine_jr", [x, col], [ca.densify(J).T], {"cse": True})
+
+
+def jacobian_function(nlp: RefineNLP, model, jr, cg) -> ca.Function:
+    """``jac_g(x, p)`` -> ``(g, dg/dx)`` for ``casadi.nlpsol``: the rows of the nodes and
+    slots from the per-point ``jr``, the Chebyshev rows through the quadratures
+    (``cg``, :func:`point_functions`), the joint motion between the nodes by CasADi; on
+    the sparsity of CasADi's own Jacobian of the expanded NLP."""
+    param, grid = model.param, model.grid
+    n_var, nx = param.n_var, nlp.n_x
+    P, K, R = nlp.n_nodes, nlp.n_slots, nlp.rows
+    n_col = 1 + 4 * param.n_ctrl
+    fg = ca.Function("g", [nlp.nlp["x"], nlp.nlp["p"]], [nlp.nlp["g"]]).expand()
+    xs, ps = ca.SX.sym("x", nx), ca.SX.sym("p", fg.size1_in(1))
+    sp = ca.jacobian_sparsity(fg(xs, ps), xs)
+    jk = ca.Function("jk", [xs], [ca.jacobian(_kin_rows(model, nlp, xs[:n_var]), xs)])
+    xx, p = ca.MX.sym("x", nx), ca.MX.sym("p", fg.size1_in(1))
+    x = xx[:n_var]
+    nodes = ca.DM(slot_parameters(param, list(zip(grid.u, grid.span)), P).reshape(P, n_col).T)
+    cols = ca.horzcat(nodes, ca.reshape(p[N_SCAL:], n_col, K)) if K else nodes
+    Jt = jr.map("jr_points", "serial", P + K, [0], [])(x, cols)  # n_var x R (P + K)
+    S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, ca.DM(grid.weights).T)
+    n_cheb = nlp.cheb_rows.stop - nlp.cheb_rows.start
+    _, _, dcheb = _psi_function(nlp)(ca.vertcat(x[0], S, xx[n_var]), p[:N_SCAL], 0.0,
+                                     ca.DM.zeros(n_cheb))
+    J = ca.vertcat(ca.horzcat(Jt.T, ca.MX.zeros(R * (P + K), nx - n_var)), jk(xx),
+                   ca.mtimes(dcheb, _ju(JS, n_var, nx)))
+    return ca.Function("nlp_jac_g", [xx, p], [fg(xx, p), ca.project(J, sp)], ["x", "p"],
+                       ["g", "jac_g_x"])

@@ -47,7 +47,7 @@ class RefineOptions:
     ipopt: dict = field(default_factory=dict)
     compile: bool = False
     expand: bool = True  # the NLP as one SX graph (solver module docstring)
-    hessian: str = "points"  # "points": refine.hessian's (compiled with the problem); "casadi"
+    hessian: str = "points"  # "points": refine.hessian's Hessian and Jacobian; "casadi": its own
     threads: int = 1  # threads of the per-point evaluations when not expanded (build_nlp)
     exchange_rounds: int = 6  # restarts with added constraint points (module docstring)
     slots: int = 16  # constraint points the exchange can add
@@ -152,7 +152,7 @@ def _solver(problem, opts: RefineOptions):
         sopts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
                  "expand": bool(opts.expand)}
         if opts.hessian == "points" and not opts.compile:  # (compile: the whole NLP's own)
-            sopts["hess_lag"] = _point_hessian(problem, nlp)
+            sopts.update(_point_derivatives(problem, nlp))
         solver = ca.nlpsol("refine", "ipopt", nlp.nlp, sopts)
         if opts.compile:
             from symbolic.codegen import find_compiler
@@ -162,21 +162,25 @@ def _solver(problem, opts: RefineOptions):
     return cache[key]
 
 
-def _point_hessian(problem, nlp):
-    """The Lagrangian's Hessian of :mod:`refine.hessian`, its per-point pieces compiled
-    into the problem's cache folder when the problem is compiled (about 8 s once per
-    task and CasADi version, then cached), else evaluated in CasADi's VM."""
+def _point_derivatives(problem, nlp) -> dict:
+    """``hess_lag`` and ``jac_g`` of :mod:`refine.hessian` for nlpsol: the Lagrangian's
+    Hessian and the constraint Jacobian assembled point by point, the per-point pieces
+    compiled into the problem's cache folder when the problem is compiled (about 10 s
+    once per task and CasADi version, then cached), else evaluated in CasADi's VM."""
     from symbolic.codegen import compile_functions
 
-    from .hessian import FLAGS, hessian_function, point_functions
-    model = nlp.model
-    hp, cg = point_functions(nlp, model.param, problem.task.robot.n_joints)
+    from .hessian import (FLAGS, hessian_function, jacobian_function, point_functions,
+                          row_jacobian_function)
+    model, n = nlp.model, problem.task.robot.n_joints
+    hp, cg = point_functions(nlp, model.param, n)
+    jr = row_jacobian_function(nlp, model.param, n)
     lib = getattr(problem, "library", None)
     if lib is not None and lib.compiled and lib.path is not None:
-        funcs = compile_functions([hp, cg], f"refine_hess_{problem.task.robot.name}",
+        funcs = compile_functions([hp, cg, jr], f"refine_points_{problem.task.robot.name}",
                                   cache_dir=lib.path.parent, flags=FLAGS).functions
-        hp, cg = funcs["refine_hp"], funcs["refine_cg"]
-    return hessian_function(nlp, model, hp, cg)
+        hp, cg, jr = funcs["refine_hp"], funcs["refine_cg"], funcs["refine_jr"]
+    return {"hess_lag": hessian_function(nlp, model, hp, cg),
+            "jac_g": jacobian_function(nlp, model, jr, cg)}
 
 
 def prepare(problem, options: RefineOptions | None = None) -> None:

@@ -99,3 +99,25 @@ def test_hessian_option_is_checked():
     from refine.stage import RefineOptions
     with pytest.raises(ValueError, match="refine field 'hessian': 'exact' is not one of points, casadi"):
         RefineOptions(hessian="exact")
+
+
+def test_point_jacobian_is_casadis_jacobian(paper_problem, paper_nlp):
+    # same sparsity (IPOPT is told it once) and the same values as CasADi's nlp_jac_g of
+    # the expanded NLP, with slots in use and a Chebyshev objective (its rows depend on
+    # every node through the quadratures)
+    from refine.hessian import jacobian_function, row_jacobian_function
+    nlp, _ = paper_nlp
+    ref = ca.nlpsol("ref_j", "ipopt", nlp.nlp, {"expand": True, "print_time": False,
+                                                  "ipopt": {"print_level": 0, "sb": "yes"}})
+    reference = ref.get_function("nlp_jac_g")
+    n = paper_problem.task.robot.n_joints
+    _, cg = point_functions(nlp, nlp.model.param, n)
+    mine = jacobian_function(nlp, nlp.model, row_jacobian_function(nlp, nlp.model.param, n), cg)
+    rng = np.random.default_rng(13)
+    for method in ("chebyshev", "fuzzy"):
+        xs, p, _, _ = _inputs(paper_problem, nlp, rng, method)
+        (g0, J0), (g1, J1) = reference(xs, p), mine(xs, p)
+        assert J1.sparsity() == J0.sparsity()
+        np.testing.assert_array_equal(np.array(g1), np.array(g0))
+        A, B = np.array(J0), np.array(J1)
+        assert np.max(np.abs(B - A)) <= 1e-12 * np.max(np.abs(A))
