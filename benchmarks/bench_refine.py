@@ -7,7 +7,10 @@ exchange until certified), after building the solver once (its build time is pri
 on its own: a run pays it once, for all its refinements). In the same process and on
 the same core, 10,000 evaluations of random decision vectors give the baseline the
 target is quoted against: at most 1 s, and at most 2.5 times the 10,000 evaluations.
-With --unexpanded, the NLP in CasADi's MX virtual machine is timed too.
+The same refinement with CasADi's own Hessian and Jacobian of the expanded NLP
+(``hessian = "casadi"``, what the refinement used before :mod:`refine.hessian`) is
+timed in the same run as the baseline (``--no-baseline`` skips it). With --unexpanded,
+the NLP in CasADi's MX virtual machine is timed too.
 
 Run: ``taskset -c 0 python benchmarks/bench_refine.py [--repeat 3] [--unexpanded]
 [--profile default]``.
@@ -33,6 +36,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--unexpanded", action="store_true")
+    ap.add_argument("--no-baseline", action="store_true")
     ap.add_argument("--profile", default="paper", choices=("paper", "default"))
     args = ap.parse_args()
     sc = load_scenario(None, profile=args.profile)
@@ -48,6 +52,8 @@ def main():
           f"{'iter':>5} {'rounds':>6}  accepted / objective before -> after")
     base = refine_options(sc.refine)  # the profile's iteration cap
     variants = [("expanded", base)]
+    if not args.no_baseline:
+        variants.append(("casadi", replace(base, hessian="casadi")))
     if args.unexpanded:
         variants.append(("MX", replace(base, expand=False)))
     for name, opts in variants:

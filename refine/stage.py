@@ -101,10 +101,12 @@ NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_h
 def compiled_nlp_library(nlp, solver, cache_dir=None):
     """The NLP's oracle and derivative Functions as one cached shared library.
 
-    Measured on the paper task (100 samples): the generated C is 10 MB and takes
-    about 25 s to compile at -O1 (longer at -O2/-O3); a solve then takes 1.9 s instead
-    of 4.7 s in memory. Worth it when one task is refined many times (campaigns), not
-    for a single run, hence ``RefineOptions.compile`` defaults to False."""
+    Measured on the paper task with 100 samples (an earlier NLP): the generated C was
+    10 MB and took about 25 s to compile at -O1; a solve then took 1.9 s instead of 4.7 s
+    in memory. Today's NLP (48 nodes, 16 exchange slots, the rows between the nodes) did
+    not compile within gcc's 10-minute limit at -O1 (measured), and the default derivatives
+    of :mod:`refine.hessian` (compiled point by point in about 10 s) are faster, so
+    ``RefineOptions.compile`` stays False and uses CasADi's own derivatives when set."""
     import tempfile
     from pathlib import Path
 
