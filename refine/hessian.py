@@ -1,4 +1,7 @@
-"""The Hessian of the refinement NLP's Lagrangian, point by point, in compiled C.
+"""The refinement NLP's derivatives, point by point, in compiled C: the Hessian of the
+Lagrangian (:func:`hessian_function`), the constraint Jacobian
+(:func:`jacobian_function`) and the objective's gradient (:func:`gradient_function`),
+given to IPOPT through ``casadi.nlpsol``'s ``hess_lag``, ``jac_g`` and ``grad_f``.
 
 IPOPT spent about 40 % of a refinement in CasADi's own ``nlp_hess_l`` (the expanded NLP
 as one SX graph in CasADi's virtual machine: about 20 ms an iteration on the paper task,
@@ -23,8 +26,12 @@ slots). One compiled C function gives a point's term (``refine_hp``: 25 inputs i
 (``refine_cg``); CasADi maps them over the points. The joint motion between the nodes
 is linear in the control points, so its term is small and stays in CasADi's VM.
 
-Measured on the paper task (``tests/refine/test_hessian.py`` checks it against CasADi's
-own Hessian): 1.2 ms for the 64 points' terms against 20 ms.
+The Jacobian is assembled the same way (a point's rows through ``y``, the Chebyshev rows
+through ``S``), on the sparsity of CasADi's own Jacobian of the expanded NLP.
+
+Measured on the paper task, one evaluation (``tests/refine/test_hessian.py`` checks all
+three against CasADi's own derivatives of the expanded NLP): Hessian 1.4 ms against
+21 ms, Jacobian 1.7 ms against 5.2-6.1 ms.
 """
 from __future__ import annotations
 
@@ -180,3 +187,22 @@ def jacobian_function(nlp: RefineNLP, model, jr, cg) -> ca.Function:
                    ca.mtimes(dcheb, _ju(JS, n_var, nx)))
     return ca.Function("nlp_jac_g", [xx, p], [fg(xx, p), ca.project(J, sp)], ["x", "p"],
                        ["g", "jac_g_x"])
+
+
+def gradient_function(nlp: RefineNLP, model, cg) -> ca.Function:
+    """``grad_f(x, p)`` -> ``(f, df/dx)`` for ``casadi.nlpsol``, through the quadratures
+    ``S`` and their Jacobian (``cg``, :func:`point_functions`)."""
+    param, grid = model.param, model.grid
+    n_var, nx, P = param.n_var, nlp.n_x, nlp.n_nodes
+    n_col = 1 + 4 * param.n_ctrl
+    xx, p = ca.MX.sym("x", nx), ca.MX.sym("p", nlp.nlp["p"].numel())
+    x = xx[:n_var]
+    nodes = ca.DM(slot_parameters(param, list(zip(grid.u, grid.span)), P).reshape(P, n_col).T)
+    S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, ca.DM(grid.weights).T)
+    u = ca.SX.sym("u", 6)
+    ps = ca.SX.sym("p", N_SCAL)
+    fo, _ = nlp.psi(u[0], u[1:5], u[5], ps)
+    psi_f = ca.Function("psi_f", [u, ps], [fo, ca.gradient(fo, u)])
+    f, df = psi_f(ca.vertcat(x[0], S, xx[n_var]), p[:N_SCAL])
+    return ca.Function("nlp_grad_f", [xx, p], [f, ca.mtimes(_ju(JS, n_var, nx).T, df)],
+                       ["x", "p"], ["f", "grad_f_x"])

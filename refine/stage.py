@@ -165,14 +165,15 @@ def _solver(problem, opts: RefineOptions):
 
 
 def _point_derivatives(problem, nlp) -> dict:
-    """``hess_lag`` and ``jac_g`` of :mod:`refine.hessian` for nlpsol: the Lagrangian's
-    Hessian and the constraint Jacobian assembled point by point, the per-point pieces
+    """``hess_lag``, ``jac_g`` and ``grad_f`` of :mod:`refine.hessian` for nlpsol: the
+    Lagrangian's Hessian, the constraint Jacobian and the objective's gradient assembled
+    point by point, the per-point pieces
     compiled into the problem's cache folder when the problem is compiled (about 10 s
     once per task and CasADi version, then cached), else evaluated in CasADi's VM."""
     from symbolic.codegen import compile_functions
 
-    from .hessian import (FLAGS, hessian_function, jacobian_function, point_functions,
-                          row_jacobian_function)
+    from .hessian import (FLAGS, gradient_function, hessian_function, jacobian_function,
+                          point_functions, row_jacobian_function)
     model, n = nlp.model, problem.task.robot.n_joints
     hp, cg = point_functions(nlp, model.param, n)
     jr = row_jacobian_function(nlp, model.param, n)
@@ -182,7 +183,8 @@ def _point_derivatives(problem, nlp) -> dict:
                                   cache_dir=lib.path.parent, flags=FLAGS).functions
         hp, cg, jr = funcs["refine_hp"], funcs["refine_cg"], funcs["refine_jr"]
     return {"hess_lag": hessian_function(nlp, model, hp, cg),
-            "jac_g": jacobian_function(nlp, model, jr, cg)}
+            "jac_g": jacobian_function(nlp, model, jr, cg),
+            "grad_f": gradient_function(nlp, model, cg)}
 
 
 def prepare(problem, options: RefineOptions | None = None) -> None:

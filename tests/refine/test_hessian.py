@@ -121,3 +121,21 @@ def test_point_jacobian_is_casadis_jacobian(paper_problem, paper_nlp):
         np.testing.assert_array_equal(np.array(g1), np.array(g0))
         A, B = np.array(J0), np.array(J1)
         assert np.max(np.abs(B - A)) <= 1e-12 * np.max(np.abs(A))
+
+
+def test_point_gradient_is_casadis_gradient(paper_problem, paper_nlp):
+    from refine.hessian import gradient_function
+    nlp, _ = paper_nlp
+    ref = ca.nlpsol("ref_g", "ipopt", nlp.nlp, {"expand": True, "print_time": False,
+                                                  "ipopt": {"print_level": 0, "sb": "yes"}})
+    reference = ref.get_function("nlp_grad_f")
+    _, cg = point_functions(nlp, nlp.model.param, paper_problem.task.robot.n_joints)
+    mine = gradient_function(nlp, nlp.model, cg)
+    rng = np.random.default_rng(17)
+    for method in ("chebyshev", "fuzzy", "weighted"):
+        xs, p, _, _ = _inputs(paper_problem, nlp, rng, method)
+        (f0, d0), (f1, d1) = reference(xs, p), mine(xs, p)
+        assert abs(float(f1) - float(f0)) <= 1e-13 * max(abs(float(f0)), 1.0)
+        d0, d1 = np.array(d0).ravel(), np.array(d1).ravel()
+        assert d1.shape == d0.shape == (nlp.n_x,)
+        assert np.max(np.abs(d1 - d0)) <= 1e-12 * np.max(np.abs(d0))
