@@ -147,6 +147,12 @@ def _solver(problem, opts: RefineOptions):
                  "constr_viol_tol": 1e-9, "acceptable_tol": 1e-4, "acceptable_iter": 5,
                  "acceptable_constr_viol_tol": 1e-9, "mu_init": 1e-4, "bound_push": 1e-6,
                  "bound_frac": 1e-6, "mu_strategy": "adaptive"}
+        # MUMPS with the approximate-minimum-fill ordering (mumps_pivot_order 2) instead
+        # of its automatic choice: the linear algebra was two thirds of a refinement once
+        # the derivatives were compiled (refine.hessian); on seven paper-profile picks the
+        # same iterations and optima, 3.7 s against 6.5 s in all (18 against 28 ms an
+        # iteration; AMD: 16 ms but other optima, METIS 27 ms, PORD slower).
+        ipopt["mumps_pivot_order"] = 2
         # (IPOPT's warm start with multipliers, tried for the exchange rounds: 13 and 8
         # iterations instead of 32 and 40 on a work-cell pick, but the first solve, which
         # has no multipliers yet, took 45 iterations instead of 15 on the paper's pick.)
