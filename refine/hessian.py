@@ -83,6 +83,12 @@ def point_functions(nlp: RefineNLP, param, n_joints):
     return hp, cg
 
 
+def _node_columns(param, grid) -> ca.DM:
+    """The nodes' columns ``(u, B0, B1, B2, B3)`` (as the slots', :func:`slot_parameters`)."""
+    P, n_col = grid.n_nodes, 1 + 4 * param.n_ctrl
+    return ca.DM(slot_parameters(param, list(zip(grid.u, grid.span)), P).reshape(P, n_col).T)
+
+
 def _ju(JS, n_var, nx):
     """d(T, S, s)/dx from the quadratures' Jacobian ``JS`` (4 x n_var)."""
     e = lambda i: ca.DM(np.eye(nx)[i:i + 1])  # noqa: E731
@@ -101,7 +107,7 @@ def hessian_function(nlp: RefineNLP, model, hp, cg) -> ca.Function:
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", nlp.lbg.size)
     x, s = xx[:n_var], xx[n_var]
-    nodes = ca.DM(slot_parameters(param, list(zip(grid.u, grid.span)), P).reshape(P, n_col).T)
+    nodes = _node_columns(param, grid)
     wq = ca.DM(grid.weights).T
     S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, wq)
     # the objective and the Chebyshev rows in u = (T, S, s)
@@ -176,7 +182,7 @@ def jacobian_function(nlp: RefineNLP, model, jr, cg) -> ca.Function:
     jk = ca.Function("jk", [xs], [ca.jacobian(_kin_rows(model, nlp, xs[:n_var]), xs)])
     xx, p = ca.MX.sym("x", nx), ca.MX.sym("p", fg.size1_in(1))
     x = xx[:n_var]
-    nodes = ca.DM(slot_parameters(param, list(zip(grid.u, grid.span)), P).reshape(P, n_col).T)
+    nodes = _node_columns(param, grid)
     cols = ca.horzcat(nodes, ca.reshape(p[N_SCAL:], n_col, K)) if K else nodes
     Jt = jr.map("jr_points", "serial", P + K, [0], [])(x, cols)  # n_var x R (P + K)
     S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, ca.DM(grid.weights).T)
@@ -194,10 +200,9 @@ def gradient_function(nlp: RefineNLP, model, cg) -> ca.Function:
     ``S`` and their Jacobian (``cg``, :func:`point_functions`)."""
     param, grid = model.param, model.grid
     n_var, nx, P = param.n_var, nlp.n_x, nlp.n_nodes
-    n_col = 1 + 4 * param.n_ctrl
     xx, p = ca.MX.sym("x", nx), ca.MX.sym("p", nlp.nlp["p"].numel())
     x = xx[:n_var]
-    nodes = ca.DM(slot_parameters(param, list(zip(grid.u, grid.span)), P).reshape(P, n_col).T)
+    nodes = _node_columns(param, grid)
     S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, ca.DM(grid.weights).T)
     u = ca.SX.sym("u", 6)
     ps = ca.SX.sym("p", N_SCAL)
