@@ -83,7 +83,18 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, small_sce
     assert conv == ref["algorithms"][stop_alg]["convergence"]
 
 
-def test_the_side_process_gives_the_serial_result(tmp_path, small_scenario, small_problem):
+@pytest.fixture
+def two_cores(monkeypatch):
+    """The side process is used only with two usable cores (runner._parallel_second); on a
+    machine (or a taskset) with one, these tests would compare the serial path with
+    itself, so they claim two."""
+    import motplan.runner as runner
+    monkeypatch.setattr(runner, "refine_workers",
+                        lambda n_jobs, workers=None: workers or min(2, max(1, n_jobs)))
+
+
+def test_the_side_process_gives_the_serial_result(tmp_path, small_scenario, small_problem,
+                                                  two_cores):
     """Two algorithms search in two processes by default (runner._SideRun); each draws from
     its own seeded streams, so the fronts, picks, evaluation counts and convergence
     records are those of the two searches run one after the other in this process."""
@@ -99,7 +110,7 @@ def test_the_side_process_gives_the_serial_result(tmp_path, small_scenario, smal
 
 
 def test_a_signal_while_the_side_process_searches_stops_it_and_resumes(
-        tmp_path, small_scenario, small_problem, monkeypatch):
+        tmp_path, small_scenario, small_problem, monkeypatch, two_cores):
     """SIGINT while MODE searches in the side process: the side process is killed, the
     checkpoint holds NSGA-II's finished search, and --resume (MODE afresh) gives the
     uninterrupted result."""
