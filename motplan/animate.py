@@ -131,8 +131,8 @@ def animate_run(run_dir, solution: str | None = None, out: Path | None = None,
     alg, which = name.split(":")
     sol = result["algorithms"][alg][which]
     task = task_from_result(result)
-    rec = check_record(sol["trajectory"], f"{result['_path']}: key 'algorithms.{alg}.{which}."
-                                          "trajectory'", task.robot.n_joints)
+    rec = check_record(sol["trajectory"], result["_path"], task.robot.n_joints,
+                       key=f"algorithms.{alg}.{which}.trajectory")
     T = float(rec["duration"])
     t = frame_times(T, fps)
     q = motion_from_record(rec, t)["q"]

@@ -128,8 +128,8 @@ def select_solution(result: dict, algorithm: str | None = None, which: str = "re
         if not chosen:
             raise ValueError(f"{where}: key 'algorithms': no algorithm has a pick with a trajectory")
         sel = max(chosen, key=lambda s: _rank_key(s.solution))  # first on ties
-    check_record(sel.solution["trajectory"],
-                 f"{where}: key 'algorithms.{sel.algorithm}.{sel.which}.trajectory'")
+    check_record(sel.solution["trajectory"], where,
+                 key=f"algorithms.{sel.algorithm}.{sel.which}.trajectory")
     notes = [sel.note] if sel.note else []
     mc = _max_constraint(sel.solution)
     if mc > 1e-9:
@@ -156,13 +156,15 @@ def select_member(result: dict, key: str, which: str = "refined") -> Selection:
         raise ValueError(f"{where}: --member: {exc}") from None
     if which == "refined":
         recs = result.get("member_refinements")
-        done = [r for r in (recs if isinstance(recs, list) else []) if isinstance(r, dict)
-                and r.get("member") == m.key and isinstance(r.get("trajectory"), dict)]
-        ok = [r for r in done if r.get("accepted")]
+        done = [(j, r) for j, r in enumerate(recs if isinstance(recs, list) else [])
+                if isinstance(r, dict) and r.get("member") == m.key
+                and isinstance(r.get("trajectory"), dict)]
+        ok = [(j, r) for j, r in done if r.get("accepted")]
         if ok:
-            check_record(ok[-1]["trajectory"], f"{where}: key 'member_refinements'")
-            return Selection(m.key, "refined", ok[-1])
-        why = (f"its refinement was not accepted ({done[-1].get('reason')})" if done else
+            j, r = ok[-1]
+            check_record(r["trajectory"], where, key=f"member_refinements[{j}].trajectory")
+            return Selection(m.key, "refined", r)
+        why = (f"its refinement was not accepted ({done[-1][1].get('reason')})" if done else
                f"it has not been refined (motplan refine RUN --member {m.key})")
         # a polished motion is a refinement already: exported as it is, without a note
         note = "" if m.algorithm == "polish" and not done else \

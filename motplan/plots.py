@@ -128,8 +128,8 @@ class _Run:
         self.solutions = []
         where = self.result["_path"]
         for alg, which, sol in solutions(self.result):
-            rec = check_record(sol["trajectory"], f"{where}: key 'algorithms.{alg}.{which}.trajectory'",
-                               self.task.robot.n_joints)
+            rec = check_record(sol["trajectory"], where, self.task.robot.n_joints,
+                               key=f"algorithms.{alg}.{which}.trajectory")
             T = float(rec["duration"])
             self.solutions.append(Solution(alg, which, sol,
                                            physics_np(self.task, rec, dense_times(rec, n_dense)),

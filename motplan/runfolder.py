@@ -133,15 +133,20 @@ def load_samples(run_dir) -> dict | None:
 
 
 # ---------------------------------------------------------------------- content
-def check_record(rec, where: str, n_joints: int | None = None) -> dict:
-    """Validate a DESIGN section-3 trajectory record; ``where`` names it in errors.
+def check_record(rec, where: str, n_joints: int | None = None, *, key: str) -> dict:
+    """Validate a DESIGN section-3 trajectory record; errors name ``where`` (the file)
+    and ``key`` (the record's key in it, e.g. ``algorithms.nsga2.pick.trajectory``), the
+    field inside the quotes: ``FILE: key 'KEY.control_points': reason``.
     ``n_joints``: the number of columns the control points must have (the task's
     robot's joints); None accepts any number >= 1."""
+    def at(field=None):
+        return f"{where}: key '{key}.{field}'" if field else f"{where}: key '{key}'"
+
     if not isinstance(rec, dict):
-        raise ValueError(f"{where}: expected a trajectory record (object)")
+        raise ValueError(f"{at()}: expected a trajectory record (object)")
     for k in ("duration", "degree", "knots", "weights", "control_points"):
         if k not in rec:
-            raise ValueError(f"{where}.{k}: missing")
+            raise ValueError(f"{at(k)}: missing")
     try:
         T = float(rec["duration"])
         p = int(rec["degree"])
@@ -149,18 +154,18 @@ def check_record(rec, where: str, n_joints: int | None = None) -> dict:
         w = np.asarray(rec["weights"], float)
         V = np.asarray(rec["control_points"], float)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: not numeric ({exc})") from None
+        raise ValueError(f"{at()}: not numeric ({exc})") from None
     if not (math.isfinite(T) and T > 0):
-        raise ValueError(f"{where}.duration: must be finite and > 0, got {T}")
+        raise ValueError(f"{at('duration')}: must be finite and > 0, got {T}")
     n = "n_joints" if n_joints is None else int(n_joints)
     if V.ndim != 2 or V.shape[1] < 1 or (n_joints is not None and V.shape[1] != n_joints) \
             or not np.all(np.isfinite(V)):
-        raise ValueError(f"{where}.control_points: expected finite shape (n_ctrl, {n}), got {V.shape}")
+        raise ValueError(f"{at('control_points')}: expected finite shape (n_ctrl, {n}), got {V.shape}")
     if knots.ndim != 1 or knots.size != V.shape[0] + p + 1:
-        raise ValueError(f"{where}.knots: expected n_ctrl + degree + 1 = {V.shape[0] + p + 1} "
+        raise ValueError(f"{at('knots')}: expected n_ctrl + degree + 1 = {V.shape[0] + p + 1} "
                          f"values, got {knots.size}")
     if w.shape != (V.shape[0],) or np.any(w <= 0):
-        raise ValueError(f"{where}.weights: expected {V.shape[0]} positive values")
+        raise ValueError(f"{at('weights')}: expected {V.shape[0]} positive values")
     return rec
 
 

@@ -269,8 +269,7 @@ def verify_run(run_dir, factor: int = 20) -> dict:
             member_refinements(result):
         key = {"polish": f"polish.solutions[{which}]",
                "member": f"member_refinements[{which}]"}.get(alg, f"algorithms.{alg}.{which}")
-        check_record(sol["trajectory"], f"{where}: key '{key}.trajectory'",
-                     task.robot.n_joints)
+        check_record(sol["trajectory"], where, task.robot.n_joints, key=f"{key}.trajectory")
         rep = check_solution(task, sol, int(factor), _compiled_arrays(samples, alg, which), names)
         rep = {"algorithm": alg, "which": which,
                **({"member": sol.get("member")} if alg == "member" else {}),

@@ -422,7 +422,7 @@ def test_a_malformed_record_names_its_key(feasible, tmp_path, where):
     with pytest.raises(ValueError) as exc:
         verify_run(tmp_path / "r", factor=1)
     msg = str(exc.value)
-    assert msg.startswith(f"{tmp_path / 'r' / 'result.json'}: key '{key}.trajectory'.control_points: "
+    assert msg.startswith(f"{tmp_path / 'r' / 'result.json'}: key '{key}.trajectory.control_points': "
                           "expected finite shape (n_ctrl, 6), got "), msg
 
 
