@@ -212,3 +212,107 @@ def test_export_csv_writes_where_asked_and_warns(tmp_path):
     # not asserted: a mutation tool's wrappers add frames)
     (note,) = [x for x in w if issubclass(x.category, ExportNote)]
     assert "no refinement" in str(note.message)
+
+
+# ---------------------------------------------------------------------- more selection texts
+def test_no_refinement_note_and_the_refined_selection_names_its_algorithm(res):
+    e = res["algorithms"]["mode"]
+    sel = select_solution(res, "mode", "refined")
+    assert (sel.algorithm, sel.which, sel.solution) == ("mode", "refined", e["refined"])
+    e["refined"] = None
+    _feasible(e["pick"], 0.5)
+    sel = select_solution(res, "mode", "refined")
+    assert (sel.algorithm, sel.which) == ("mode", "pick")
+    assert sel.note == "mode: the run has no refinement; exporting the fuzzy pick instead"
+
+
+def test_a_malformed_chosen_record_names_file_key_and_field(res):
+    """The record check names the field inside the key's quotes (``key 'K.weights'``)."""
+    res["_path"] = "RUN/result.json"
+    traj = res["algorithms"]["nsga2"]["refined"]["trajectory"]
+    traj["weights"] = [-1.0] * len(traj["weights"])
+    with pytest.raises(ValueError) as exc:
+        select_solution(res, "nsga2", "refined")
+    assert str(exc.value) == (f"RUN/result.json: key 'algorithms.nsga2.refined.trajectory.weights': "
+                              f"expected {len(traj['control_points'])} positive values")
+
+
+def _polished(res, g):
+    """A ``polish`` section (DESIGN 9) holding the nsga2 pick as its accepted solution 0."""
+    pick = res["algorithms"]["nsga2"]["pick"]
+    res["polish"] = {"zmin": res["algorithms"]["nsga2"]["zmin"], "zmax": res["algorithms"]["nsga2"]["zmax"],
+                     "solutions": [{"accepted": True, "x": pick["x"], "f": pick["f"], "g": g}]}
+    return pick
+
+
+def test_a_polished_member_is_exported_as_it_is_without_a_note(res):
+    pick = _polished(res, [-0.5, -0.25])
+    sel = select_member(res, "polish:0")
+    # a polished motion is a refinement already: no "not refined" note (select_member's doc)
+    assert (sel.algorithm, sel.which, sel.note) == ("polish:0", "member", "")
+    assert sel.solution["f"] == pick["f"] and sel.solution["g"] == [-0.5, -0.25]
+    assert sel.solution["max_constraint"] == -0.25
+    # the record is rebuilt from the member's x: the same record the run wrote for that x
+    assert sel.solution["trajectory"] == pick["trajectory"]
+    assert select_member(res, "polish:0", "pick").note == ""
+    # a refinement of the polished member that was not accepted is said, as for any member
+    res["member_refinements"] = [{"member": "polish:0", "accepted": False, "reason": "worse",
+                                  "trajectory": pick["trajectory"]}]
+    assert select_member(res, "polish:0").note == \
+        "polish:0: its refinement was not accepted (worse); exporting the front member"
+
+
+def test_a_member_without_constraints_is_feasible(res):
+    _polished(res, [])
+    sel = select_member(res, "polish:0")
+    assert sel.solution["g"] == [] and sel.solution["max_constraint"] == 0.0 and sel.note == ""
+
+
+def test_an_infeasible_polished_member_says_so(res):
+    _polished(res, [-0.5, 0.125])
+    assert select_member(res, "polish:0").note == \
+        "polish:0 violates its constraints (largest normalised constraint +0.125)"
+
+
+def test_member_errors_name_the_default_file(res):
+    del res["_path"]
+    with pytest.raises(ValueError) as exc:
+        select_member(res, "nsga2:99")
+    assert str(exc.value) == "result.json: --member: nsga2:99: nsga2's front has members nsga2:0 to nsga2:4"
+    pick = res["algorithms"]["nsga2"]["pick"]
+    cp = copy.deepcopy(pick["trajectory"]["control_points"])
+    cp[1][0] = float("nan")
+    bad = dict(pick["trajectory"], control_points=cp)
+    res["member_refinements"] = [{"member": "nsga2:0", "accepted": False, "trajectory": pick["trajectory"]},
+                                 {"member": "nsga2:1", "accepted": True, "trajectory": bad}]
+    with pytest.raises(ValueError) as exc:
+        select_member(res, "nsga2:1")
+    # the index of the entry that is malformed, the field inside the quotes
+    n_ctrl = len(bad["control_points"])
+    assert str(exc.value) == ("result.json: key 'member_refinements[1].trajectory.control_points': "
+                              f"expected finite shape (n_ctrl, n_joints), got ({n_ctrl}, 6)")
+
+
+def test_a_refined_member_selection_names_the_member(res):
+    pick = res["algorithms"]["nsga2"]["pick"]
+    ok = dict(pick, member="nsga2:2", accepted=True)
+    res["member_refinements"] = [ok]
+    sel = select_member(res, "nsga2:2")
+    assert (sel.algorithm, sel.which, sel.note) == ("nsga2:2", "refined", "") and sel.solution is ok
+
+
+def test_member_export_passes_which_and_writes_nested_folders(run, res, tmp_path):
+    import json
+    pick = res["algorithms"]["nsga2"]["pick"]
+    res["member_refinements"] = [dict(pick, member="nsga2:1", accepted=True)]
+    res.pop("_path")
+    folder = tmp_path / "r"
+    folder.mkdir()
+    (folder / "result.json").write_text(json.dumps(res))
+    out = tmp_path / "a" / "b" / "m.csv"  # two missing levels
+    ex = export_trajectory(folder, out, member="nsga2:1", which="pick")
+    assert ex.path == out and out.is_file()
+    # which="pick": the member as its front holds it, not its accepted refinement
+    assert (ex.algorithm, ex.which) == ("nsga2:1", "member")
+    ex = export_trajectory(folder, member="nsga2:1")
+    assert (ex.which, ex.path.name) == ("refined", "trajectory_nsga2_1_refined.csv")
