@@ -141,6 +141,19 @@ def test_report_of_an_empty_and_of_a_clean_run():
     assert "problems:" not in text and "no solution" not in text
 
 
+def test_an_accepted_refinement_header_and_small_objectives():
+    """An accepted refinement's header says so; objectives too small for fixed notation
+    print in exponent form with a lower-case e, dense and reported alike (6 digits, %g)."""
+    sol = dict(REPORT["solutions"][0], which="refined", status="Solve_Succeeded", accepted=True,
+               objectives=[{"name": "z4_jerk", "dense": 1.5e-07, "reported": 1.25e-07,
+                            "rel_diff": 0.2, "ok": True, "judged": True}])
+    lines = format_report(dict(REPORT, solutions=[sol])).splitlines()
+    assert lines[3] == ("nsga2 refined (status Solve_Succeeded, accepted): "
+                        "T = 8.0000 s, 808 dense samples")
+    # name in 12 columns, dense and reported right-aligned in 14, rel. diff in 11
+    assert "  z4_jerk     " + " " * 7 + "1.5e-07" + " " * 6 + "1.25e-07" + "   2.00e-01" in lines
+
+
 # ---------------------------------------------------------------------- verdict branches
 @pytest.fixture(scope="module")
 def feasible(tmp_path_factory):
