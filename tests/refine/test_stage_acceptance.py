@@ -214,3 +214,139 @@ def test_a_round_stopped_by_the_iteration_cap_does_not_undo_a_converged_one(monk
         assert ref.x[0] == 3.0 and ref.status == "Maximum_Iterations_Exceeded"
     else:
         assert ref.x[0] == 2.0 and ref.status == "Solve_Succeeded"
+
+
+# ---------------------------------------------------------------------- other branches
+@pytest.mark.parametrize("status", ["Infeasible_Problem_Detected", "Restoration_Failed"])
+def test_ipopt_not_converged_keeps_the_pick(monkeypatch, status):
+    """A failed solve is not judged even when its iterate is certified and better."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [1, 1, 0.0, 1, 1, 9]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, 3.0)}, xs=[[2.0, 0, 0]])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, _StatusSolver([[2.0, 0, 0]], [status])))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert not ref.accepted and ref.status == status and ref.x[0] == 1.0
+    assert ref.reason == f"IPOPT did not converge ({status}); the pick is kept"
+    assert len(ref.exchange) == 1  # no exchange round after a failed solve
+    np.testing.assert_array_equal(ref.x_ipopt, [2.0, 0, 0])
+
+
+def test_a_solve_stopped_by_the_iteration_cap_is_judged_like_a_converged_one(monkeypatch):
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, 3.0)}, xs=[[2.0, 0, 0]])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (
+        nlp, _StatusSolver([[2.0, 0, 0]], ["Maximum_Iterations_Exceeded"])))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == 2.0 and ref.status == "Maximum_Iterations_Exceeded"
+    assert len(ref.exchange) == 1  # stopped: usable, but no exchange round follows
+
+
+@pytest.mark.parametrize("where", ["f", "g"])
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_a_refined_motion_that_evaluates_to_nan_or_inf_keeps_the_pick(monkeypatch, where, bad):
+    """The exact model's evaluation of the refined motion (``evaluate_one``) has a
+    non-finite objective or constraint; the reported objectives (check-grid integrals)
+    are finite: the exact model's NaN/inf is not hidden by them."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, 3.0)}, xs=[[2.0, 0, 0]])
+    good = p.evaluate_one
+
+    def evaluate_one(x):
+        fx, gx = good(x)
+        if x[0] == 2.0:
+            fx, gx = fx.copy(), gx.copy()
+            if where == "f":
+                fx[1] = bad  # z2, the energy
+            else:
+                gx[5] = bad
+        return fx, gx
+    p.evaluate_one = evaluate_one
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert not ref.accepted and ref.x[0] == 1.0
+    assert ref.reason == "the refined trajectory evaluates to NaN/inf; the pick is kept"
+    np.testing.assert_array_equal(ref.f, [4, 4, 0, 4, 4, 6])
+
+
+@pytest.mark.parametrize("pick_z3, re1, accepted", [
+    (0.5, 2.0, True),   # a light touch (penalty below 1) made clear counts as a collision cleared
+    (5.0, 1.5, True),   # clear: r_e > 1 (and the 0.01 m margin, r_e >= 1.44, kept)
+])
+def test_any_collision_cleared_is_accepted_even_if_worse(monkeypatch, pick_z3, re1, accepted):
+    f = {1.0: [2, 2, pick_z3, 2, 2, 8], 2.0: [6, 6, 0.0, 6, 6, 4]}
+    certs = {1.0: cert(True, 0.9, pick_z3), 2.0: cert(True, re1)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.objective_after > ref.objective_before and ref.accepted == accepted
+    assert ref.reason == ("refined: the pick touched an obstacle; the refined motion is "
+                          "feasible at every instant and clear of every obstacle")
+
+
+def test_a_refined_motion_touching_an_obstacle_is_not_clear(monkeypatch):
+    """r_e = 1 is touching (eq. 22): not 'clear of every obstacle', so a worse refinement
+    of a colliding pick is judged on the scalarisation (and rejected). The margin r_e >=
+    1.44 is relaxed to the ends' 1.0 (start and goal touch: ``_re_lower_bounds``)."""
+    f = {1.0: [2, 2, 5.0, 2, 2, 8], 2.0: [6, 6, 0.0, 6, 6, 4]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 0.9, 5.0), 2.0: cert(True, 1.0)}, xs=[[2.0, 0, 0]])
+    p.sample = lambda x: {"re": np.full((5, 1), 1.0)}
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert not ref.accepted and "worse on the fuzzy objective" in ref.reason
+
+
+@pytest.mark.parametrize("re1, rounds", [
+    (1.44, 1),                  # exactly the margin's (1 + 0.01 / 0.05)^2: kept, no exchange
+    (1.44 * (1 - 1e-10), 1),    # within IPOPT's relative hair of it: kept
+    (1.44 * (1 - 1e-6), 5),     # short of it: exchange rounds until the 4 slots are used
+])
+def test_the_margin_is_kept_up_to_a_relative_hair(monkeypatch, re1, rounds):
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, re1)}, xs=[[2.0, 0, 0]])
+    real_certificate = certify_module.certificate
+    new = (0.1 + 0.01 * k for k in itertools.count())
+
+    def certificate(p_, x, re_lower=None, per_constraint=2):
+        # a certificate that always offers a new instant: whether the margin is kept
+        # (``_re_short``) alone decides if the exchange goes on
+        c, _ = real_certificate(p_, x, re_lower, per_constraint)
+        return c, [(next(new), 3)] if re_lower is not None else []
+    monkeypatch.setattr(certify_module, "certificate", certificate)
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == 2.0
+    assert len([r for r in ref.exchange if r["status"] != "line search"]) == rounds
+
+
+@pytest.mark.parametrize("gap, rounds", [(0.0, 2), (1e-12, 2), (1e-6, 3)])
+def test_an_instant_already_in_the_exchange_is_not_added_again(monkeypatch, gap, rounds):
+    """Round 1 adds instant 0.5; round 2's certificate asks for 0.5 + gap: the same
+    instant (up to 1e-9 in u) ends the exchange, a distinct one (1e-6 away) is added."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, 1.2)}, xs=[[2.0, 0, 0]])
+    asked = iter([[(0.5, 3)], [(0.5 + gap, 3)], [], [], []])
+    added = []
+
+    def certificate(p_, x, re_lower=None, per_constraint=2):
+        return cert(True, 3.0) if x[0] == 1.0 and re_lower is None else cert(True, 1.2), \
+            (next(asked) if re_lower is not None else [])
+    monkeypatch.setattr(certify_module, "certificate", certificate)
+    monkeypatch.setattr(stage, "slot_parameters", lambda param, pts, n: added.append(list(pts))
+                        or np.zeros(0))
+    refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert len(added) == rounds
+    assert added[1] == [(0.5, 3)]
+    if rounds == 3:
+        assert added[2] == [(0.5, 3), (0.5 + gap, 3)]
+
+
+@pytest.mark.parametrize("kw, msg", [
+    ({"objective": "best"}, "refine field 'objective': 'best' is not one of "),
+    ({"threads": 0}, "refine field 'threads': expected an integer >= 1, got 0"),
+    ({"threads": True}, "refine field 'threads': expected an integer >= 1, got True"),
+    ({"threads": 2.0}, "refine field 'threads': expected an integer >= 1, got 2.0"),
+])
+def test_refine_options_errors_name_the_field(kw, msg):
+    from refine.scalarize import METHODS
+    with pytest.raises(ValueError) as exc:
+        RefineOptions(**kw)
+    want = msg + ", ".join(METHODS) if "objective" in kw else msg
+    assert str(exc.value) == want
+    assert RefineOptions(threads=1).threads == 1 and RefineOptions(objective=METHODS[-1])
