@@ -47,7 +47,8 @@ MODULES = {
     "decision": ("evolution/decision.py", ["tests/evolution/test_evo_decision.py",
                                            "tests/motplan/test_verdicts.py::test_the_recorded_pick_maximises_z6"]),
     "stage": ("refine/stage.py", ["tests/refine/test_stage_acceptance.py",
-                                  "tests/refine/test_stage_rejection.py"]),
+                                  "tests/refine/test_stage_rejection.py",
+                                  "tests/refine/test_stage_inputs.py"]),
     # test_export_verify.py without its compiled-C case (a 4-5 s C build per mutant run);
     # the CLI tests of verify/export need a real run (cli_run), too slow per mutant
     "verify": ("motplan/verify.py", _EXPORT_VERIFY),

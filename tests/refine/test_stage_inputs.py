@@ -22,6 +22,7 @@ documented rules say it must be, derived here from the problem alone:
 from __future__ import annotations
 
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -191,3 +192,63 @@ def test_an_exchange_point_gets_a_slot_with_a_node_s_bounds(problem, nlp, monkey
     np.testing.assert_array_equal(second["ubg"][outside], first["ubg"][outside])
     np.testing.assert_array_equal(second["x0"], first["x0"])  # the recorder's solution: its start
     np.testing.assert_array_equal(second["lbx"], first["lbx"])
+
+
+# ---------------------------------------------------------------------- the solver cache
+class _NlpsolRecorder:
+    def __init__(self):
+        self.calls = []
+
+    def __call__(self, name, plugin, nlp, opts):
+        self.calls.append((name, plugin, nlp, opts))
+        return object()
+
+
+def test_the_solver_is_built_once_per_options_and_takes_the_users_ipopt_options(monkeypatch):
+    """One solver per problem and option set (kept on the problem, ``solvers``); the
+    scenario's ``[refine.ipopt]`` table overrides the defaults; a failed solve must come
+    back as a status, not an exception (``error_on_fail`` False: refine_pick reports
+    "IPOPT did not converge" and keeps the pick); IPOPT prints nothing."""
+    built, rec = [], _NlpsolRecorder()
+
+    def build(task, eps, threads=1, n_slots=16):
+        built.append((task, eps, threads, n_slots))
+        return SimpleNamespace(nlp={"x": None})
+    monkeypatch.setattr(stage, "build_nlp", build)
+    monkeypatch.setattr(stage.ca, "nlpsol", rec)
+    problem = SimpleNamespace(task="TASK")
+    opts = RefineOptions(max_iter=37, friction_eps=0.05, threads=2, slots=3, expand=False,
+                         ipopt={"tol": 1e-3, "linear_solver": "mumps"})
+    nlp, solver = stage._solver(problem, opts)
+    assert built == [("TASK", 0.05, 2, 3)] and nlp is not None
+    (name, plugin, _, sopts), = rec.calls
+    assert plugin == "ipopt" and sopts["expand"] is False and sopts["error_on_fail"] is False
+    assert sopts["print_time"] is False
+    ip = sopts["ipopt"]
+    assert ip["max_iter"] == 37 and ip["tol"] == 1e-3 and ip["linear_solver"] == "mumps"
+    assert ip["print_level"] == 0 and ip["sb"] == "yes"  # silent, no banner
+    # the same options (ipopt table in another order): the same solver, nothing rebuilt
+    again = RefineOptions(max_iter=37, friction_eps=0.05, threads=2, slots=3, expand=False,
+                          ipopt={"linear_solver": "mumps", "tol": 1e-3})
+    assert stage._solver(problem, again)[1] is solver and len(rec.calls) == 1
+    assert stage.solvers(problem) is problem.__dict__["_refine_solvers"]
+    for change in ({"max_iter": 38}, {"friction_eps": 0.02}, {"threads": 1}, {"slots": 4},
+                   {"expand": True}, {"ipopt": {"tol": 1e-4, "linear_solver": "mumps"}}):
+        stage._solver(problem, replace(opts, **change))
+    assert len(rec.calls) == 7 and len(stage.solvers(problem)) == 7
+    assert rec.calls[-2][3]["expand"] is True
+    # prepare builds the default options' solver ahead (for the processes that fork)
+    stage.prepare(problem)
+    assert rec.calls[-1][3]["ipopt"]["max_iter"] == RefineOptions().max_iter == 200
+    assert built[-1] == ("TASK", RefineOptions().friction_eps, 1, RefineOptions().slots)
+
+
+def test_a_refinement_record_is_plain_json():
+    import json
+    r = stage.Refinement(True, "Solve_Succeeded", "ok", np.array([1.0, 2.0]), np.zeros(6),
+                         np.array([-1.0]), None, 0.5, 0.4, 0.6, -1.0, 3, 0.1, "fuzzy", {"z3": 0.0},
+                         [{"status": "Solve_Succeeded"}])
+    d = json.loads(json.dumps(r.to_dict()))
+    assert d["x"] == [1.0, 2.0] and d["f"] == [0.0] * 6 and d["g"] == [-1.0] and d["x_ipopt"] is None
+    assert d["accepted"] is True and d["exchange"] == [{"status": "Solve_Succeeded"}]
+    assert d["certificate"] == {"z3": 0.0} and d["method"] == "fuzzy" and d["iterations"] == 3
