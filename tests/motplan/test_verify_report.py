@@ -270,11 +270,48 @@ def test_a_compiled_model_mismatch_is_a_problem(feasible, tmp_path):
 def test_a_certified_bound_below_the_dense_value_is_a_problem(feasible, tmp_path):
     def edit(sol, _):
         sol["certificate"]["g"][6] = -5.0  # qd1 "certified" far below what the motion reaches
+        sol["certificate"]["g"][7] = -5.0  # and qd2
     rep = verify_run(_tamper(feasible, tmp_path, edit), factor=2)
     s = rep["solutions"][0]
-    assert not s["certificate_ok"] and s["unbounded"] == ["qd1"]
-    assert rep["problems"] == ["nsga2 pick: certified bound below the dense worst value for qd1"]
+    assert not s["certificate_ok"] and s["unbounded"] == ["qd1", "qd2"]
+    assert rep["problems"] == ["nsga2 pick: certified bound below the dense worst value for qd1, qd2"]
     assert s["constraints"][6]["name"] == "qd1" and s["constraints"][6]["certified"] == -5.0
+
+
+def test_a_fast_motion_s_violations_are_named_per_solution(tmp_path):
+    """A 3 s straight line (the shortest duration the task allows) breaks limits; its
+    "refinement" (the same line, accepted in the fake run) too: every violation is a
+    problem line naming the solution, and the report's violation list says which."""
+    task = small_task()
+    x = Parameterisation.from_task(task).straight_line(3.0)
+    run = make_run(tmp_path / "fast", task, algorithms=("nsga2",), xs={"nsga2": x[None]})
+    rep = verify_run(run, factor=1)
+    assert rep["run_dir"] == str(run) and not rep["ok"]
+    pick, refined = rep["solutions"]
+    assert (pick["which"], pick["accepted"], pick["status"]) == ("pick", None, None)
+    assert (refined["which"], refined["accepted"], refined["status"]) == \
+        ("refined", True, "Solve_Succeeded")  # as the run folder records them (fake_run)
+    assert pick["violations"] and refined["violations"]
+    want = []
+    for s in (pick, refined):
+        for v in s["violations"]:
+            assert v.keys() == {"name", "value", "time"} and v["value"] > 0
+            want.append(dict(v, algorithm="nsga2", which=s["which"]))
+            assert (f"nsga2 {s['which']}: {v['name']} exceeds its limit by {v['value']:+.4g} "
+                    f"at t = {v['time']:.4f} s") in rep["problems"]
+    assert rep["violations"] == want
+
+
+def test_clearance_below_a_metre_is_collision_free(feasible, tmp_path):
+    """Without prism2 (the obstacle the start touches), the slow line keeps 0.57 m from
+    prism1 and 0.77 m from the wall: clear of both, so collision-free."""
+    dst = _tamper(feasible, tmp_path, lambda sol, dst: None)
+    res = json.loads((dst / "result.json").read_text())
+    res["task"]["obstacles"] = [o for o in res["task"]["obstacles"] if o["name"] != "prism2"]
+    (dst / "result.json").write_text(json.dumps(res))
+    (s,) = verify_run(dst, factor=1)["solutions"]
+    assert [c["obstacle"] for c in s["clearance"]] == ["prism1", "wall"]
+    assert all(0 < c["min_clearance"] < 1 for c in s["clearance"]) and s["collision_free"]
 
 
 def test_the_zoom_finds_the_peak_between_dense_samples(feasible):
