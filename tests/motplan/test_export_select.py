@@ -275,6 +275,10 @@ def test_an_infeasible_polished_member_says_so(res):
 
 
 def test_member_errors_name_the_default_file(res):
+    res["_path"] = "RUN/result.json"  # the file the result was read from is named
+    with pytest.raises(ValueError) as exc:
+        select_member(res, "nsga2:99")
+    assert str(exc.value).startswith("RUN/result.json: --member: nsga2:99: ")
     del res["_path"]
     with pytest.raises(ValueError) as exc:
         select_member(res, "nsga2:99")
