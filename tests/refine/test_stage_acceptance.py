@@ -155,6 +155,7 @@ def test_a_rejected_refinement_reports_the_pick_s_numbers(monkeypatch):
     assert ref.objective_after == pytest.approx((4 * 0.2 + 0.2) / 6)
     assert ref.mu_avg == pytest.approx(1 - 2.5 / 6) and ref.max_constraint == -0.2
     assert ref.certificate == c0.to_dict() and ref.method == "fuzzy"
+    assert ref.iterations == 10 * len(ref.exchange) and 0 < ref.time < 60
     assert ref.reason == ("the refined trajectory is not feasible at every instant (q1 +0.001 at "
                           f"t = 1.000 s after {len(ref.exchange)} round(s)); the pick is kept")
 
@@ -350,3 +351,82 @@ def test_refine_options_errors_name_the_field(kw, msg):
     want = msg + ", ".join(METHODS) if "objective" in kw else msg
     assert str(exc.value) == want
     assert RefineOptions(threads=1).threads == 1 and RefineOptions(objective=METHODS[-1])
+
+
+def test_an_infeasible_pick_made_feasible_is_accepted_and_says_so(monkeypatch):
+    f = {1.0: [2, 2, 0.0, 2, 2, 8], 2.0: [6, 6, 0.0, 6, 6, 4]}  # worse, but feasible
+    p = scripted(monkeypatch, f, {1.0: cert(False, 3.0), 2.0: cert(True, 3.0)}, xs=[[2.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == 2.0
+    assert ref.reason == "refined: the infeasible pick was made feasible at every instant"
+
+
+def test_reported_z3_is_the_certificate_s(monkeypatch):
+    """The objectives a refinement reports and scores are the check grid's, z3 the
+    certificate's (not the exact model's evaluate_one value, 9 and 7 here)."""
+    f = {1.0: [4, 4, 9.0, 4, 4, 6], 2.0: [3, 3, 7.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0, 5.0), 2.0: cert(True, 3.0, 0.5)},
+                 xs=[[2.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted
+    np.testing.assert_array_equal(ref.f, [3, 3, 0.5, 3, 3, 7])
+    assert ref.objective_before == pytest.approx((4 * 0.4 + 0.5 + 0.4) / 6)
+    assert ref.objective_after == pytest.approx((4 * 0.3 + 0.05 + 0.3) / 6)
+
+
+class _BareSolver(_Solver):
+    def stats(self):
+        return {}  # a solver plugin that reports neither status nor iterations
+
+
+def test_a_solver_without_stats_is_not_converged(monkeypatch):
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, 3.0)}, xs=[[2.0, 0, 0]])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, _BareSolver([[2.0, 0, 0]])))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert not ref.accepted and ref.status == "unknown" and ref.iterations == 0
+    assert ref.reason == "IPOPT did not converge (unknown); the pick is kept"
+    assert ref.exchange[0]["iterations"] == 0
+
+
+def _cert_value(v):
+    """Infeasible, every constraint at ``v`` (> 0) past its limit."""
+    return Certificate(np.full(N_G, v), np.ones(N_G), np.array([2.0]), np.array([1.0]), 0.0,
+                       [{"name": "F1", "value": v, "time": 1.0}])
+
+
+@pytest.mark.parametrize("growth, solves", [(2.5, 2), (1.5, 3)])
+def test_an_exchange_that_diverges_stops(monkeypatch, growth, solves):
+    """Round 2 exceeds its worst limit by more than twice round 1's: the exchange stops
+    (the points it adds are making things worse); by 1.5 times it goes on (here to a
+    third round, the last scripted one)."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [3, 3, 0.0, 3, 3, 7],
+         4.0: [3, 3, 0.0, 3, 3, 7]}
+    certs = {1.0: cert(False, 3.0), 2.0: _cert_value(0.001), 3.0: _cert_value(0.001 * growth),
+             4.0: _cert_value(0.001 * growth)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0], [4.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions(exchange_rounds=2))
+    assert len([r for r in ref.exchange if r["status"] != "line search"]) == solves
+    assert [r["value"] for r in ref.exchange][:2] == [0.001, 0.001 * growth]
+
+
+def test_a_cell_without_obstacles_needs_no_margin(monkeypatch):
+    """No obstacle: no r_e rows, no margin to keep; a certified round ends the exchange."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {}, xs=[[2.0, 0, 0]])
+    p.task = SimpleNamespace(obstacles=())
+    p.model = SimpleNamespace(points=[(6, None)], n_obs=0)
+    rows, n_nodes, slots = 2, 2, 4
+    nlp = SimpleNamespace(lbg=np.zeros(rows * (n_nodes + slots)), ubg=np.ones(rows * (n_nodes + slots)),
+                          n_re=0, n_nodes=n_nodes, n_slots=slots, n_var=3, re_rows=slice(2, 2),
+                          cheb_rows=slice(0, 0), block=lambda k: slice(k * rows, (k + 1) * rows))
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, _Solver([[2.0, 0, 0]])))
+    new = (0.1 + 0.01 * k for k in itertools.count())
+
+    def certificate(p_, x, re_lower=None, per_constraint=2):  # always offers an instant
+        c = Certificate(np.full(N_G, -0.2), np.ones(N_G), np.zeros(0), np.zeros(0), 0.0, [])
+        return c, [(next(new), 3)] if re_lower is not None else []
+    monkeypatch.setattr(certify_module, "certificate", certificate)
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == 2.0 and len(ref.exchange) == 1
