@@ -340,6 +340,7 @@ def test_an_instant_already_in_the_exchange_is_not_added_again(monkeypatch, gap,
 
 @pytest.mark.parametrize("kw, msg", [
     ({"objective": "best"}, "refine field 'objective': 'best' is not one of "),
+    ({"hessian": "exact"}, "refine field 'hessian': 'exact' is not one of points, casadi"),
     ({"threads": 0}, "refine field 'threads': expected an integer >= 1, got 0"),
     ({"threads": True}, "refine field 'threads': expected an integer >= 1, got True"),
     ({"threads": 2.0}, "refine field 'threads': expected an integer >= 1, got 2.0"),

@@ -216,6 +216,9 @@ def test_the_solver_is_built_once_per_options_and_takes_the_users_ipopt_options(
         return SimpleNamespace(nlp={"x": None})
     monkeypatch.setattr(stage, "build_nlp", build)
     monkeypatch.setattr(stage.ca, "nlpsol", rec)
+    derivs = []  # refine.hessian's derivatives (the default, hessian="points"), stubbed
+    monkeypatch.setattr(stage, "_point_derivatives", lambda p_, n_: derivs.append(n_) or
+                        {"hess_lag": "H", "jac_g": "J", "grad_f": "G"})
     problem = SimpleNamespace(task="TASK")
     opts = RefineOptions(max_iter=37, friction_eps=0.05, threads=2, slots=3, expand=False,
                          ipopt={"tol": 1e-3, "linear_solver": "mumps"})
@@ -227,16 +230,19 @@ def test_the_solver_is_built_once_per_options_and_takes_the_users_ipopt_options(
     ip = sopts["ipopt"]
     assert ip["max_iter"] == 37 and ip["tol"] == 1e-3 and ip["linear_solver"] == "mumps"
     assert ip["print_level"] == 0 and ip["sb"] == "yes"  # silent, no banner
+    assert (sopts["hess_lag"], sopts["jac_g"], sopts["grad_f"]) == ("H", "J", "G") and derivs == [nlp]
     # the same options (ipopt table in another order): the same solver, nothing rebuilt
     again = RefineOptions(max_iter=37, friction_eps=0.05, threads=2, slots=3, expand=False,
                           ipopt={"linear_solver": "mumps", "tol": 1e-3})
     assert stage._solver(problem, again)[1] is solver and len(rec.calls) == 1
     assert stage.solvers(problem) is problem.__dict__["_refine_solvers"]
     for change in ({"max_iter": 38}, {"friction_eps": 0.02}, {"threads": 1}, {"slots": 4},
-                   {"expand": True}, {"ipopt": {"tol": 1e-4, "linear_solver": "mumps"}}):
+                   {"expand": True}, {"ipopt": {"tol": 1e-4, "linear_solver": "mumps"}},
+                   {"hessian": "casadi"}):
         stage._solver(problem, replace(opts, **change))
-    assert len(rec.calls) == 7 and len(stage.solvers(problem)) == 7
-    assert rec.calls[-2][3]["expand"] is True
+    assert len(rec.calls) == 8 and len(stage.solvers(problem)) == 8
+    assert rec.calls[-3][3]["expand"] is True
+    assert "hess_lag" not in rec.calls[-1][3]  # hessian="casadi": CasADi's own derivatives
     # prepare builds the default options' solver ahead (for the processes that fork)
     stage.prepare(problem)
     assert rec.calls[-1][3]["ipopt"]["max_iter"] == RefineOptions().max_iter == 200
