@@ -292,6 +292,8 @@ def test_a_refined_motion_touching_an_obstacle_is_not_clear(monkeypatch):
     p.sample = lambda x: {"re": np.full((5, 1), 1.0)}
     ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
     assert not ref.accepted and "worse on the fuzzy objective" in ref.reason
+    # the relaxed margin is not checked between the nodes: no exchange round for it
+    assert len(ref.exchange) == 1
 
 
 @pytest.mark.parametrize("re1, rounds", [
