@@ -40,7 +40,9 @@ import numpy as np
 
 from .nlp import N_SCAL, RefineNLP, slot_parameters
 
-FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: 12 s to compile, 1.2 ms a Hessian (-O0: 1.4 s, 2.9 ms)
+# -O1, measured on the paper task: the three pieces compile in about 8-10 s (once per task,
+# cached) and the bench's refinement takes 0.50-0.51 s; -O0: about 1.4 s and 0.57-0.64 s
+FLAGS = ("-O1", "-fPIC", "-shared")
 
 
 def _motion(param, n_joints, x, col):

@@ -48,7 +48,7 @@ class RefineOptions:
     compile: bool = False
     expand: bool = True  # the NLP as one SX graph (solver module docstring)
     hessian: str = "points"  # "points": refine.hessian's Hessian and Jacobian; "casadi": its own
-    threads: int = 1  # threads of the per-point evaluations when not expanded (build_nlp)
+    threads: int = 1  # threads of f and g's per-point evaluations when not expanded (build_nlp)
     exchange_rounds: int = 6  # restarts with added constraint points (module docstring)
     slots: int = 16  # constraint points the exchange can add
 
