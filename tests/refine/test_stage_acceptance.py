@@ -433,3 +433,98 @@ def test_a_cell_without_obstacles_needs_no_margin(monkeypatch):
     monkeypatch.setattr(certify_module, "certificate", certificate)
     ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
     assert ref.accepted and ref.x[0] == 2.0 and len(ref.exchange) == 1
+
+
+# ---------------------------------------------------------------------- issue 17, third pass
+def test_a_capped_round_is_ranked_with_the_certificate_s_z3(monkeypatch):
+    """The capped round's iterate (x[0] = 3) against the converged one (x[0] = 2), both
+    clear: ranked on the objectives as reported, z3 the certificate's (refine_pick's
+    comment; the quadrature's z3 of 9 is not what the run reports). Fuzzy on 0..10 by hand
+    (refine.scalarize): capped (4*0.2 + 0 + 0.2)/6 = 1/6 beats converged (4*0.3 + 0.3)/6 =
+    0.25; with the quadrature's z3 = 9 it would be (0.8 + 0.9 + 0.2)/6 = 0.317 and lose."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [2, 2, 9.0, 2, 2, 8]}
+    certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.2), 3.0: cert(True, 1.3, z3=0.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
+    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]],
+                           ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == 3.0 and ref.status == "Maximum_Iterations_Exceeded"
+    assert ref.objective_after == pytest.approx(1 / 6)
+
+
+W = (5, 1, 1, 1, 1, 1)
+
+
+def test_the_line_search_scores_with_the_chosen_objective_and_weights(monkeypatch):
+    """A weighted objective (weights 5,1,1,1,1,1, ZMIN 0, ZMAX 10; refine.scalarize:
+    sum w_k clip(zn_k) / sum w, zn = z/10 for z1..z5 and (10 - z6)/10), by hand:
+    pick [4,4,0,4,4,6] -> (2 + 1.2 + 0.4)/10 = 0.36; the first near point (alpha 0.99)
+    [8,1,0,1,1,9] -> (4 + 0.4)/10 = 0.44, worse on this objective although better on the
+    fuzzy one or on equal weights (1.2/6 = 0.2); the next (alpha 0.97) [3,4,0,4,4,6] ->
+    (1.5 + 1.6)/10 = 0.31, better: it is the one taken, and its value is reported."""
+    x_a, x_b = 1.0 + 0.99 * (3.0 - 1.0), 1.0 + 0.97 * (3.0 - 1.0)
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 3.0: [2, 2, 0.0, 2, 2, 8],
+         x_a: [8, 1, 0.0, 1, 1, 9], x_b: [3, 4, 0.0, 4, 4, 6]}
+    certs = {1.0: cert(True, 2.0), 3.0: cert(False, 1.05), x_a: cert(True, 2.0), x_b: cert(True, 2.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX,
+                      RefineOptions(objective="weighted", weights=W))
+    assert ref.accepted and ref.method == "weighted"
+    assert ref.x[0] == x_b and ref.exchange[-1]["alpha"] == 0.97
+    assert ref.objective_before == pytest.approx(0.36)
+    assert ref.objective_after == pytest.approx(0.31)
+
+
+def test_the_chebyshev_line_search_uses_its_reference(monkeypatch):
+    """Chebyshev (refine.scalarize: max_k w_k (zn_k - r_k) + RHO sum w_k zn_k, weights 1,
+    reference r normalised like z). With r = (10, 0, 0, 0, 0, 10), i.e. zn_r = (1, 0, 0, 0,
+    0, 0): the pick [4,4,0,4,4,6] has max(-0.6, 0.4, 0, 0.4, 0.4, 0.4) = 0.4; the first near
+    point [9,1,0,1,1,9] max(-0.1, 0.1, ...) = 0.1, better with the reference; without
+    it (r = 0) its max would be 0.9, worse than the pick's 0.4 (RHO = 1e-4 times the sum
+    of zn, 1.4 against 2.0, does not change either comparison). The point is taken."""
+    x_a = 1.0 + 0.99 * (3.0 - 1.0)
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 3.0: [2, 2, 0.0, 2, 2, 8], x_a: [9, 1, 0.0, 1, 1, 9]}
+    certs = {1.0: cert(True, 2.0), 3.0: cert(False, 1.05), x_a: cert(True, 2.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    stage._solver(None, None)[0].cheb_rows = slice(0, 5)  # one row per maximum term
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX,
+                      RefineOptions(objective="chebyshev", reference=(10, 0, 0, 0, 0, 10)))
+    assert ref.accepted and ref.x[0] == x_a and ref.exchange[-1]["alpha"] == 0.99
+
+
+def _two_obstacle_cell(n_pts, re):
+    """Two obstacles (semi-axes 0.05 m and 0.1 m, margin 0.01 m: r_e needs 1.44 and 1.21)
+    and ``n_pts`` collision points; ``sample`` gives r_e ``re`` (N, 2 * n_pts), columns
+    obstacle-major (symbolic.model: row o * n_pts + k is obstacle o, point k)."""
+    obs = (Obstacle("a", [1.0, 0.0, 0.0], [0.05, 0.05, 0.05]),
+           Obstacle("b", [0.0, 1.0, 0.0], [0.1, 0.2, 0.3]))
+    return SimpleNamespace(task=SimpleNamespace(obstacles=obs), sample=lambda x: {"re": re},
+                           model=SimpleNamespace(points=[None] * n_pts, n_obs=2))
+
+
+def test_the_margin_bounds_per_obstacle_and_point_with_several_of_each():
+    """_re_lower_bounds' docstring: per (obstacle, point) row the margin's bound, or the
+    smaller end value where the start or goal is already closer. Hand values: column
+    (obstacle a, point 0) 3.0 at both ends -> 1.44; (a, 1) start 1.1 -> 1.1; (b, 0)
+    goal 1.0 -> 1.0; (b, 1) 5.0 -> 1.21. The whole-arm cells (collision.points = "arm")
+    have several points per obstacle; the work cell has two obstacles."""
+    re = np.array([[3.0, 1.1, 2.0, 5.0], [2.0, 2.0, 2.0, 2.0], [3.0, 4.0, 1.0, 5.0]])
+    lb, need = stage._re_lower_bounds(_two_obstacle_cell(2, re), None, 0.01)
+    np.testing.assert_allclose(lb, [1.44, 1.1, 1.0, 1.21])
+    np.testing.assert_allclose(need, [1.44, 1.44, 1.21, 1.21])
+
+
+@pytest.mark.parametrize("n_pts", [1, 2])
+def test_the_margin_is_judged_per_obstacle(n_pts):
+    """_re_short's docstring: some obstacle closer than the margin allows, rows of -inf
+    not checked. Obstacle a keeps its 1.44; obstacle b is relaxed (-inf: it surrounds an
+    end). a certified at 1.2 is short; at 1.5 it is not, whatever b does (0.5)."""
+    prob = _two_obstacle_cell(n_pts, None)
+    re_lb = np.array([1.44] * n_pts + [-np.inf] * n_pts)
+
+    def c(re_min):
+        return SimpleNamespace(re_min=np.array(re_min))
+    assert stage._re_short(c([1.2, 3.0]), re_lb, prob)
+    assert not stage._re_short(c([1.5, 0.5]), re_lb, prob)
