@@ -528,3 +528,88 @@ def test_the_margin_is_judged_per_obstacle(n_pts):
         return SimpleNamespace(re_min=np.array(re_min))
     assert stage._re_short(c([1.2, 3.0]), re_lb, prob)
     assert not stage._re_short(c([1.5, 0.5]), re_lb, prob)
+
+
+def test_a_line_search_point_is_scored_with_its_certificate_s_z3(monkeypatch):
+    """The near point (alpha 0.99) has a quadrature z3 of 9 but the certificate's is 0,
+    and z3 is reported from the certificate (refine_pick's comment). Fuzzy on 0..10 by
+    hand: pick (4*0.4 + 0.4)/6 = 0.333; the point (4*0.3 + 0 + 0.3)/6 = 0.25 is better
+    and taken (with z3 = 9 it would be 0.4, worse, and no later point is certified)."""
+    x_a = 1.0 + 0.99 * (3.0 - 1.0)
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 3.0: [2, 2, 0.0, 2, 2, 8], x_a: [3, 3, 9.0, 3, 3, 7]}
+    certs = {1.0: cert(True, 2.0), 3.0: cert(False, 1.05), x_a: cert(True, 2.0, z3=0.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == x_a and ref.exchange[-1]["alpha"] == 0.99
+    assert ref.objective_after == pytest.approx(0.25)
+
+
+def test_the_solver_is_the_one_for_this_problem_and_these_options(monkeypatch):
+    """refine_pick solves with the solver built for its problem and its options (one
+    solver per option set, cached on the problem: ``_solver``'s docstring)."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, 2.0)}, xs=[[2.0, 0, 0]])
+    built = stage._solver(None, None)
+    asked = []
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: asked.append((p_, o)) or built)
+    opts = RefineOptions(max_iter=7, margin=0.02)
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, opts)
+    assert ref.accepted and len(asked) == 1
+    assert asked[0][0] is p and asked[0][1] == opts
+
+
+def test_a_capped_round_clear_of_the_obstacles_beats_a_touching_converged_one(monkeypatch):
+    """Clear of the obstacles first, then the scalarisation (refine_pick's comment on the
+    capped round): the converged round (x[0] = 2) is certified but touches (r_e = 1, not
+    clear: r_e > 1 is clear), the capped one (x[0] = 3) is clear (1.3) but worse on the
+    fuzzy objective (by hand: 0.2917 against 0.25; the pick's 0.333). The capped one is kept."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [3.5, 3.5, 0.0, 3.5, 3.5, 6.5]}
+    certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.0), 3.0: cert(True, 1.3)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
+    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]],
+                           ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == 3.0 and ref.status == "Maximum_Iterations_Exceeded"
+    assert ref.objective_after == pytest.approx(1.75 / 6)
+
+
+def _capped(monkeypatch, f, certs, statuses):
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
+    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]], statuses)
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
+    return refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+
+
+def test_a_failed_round_after_a_converged_one_does_not_undo_it(monkeypatch):
+    """Round 1 converges (x[0] = 2, certified, margin short: 1.2 < 1.44); round 2's IPOPT
+    fails (Restoration_Failed) at a point that happens to be certified, clear and better.
+    A failed solve is not a usable iterate (USABLE: converged or stopped by a limit), so
+    the converged round is the result, accepted with its status."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [1, 1, 0.0, 1, 1, 9]}
+    certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.2), 3.0: cert(True, 2.0)}
+    ref = _capped(monkeypatch, f, certs, ["Solve_Succeeded", "Restoration_Failed"])
+    assert ref.accepted and ref.x[0] == 2.0 and ref.status == "Solve_Succeeded"
+
+
+def test_a_capped_round_no_better_than_the_converged_one_is_not_kept(monkeypatch):
+    """The capped iterate is kept only if it is at least as good -- and not when merely as
+    good: equal objectives and both clear, the converged round (x[0] = 2) is the result
+    and its status is reported (refine_pick: ``rank(converged) <= rank(capped)``)."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [3, 3, 0.0, 3, 3, 7]}
+    certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.2), 3.0: cert(True, 1.3)}
+    ref = _capped(monkeypatch, f, certs, ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
+    assert ref.accepted and ref.x[0] == 2.0 and ref.status == "Solve_Succeeded"
+
+
+def test_a_refined_motion_exactly_as_good_as_the_pick_is_accepted_as_not_worse(monkeypatch):
+    """Accepted unless worse (reason "feasible at every instant and not worse"): the refined
+    motion (x[0] = 2) has the pick's objectives, so s1 = s0, and neither touched."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [4, 4, 0.0, 4, 4, 6]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, 2.0)}, xs=[[2.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.objective_after == ref.objective_before
+    assert ref.accepted and ref.x[0] == 2.0
+    assert ref.reason == "refined: feasible at every instant and not worse"
