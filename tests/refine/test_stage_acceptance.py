@@ -613,3 +613,21 @@ def test_a_refined_motion_exactly_as_good_as_the_pick_is_accepted_as_not_worse(m
     assert ref.objective_after == ref.objective_before
     assert ref.accepted and ref.x[0] == 2.0
     assert ref.reason == "refined: feasible at every instant and not worse"
+
+
+@pytest.mark.parametrize("status", ["Infeasible_Problem_Detected", "Restoration_Failed"])
+def test_no_line_search_toward_a_failed_solve(monkeypatch, status):
+    """The line search runs toward the closest *usable* IPOPT solution (refine_pick: best is
+    kept over USABLE rounds only); a failed solve is not one, even when a point on the way
+    to it (alpha 0.95) is certified and better: the record keeps IPOPT's own iterate and
+    the one round (as in test_ipopt_not_converged_keeps_the_pick)."""
+    x_line = 1.0 + 0.95 * (3.0 - 1.0)
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 3.0: [1, 1, 0.0, 1, 1, 9], x_line: [2, 2, 0.0, 2, 2, 8]}
+    certs = {1.0: cert(True, 3.0), 3.0: cert(False, 1.05), x_line: cert(True, 3.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, _StatusSolver([[3.0, 0, 0]], [status])))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert not ref.accepted and ref.reason == f"IPOPT did not converge ({status}); the pick is kept"
+    assert [r["status"] for r in ref.exchange] == [status]
+    np.testing.assert_array_equal(ref.x_ipopt, [3.0, 0, 0])
