@@ -631,3 +631,29 @@ def test_no_line_search_toward_a_failed_solve(monkeypatch, status):
     assert not ref.accepted and ref.reason == f"IPOPT did not converge ({status}); the pick is kept"
     assert [r["status"] for r in ref.exchange] == [status]
     np.testing.assert_array_equal(ref.x_ipopt, [3.0, 0, 0])
+
+
+def test_an_exchange_that_diverges_later_stops_then(monkeypatch):
+    """The divergence test compares the last two rounds, whichever they are: rounds 1 and 2
+    exceed by 0.001 each, round 3 by 0.0025 (2.5 times round 2's): the exchange stops after
+    round 3, although the rounds and slots would allow five."""
+    f = {float(k): [3, 3, 0.0, 3, 3, 7] for k in range(2, 7)}
+    f[1.0] = [4, 4, 0.0, 4, 4, 6]
+    certs = {1.0: cert(False, 3.0), 2.0: _cert_value(0.001), 3.0: _cert_value(0.001),
+             4.0: _cert_value(0.0025), 5.0: _cert_value(0.0025), 6.0: _cert_value(0.0025)}
+    p = scripted(monkeypatch, f, certs, xs=[[float(k), 0, 0] for k in range(2, 7)])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions(exchange_rounds=6))
+    assert [r["value"] for r in ref.exchange if r["status"] != "line search"] == [0.001, 0.001, 0.0025]
+
+
+def test_a_margin_relaxed_at_the_ends_is_not_checked_between_the_nodes(monkeypatch):
+    """An obstacle the start and goal already touch (r_e = 1 at both ends: the 1.44 margin
+    is relaxed to 1.0, ``_re_lower_bounds``) holds at the nodes only (refine_pick's comment:
+    a moving one may come closer in the first instants): a certified dip to 0.95 between
+    the nodes asks for no exchange round."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 1.0), 2.0: cert(True, 0.95)}, xs=[[2.0, 0, 0]])
+    p.sample = lambda x: {"re": np.full((5, 1), 1.0)}
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert len(ref.exchange) == 1
+    assert ref.accepted and ref.x[0] == 2.0
