@@ -433,3 +433,227 @@ def test_a_cell_without_obstacles_needs_no_margin(monkeypatch):
     monkeypatch.setattr(certify_module, "certificate", certificate)
     ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
     assert ref.accepted and ref.x[0] == 2.0 and len(ref.exchange) == 1
+
+
+# ---------------------------------------------------------------------- issue 17, third pass
+def test_a_capped_round_is_ranked_with_the_certificate_s_z3(monkeypatch):
+    """The capped round's iterate (x[0] = 3) against the converged one (x[0] = 2), both
+    clear: ranked on the objectives as reported, z3 the certificate's (refine_pick's
+    comment; the quadrature's z3 of 9 is not what the run reports). Fuzzy on 0..10 by hand
+    (refine.scalarize): capped (4*0.2 + 0 + 0.2)/6 = 1/6 beats converged (4*0.3 + 0.3)/6 =
+    0.25; with the quadrature's z3 = 9 it would be (0.8 + 0.9 + 0.2)/6 = 0.317 and lose."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [2, 2, 9.0, 2, 2, 8]}
+    certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.2), 3.0: cert(True, 1.3, z3=0.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
+    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]],
+                           ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == 3.0 and ref.status == "Maximum_Iterations_Exceeded"
+    assert ref.objective_after == pytest.approx(1 / 6)
+
+
+W = (5, 1, 1, 1, 1, 1)
+
+
+def test_the_line_search_scores_with_the_chosen_objective_and_weights(monkeypatch):
+    """A weighted objective (weights 5,1,1,1,1,1, ZMIN 0, ZMAX 10; refine.scalarize:
+    sum w_k clip(zn_k) / sum w, zn = z/10 for z1..z5 and (10 - z6)/10), by hand:
+    pick [4,4,0,4,4,6] -> (2 + 1.2 + 0.4)/10 = 0.36; the first near point (alpha 0.99)
+    [8,1,0,1,1,9] -> (4 + 0.4)/10 = 0.44, worse on this objective although better on the
+    fuzzy one or on equal weights (1.2/6 = 0.2); the next (alpha 0.97) [3,4,0,4,4,6] ->
+    (1.5 + 1.6)/10 = 0.31, better: it is the one taken, and its value is reported."""
+    x_a, x_b = 1.0 + 0.99 * (3.0 - 1.0), 1.0 + 0.97 * (3.0 - 1.0)
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 3.0: [2, 2, 0.0, 2, 2, 8],
+         x_a: [8, 1, 0.0, 1, 1, 9], x_b: [3, 4, 0.0, 4, 4, 6]}
+    certs = {1.0: cert(True, 2.0), 3.0: cert(False, 1.05), x_a: cert(True, 2.0), x_b: cert(True, 2.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX,
+                      RefineOptions(objective="weighted", weights=W))
+    assert ref.accepted and ref.method == "weighted"
+    assert ref.x[0] == x_b and ref.exchange[-1]["alpha"] == 0.97
+    assert ref.objective_before == pytest.approx(0.36)
+    assert ref.objective_after == pytest.approx(0.31)
+
+
+def test_the_chebyshev_line_search_uses_its_reference(monkeypatch):
+    """Chebyshev (refine.scalarize: max_k w_k (zn_k - r_k) + RHO sum w_k zn_k, weights 1,
+    reference r normalised like z). With r = (10, 0, 0, 0, 0, 10), i.e. zn_r = (1, 0, 0, 0,
+    0, 0): the pick [4,4,0,4,4,6] has max(-0.6, 0.4, 0, 0.4, 0.4, 0.4) = 0.4; the first near
+    point [9,1,0,1,1,9] max(-0.1, 0.1, ...) = 0.1, better with the reference; without
+    it (r = 0) its max would be 0.9, worse than the pick's 0.4 (RHO = 1e-4 times the sum
+    of zn, 1.4 against 2.0, does not change either comparison). The point is taken."""
+    x_a = 1.0 + 0.99 * (3.0 - 1.0)
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 3.0: [2, 2, 0.0, 2, 2, 8], x_a: [9, 1, 0.0, 1, 1, 9]}
+    certs = {1.0: cert(True, 2.0), 3.0: cert(False, 1.05), x_a: cert(True, 2.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    stage._solver(None, None)[0].cheb_rows = slice(0, 5)  # one row per maximum term
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX,
+                      RefineOptions(objective="chebyshev", reference=(10, 0, 0, 0, 0, 10)))
+    assert ref.accepted and ref.x[0] == x_a and ref.exchange[-1]["alpha"] == 0.99
+
+
+def _two_obstacle_cell(n_pts, re):
+    """Two obstacles (semi-axes 0.05 m and 0.1 m, margin 0.01 m: r_e needs 1.44 and 1.21)
+    and ``n_pts`` collision points; ``sample`` gives r_e ``re`` (N, 2 * n_pts), columns
+    obstacle-major (symbolic.model: row o * n_pts + k is obstacle o, point k)."""
+    obs = (Obstacle("a", [1.0, 0.0, 0.0], [0.05, 0.05, 0.05]),
+           Obstacle("b", [0.0, 1.0, 0.0], [0.1, 0.2, 0.3]))
+    return SimpleNamespace(task=SimpleNamespace(obstacles=obs), sample=lambda x: {"re": re},
+                           model=SimpleNamespace(points=[None] * n_pts, n_obs=2))
+
+
+def test_the_margin_bounds_per_obstacle_and_point_with_several_of_each():
+    """_re_lower_bounds' docstring: per (obstacle, point) row the margin's bound, or the
+    smaller end value where the start or goal is already closer. Hand values: column
+    (obstacle a, point 0) 3.0 at both ends -> 1.44; (a, 1) start 1.1 -> 1.1; (b, 0)
+    goal 1.0 -> 1.0; (b, 1) 5.0 -> 1.21. The whole-arm cells (collision.points = "arm")
+    have several points per obstacle; the work cell has two obstacles."""
+    re = np.array([[3.0, 1.1, 2.0, 5.0], [2.0, 2.0, 2.0, 2.0], [3.0, 4.0, 1.0, 5.0]])
+    lb, need = stage._re_lower_bounds(_two_obstacle_cell(2, re), None, 0.01)
+    np.testing.assert_allclose(lb, [1.44, 1.1, 1.0, 1.21])
+    np.testing.assert_allclose(need, [1.44, 1.44, 1.21, 1.21])
+
+
+@pytest.mark.parametrize("n_pts", [1, 2])
+def test_the_margin_is_judged_per_obstacle(n_pts):
+    """_re_short's docstring: some obstacle closer than the margin allows, rows of -inf
+    not checked. Obstacle a keeps its 1.44; obstacle b is relaxed (-inf: it surrounds an
+    end). a certified at 1.2 is short; at 1.5 it is not, whatever b does (0.5)."""
+    prob = _two_obstacle_cell(n_pts, None)
+    re_lb = np.array([1.44] * n_pts + [-np.inf] * n_pts)
+
+    def c(re_min):
+        return SimpleNamespace(re_min=np.array(re_min))
+    assert stage._re_short(c([1.2, 3.0]), re_lb, prob)
+    assert not stage._re_short(c([1.5, 0.5]), re_lb, prob)
+
+
+def test_a_line_search_point_is_scored_with_its_certificate_s_z3(monkeypatch):
+    """The near point (alpha 0.99) has a quadrature z3 of 9 but the certificate's is 0,
+    and z3 is reported from the certificate (refine_pick's comment). Fuzzy on 0..10 by
+    hand: pick (4*0.4 + 0.4)/6 = 0.333; the point (4*0.3 + 0 + 0.3)/6 = 0.25 is better
+    and taken (with z3 = 9 it would be 0.4, worse, and no later point is certified)."""
+    x_a = 1.0 + 0.99 * (3.0 - 1.0)
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 3.0: [2, 2, 0.0, 2, 2, 8], x_a: [3, 3, 9.0, 3, 3, 7]}
+    certs = {1.0: cert(True, 2.0), 3.0: cert(False, 1.05), x_a: cert(True, 2.0, z3=0.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == x_a and ref.exchange[-1]["alpha"] == 0.99
+    assert ref.objective_after == pytest.approx(0.25)
+
+
+def test_the_solver_is_the_one_for_this_problem_and_these_options(monkeypatch):
+    """refine_pick solves with the solver built for its problem and its options (one
+    solver per option set, cached on the problem: ``_solver``'s docstring)."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, 2.0)}, xs=[[2.0, 0, 0]])
+    built = stage._solver(None, None)
+    asked = []
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: asked.append((p_, o)) or built)
+    opts = RefineOptions(max_iter=7, margin=0.02)
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, opts)
+    assert ref.accepted and len(asked) == 1
+    assert asked[0][0] is p and asked[0][1] == opts
+
+
+def test_a_capped_round_clear_of_the_obstacles_beats_a_touching_converged_one(monkeypatch):
+    """Clear of the obstacles first, then the scalarisation (refine_pick's comment on the
+    capped round): the converged round (x[0] = 2) is certified but touches (r_e = 1, not
+    clear: r_e > 1 is clear), the capped one (x[0] = 3) is clear (1.3) but worse on the
+    fuzzy objective (by hand: 0.2917 against 0.25; the pick's 0.333). The capped one is kept."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [3.5, 3.5, 0.0, 3.5, 3.5, 6.5]}
+    certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.0), 3.0: cert(True, 1.3)}
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
+    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]],
+                           ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.accepted and ref.x[0] == 3.0 and ref.status == "Maximum_Iterations_Exceeded"
+    assert ref.objective_after == pytest.approx(1.75 / 6)
+
+
+def _capped(monkeypatch, f, certs, statuses):
+    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
+    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]], statuses)
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
+    return refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+
+
+def test_a_failed_round_after_a_converged_one_does_not_undo_it(monkeypatch):
+    """Round 1 converges (x[0] = 2, certified, margin short: 1.2 < 1.44); round 2's IPOPT
+    fails (Restoration_Failed) at a point that happens to be certified, clear and better.
+    A failed solve is not a usable iterate (USABLE: converged or stopped by a limit), so
+    the converged round is the result, accepted with its status."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [1, 1, 0.0, 1, 1, 9]}
+    certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.2), 3.0: cert(True, 2.0)}
+    ref = _capped(monkeypatch, f, certs, ["Solve_Succeeded", "Restoration_Failed"])
+    assert ref.accepted and ref.x[0] == 2.0 and ref.status == "Solve_Succeeded"
+
+
+def test_a_capped_round_no_better_than_the_converged_one_is_not_kept(monkeypatch):
+    """The capped iterate is kept only if it is at least as good -- and not when merely as
+    good: equal objectives and both clear, the converged round (x[0] = 2) is the result
+    and its status is reported (refine_pick: ``rank(converged) <= rank(capped)``)."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [3, 3, 0.0, 3, 3, 7]}
+    certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.2), 3.0: cert(True, 1.3)}
+    ref = _capped(monkeypatch, f, certs, ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
+    assert ref.accepted and ref.x[0] == 2.0 and ref.status == "Solve_Succeeded"
+
+
+def test_a_refined_motion_exactly_as_good_as_the_pick_is_accepted_as_not_worse(monkeypatch):
+    """Accepted unless worse (reason "feasible at every instant and not worse"): the refined
+    motion (x[0] = 2) has the pick's objectives, so s1 = s0, and neither touched."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [4, 4, 0.0, 4, 4, 6]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 3.0), 2.0: cert(True, 2.0)}, xs=[[2.0, 0, 0]])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert ref.objective_after == ref.objective_before
+    assert ref.accepted and ref.x[0] == 2.0
+    assert ref.reason == "refined: feasible at every instant and not worse"
+
+
+@pytest.mark.parametrize("status", ["Infeasible_Problem_Detected", "Restoration_Failed"])
+def test_no_line_search_toward_a_failed_solve(monkeypatch, status):
+    """The line search runs toward the closest *usable* IPOPT solution (refine_pick: best is
+    kept over USABLE rounds only); a failed solve is not one, even when a point on the way
+    to it (alpha 0.95) is certified and better: the record keeps IPOPT's own iterate and
+    the one round (as in test_ipopt_not_converged_keeps_the_pick)."""
+    x_line = 1.0 + 0.95 * (3.0 - 1.0)
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 3.0: [1, 1, 0.0, 1, 1, 9], x_line: [2, 2, 0.0, 2, 2, 8]}
+    certs = {1.0: cert(True, 3.0), 3.0: cert(False, 1.05), x_line: cert(True, 3.0)}
+    p = scripted(monkeypatch, f, certs, xs=[[3.0, 0, 0]])
+    nlp = stage._solver(None, None)[0]
+    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, _StatusSolver([[3.0, 0, 0]], [status])))
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert not ref.accepted and ref.reason == f"IPOPT did not converge ({status}); the pick is kept"
+    assert [r["status"] for r in ref.exchange] == [status]
+    np.testing.assert_array_equal(ref.x_ipopt, [3.0, 0, 0])
+
+
+def test_an_exchange_that_diverges_later_stops_then(monkeypatch):
+    """The divergence test compares the last two rounds, whichever they are: rounds 1 and 2
+    exceed by 0.001 each, round 3 by 0.0025 (2.5 times round 2's): the exchange stops after
+    round 3, although the rounds and slots would allow five."""
+    f = {float(k): [3, 3, 0.0, 3, 3, 7] for k in range(2, 7)}
+    f[1.0] = [4, 4, 0.0, 4, 4, 6]
+    certs = {1.0: cert(False, 3.0), 2.0: _cert_value(0.001), 3.0: _cert_value(0.001),
+             4.0: _cert_value(0.0025), 5.0: _cert_value(0.0025), 6.0: _cert_value(0.0025)}
+    p = scripted(monkeypatch, f, certs, xs=[[float(k), 0, 0] for k in range(2, 7)])
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions(exchange_rounds=6))
+    assert [r["value"] for r in ref.exchange if r["status"] != "line search"] == [0.001, 0.001, 0.0025]
+
+
+def test_a_margin_relaxed_at_the_ends_is_not_checked_between_the_nodes(monkeypatch):
+    """An obstacle the start and goal already touch (r_e = 1 at both ends: the 1.44 margin
+    is relaxed to 1.0, ``_re_lower_bounds``) holds at the nodes only (refine_pick's comment:
+    a moving one may come closer in the first instants): a certified dip to 0.95 between
+    the nodes asks for no exchange round."""
+    f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7]}
+    p = scripted(monkeypatch, f, {1.0: cert(True, 1.0), 2.0: cert(True, 0.95)}, xs=[[2.0, 0, 0]])
+    p.sample = lambda x: {"re": np.full((5, 1), 1.0)}
+    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    assert len(ref.exchange) == 1
+    assert ref.accepted and ref.x[0] == 2.0
