@@ -203,12 +203,7 @@ def test_a_round_stopped_by_the_iteration_cap_does_not_undo_a_converged_one(monk
     f3 = [1, 1, 0.0, 1, 1, 9] if capped_better else [5, 5, 0.0, 5, 5, 5]
     f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: f3}
     certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.2), 3.0: cert(True, 1.3)}
-    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
-    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]],
-                           ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
-    nlp = stage._solver(None, None)[0]
-    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
-    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    ref = _capped(monkeypatch, f, certs, ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
     assert [r["status"] for r in ref.exchange][:2] == ["Solve_Succeeded", "Maximum_Iterations_Exceeded"]
     assert ref.accepted
     if capped_better:
@@ -444,12 +439,7 @@ def test_a_capped_round_is_ranked_with_the_certificate_s_z3(monkeypatch):
     0.25; with the quadrature's z3 = 9 it would be (0.8 + 0.9 + 0.2)/6 = 0.317 and lose."""
     f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [2, 2, 9.0, 2, 2, 8]}
     certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.2), 3.0: cert(True, 1.3, z3=0.0)}
-    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
-    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]],
-                           ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
-    nlp = stage._solver(None, None)[0]
-    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
-    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    ref = _capped(monkeypatch, f, certs, ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
     assert ref.accepted and ref.x[0] == 3.0 and ref.status == "Maximum_Iterations_Exceeded"
     assert ref.objective_after == pytest.approx(1 / 6)
 
@@ -565,12 +555,7 @@ def test_a_capped_round_clear_of_the_obstacles_beats_a_touching_converged_one(mo
     fuzzy objective (by hand: 0.2917 against 0.25; the pick's 0.333). The capped one is kept."""
     f = {1.0: [4, 4, 0.0, 4, 4, 6], 2.0: [3, 3, 0.0, 3, 3, 7], 3.0: [3.5, 3.5, 0.0, 3.5, 3.5, 6.5]}
     certs = {1.0: cert(True, 3.0), 2.0: cert(True, 1.0), 3.0: cert(True, 1.3)}
-    p = scripted(monkeypatch, f, certs, xs=[[2.0, 0, 0], [3.0, 0, 0]])
-    solver = _StatusSolver([[2.0, 0, 0], [3.0, 0, 0]],
-                           ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
-    nlp = stage._solver(None, None)[0]
-    monkeypatch.setattr(stage, "_solver", lambda p_, o: (nlp, solver))
-    ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
+    ref = _capped(monkeypatch, f, certs, ["Solve_Succeeded", "Maximum_Iterations_Exceeded"])
     assert ref.accepted and ref.x[0] == 3.0 and ref.status == "Maximum_Iterations_Exceeded"
     assert ref.objective_after == pytest.approx(1.75 / 6)
 
