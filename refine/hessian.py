@@ -38,7 +38,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .nlp import N_SCAL, RefineNLP, slot_parameters
+from .nlp import N_SCAL, RefineNLP, kin_rows, point_motion, slot_parameters
 
 # -O1, measured on the paper task: the three pieces compile in about 8-10 s (once per task,
 # cached) and the bench's refinement takes 0.50-0.51 s; -O0: about 1.4 s and 0.57-0.64 s
@@ -46,16 +46,18 @@ FLAGS = ("-O1", "-fPIC", "-shared")
 
 
 def _motion(param, n_joints, x, col):
-    """``y = (q, qd, qdd, jerk, t)`` (stacked) of decision vector ``x`` at a point given
-    by ``col = (u, B0, B1, B2, B3)`` (:func:`refine.nlp.slot_parameters`)."""
-    n_ctrl = param.n_ctrl
-    T = x[0]
-    V = ca.horzcat(ca.repmat(ca.DM(param.start), 1, 3),
-                   ca.reshape(x[1:param.n_var], n_joints, param.n_free),
-                   ca.repmat(ca.DM(param.goal), 1, 3))
-    u = col[0]
-    ys = [ca.mtimes(V, col[1 + m * n_ctrl:1 + (m + 1) * n_ctrl]) / T ** m for m in range(4)]
-    return ca.vertcat(*ys, T * u)
+    """``y = (q, qd, qdd, jerk, t)`` (stacked) of decision vector ``x`` at one point given
+    by ``col = (u, B0, B1, B2, B3)`` (:func:`refine.nlp.point_motion`)."""
+    return ca.vertcat(*point_motion(param, n_joints, x, col))
+
+
+def _point_rows(nlp: RefineNLP, n_joints):
+    """``(y, rows, c)``: the stacked per-point symbols ``y = (q, qd, qdd, jerk, t)`` and
+    the NLP's rows and integrands at them (``nlp.point``)."""
+    yv = ca.SX.sym("y", 4 * n_joints + 1)
+    parts = [yv[i * n_joints:(i + 1) * n_joints] for i in range(4)] + [yv[4 * n_joints]]
+    rows, c = nlp.point(*parts)
+    return yv, rows, c
 
 
 def point_functions(nlp: RefineNLP, param, n_joints):
@@ -68,9 +70,7 @@ def point_functions(nlp: RefineNLP, param, n_joints):
     R = nlp.rows
     lam, mu, w = ca.SX.sym("lam", R), ca.SX.sym("mu", 4), ca.SX.sym("w")
     # the Hessian in y (25 variables for 6 joints), then the chain rule to x
-    yv = ca.SX.sym("y", 4 * n_joints + 1)
-    parts = [yv[i * n_joints:(i + 1) * n_joints] for i in range(4)] + [yv[4 * n_joints]]
-    rows, c = nlp.point(*parts)
+    yv, rows, c = _point_rows(nlp, n_joints)
     Hy, gy = ca.hessian(ca.dot(lam, rows) + ca.dot(mu, c), yv)
     fy = ca.Function("hy", [yv, lam, mu], [Hy, gy])
     y = _motion(param, n_joints, x, col)
@@ -109,12 +109,12 @@ def hessian_function(nlp: RefineNLP, model, hp, cg) -> ca.Function:
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", nlp.lbg.size)
     x, s = xx[:n_var], xx[n_var]
-    nodes = _node_columns(param, grid)
+    nodes, S, JS = _quadratures(cg, param, grid, x)
     wq = ca.DM(grid.weights).T
-    S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, wq)
     # the objective and the Chebyshev rows in u = (T, S, s)
-    Hpsi, dS, _ = _psi_function(nlp)(ca.vertcat(x[0], S, s), p[:N_SCAL], lam_f,
-                                     lam_g[nlp.cheb_rows])
+    Hpsi, gpsi, _, _ = _psi_function(nlp)(ca.vertcat(x[0], S, s), p[:N_SCAL], lam_f,
+                                          lam_g[nlp.cheb_rows])
+    dS = gpsi[1:5]
     Ju = _ju(JS, n_var, nx)
     H = ca.triu(ca.mtimes([Ju.T, Hpsi, Ju]))
     # the points: nodes, then slots (their columns are in p; their mu is 0)
@@ -126,7 +126,7 @@ def hessian_function(nlp: RefineNLP, model, hp, cg) -> ca.Function:
     n_kin = lam_g.numel() - R * (P + K) - (nlp.cheb_rows.stop - nlp.cheb_rows.start)
     xs = ca.SX.sym("x", n_var)
     lk = ca.SX.sym("lk", n_kin)
-    kin = _kin_rows(model, nlp, xs)
+    kin = kin_rows(model, nlp.inner, xs)
     hk = ca.Function("hk", [xs, lk], [ca.triu(ca.hessian(ca.dot(lk, kin), xs)[0])])
     Hk = hk(x, lam_g[R * (P + K):R * (P + K) + n_kin])
     Hx = ca.diagcat(Hp + Hk, ca.DM.zeros(nx - n_var, nx - n_var))
@@ -134,25 +134,24 @@ def hessian_function(nlp: RefineNLP, model, hp, cg) -> ca.Function:
                        ["x", "p", "lam_f", "lam_g"], ["hess"])
 
 
-def _kin_rows(model, nlp: RefineNLP, x):
-    """The NLP's rows of the joint motion between the nodes (:func:`refine.nlp.build_nlp`)
-    as one column, for SX ``x`` (without the epigraph variable)."""
-    _, (_, qd_i, qdd_i, jerk_i, _), _ = model.joint_motion_mx(x, nlp.inner)
-    lim = model.task.robot.limits
-    kin = ca.vertcat(*[v / ca.repmat(ca.DM(lim[k]), 1, nlp.inner.n_nodes)
-                       for k, v in zip(("qd", "qdd", "jerk"), (qd_i, qdd_i, jerk_i))])
-    return ca.vec(kin)
-
-
 def _psi_function(nlp: RefineNLP):
-    """``(u, p_scal, lam_f, lam_cheb) -> (d2 Psi/du2, dPsi/dS, dcheb/du)`` with
-    ``u = (T, S, s)`` and ``Psi = lam_f f + lam_cheb . cheb`` (:func:`hessian_function`)."""
+    """``(u, p_scal, lam_f, lam_cheb) -> (d2 Psi/du2, dPsi/du, dcheb/du, f)`` with
+    ``u = (T, S, s)`` and ``Psi = lam_f f + lam_cheb . cheb``."""
     u = ca.SX.sym("u", 6)
     n_cheb = nlp.cheb_rows.stop - nlp.cheb_rows.start
     ps, lf, lc = ca.SX.sym("p", N_SCAL), ca.SX.sym("lf"), ca.SX.sym("lc", n_cheb)
     fo, co = nlp.psi(u[0], u[1:5], u[5], ps)
     Hu, gu = ca.hessian(lf * fo + ca.dot(lc, co), u)
-    return ca.Function("psi_d", [u, ps, lf, lc], [Hu, gu[1:5], ca.jacobian(co, u)])
+    return ca.Function("psi_d", [u, ps, lf, lc], [Hu, gu, ca.jacobian(co, u), fo])
+
+
+def _quadratures(cg, param, grid, x):
+    """``(nodes, S, dS/dx)``: the nodes' columns and the quadratures of the integrands
+    with their Jacobian (``cg`` mapped over the nodes, summed)."""
+    nodes = _node_columns(param, grid)
+    S, JS = cg.map("cg_nodes", "serial", grid.n_nodes, [0], [0, 1])(x, nodes,
+                                                                      ca.DM(grid.weights).T)
+    return nodes, S, JS
 
 
 def row_jacobian_function(nlp: RefineNLP, param, n_joints) -> ca.Function:
@@ -160,9 +159,7 @@ def row_jacobian_function(nlp: RefineNLP, param, n_joints) -> ca.Function:
     constraint rows in ``x`` (the per-point piece of :func:`jacobian_function`)."""
     x = ca.SX.sym("x", param.n_var)
     col = ca.SX.sym("col", 1 + 4 * param.n_ctrl)
-    yv = ca.SX.sym("y", 4 * n_joints + 1)
-    parts = [yv[i * n_joints:(i + 1) * n_joints] for i in range(4)] + [yv[4 * n_joints]]
-    rows, _ = nlp.point(*parts)
+    yv, rows, _ = _point_rows(nlp, n_joints)
     Jy = ca.Function("jy", [yv], [ca.jacobian(rows, yv)])
     y = _motion(param, n_joints, x, col)
     J = ca.mtimes(Jy(y), ca.jacobian(y, x))
@@ -181,15 +178,14 @@ def jacobian_function(nlp: RefineNLP, model, jr, cg) -> ca.Function:
     fg = ca.Function("g", [nlp.nlp["x"], nlp.nlp["p"]], [nlp.nlp["g"]]).expand()
     xs, ps = ca.SX.sym("x", nx), ca.SX.sym("p", fg.size1_in(1))
     sp = ca.jacobian_sparsity(fg(xs, ps), xs)
-    jk = ca.Function("jk", [xs], [ca.jacobian(_kin_rows(model, nlp, xs[:n_var]), xs)])
+    jk = ca.Function("jk", [xs], [ca.jacobian(kin_rows(model, nlp.inner, xs[:n_var]), xs)])
     xx, p = ca.MX.sym("x", nx), ca.MX.sym("p", fg.size1_in(1))
     x = xx[:n_var]
-    nodes = _node_columns(param, grid)
+    nodes, S, JS = _quadratures(cg, param, grid, x)
     cols = ca.horzcat(nodes, ca.reshape(p[N_SCAL:], n_col, K)) if K else nodes
     Jt = jr.map("jr_points", "serial", P + K, [0], [])(x, cols)  # n_var x R (P + K)
-    S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, ca.DM(grid.weights).T)
     n_cheb = nlp.cheb_rows.stop - nlp.cheb_rows.start
-    _, _, dcheb = _psi_function(nlp)(ca.vertcat(x[0], S, xx[n_var]), p[:N_SCAL], 0.0,
+    _, _, dcheb, _ = _psi_function(nlp)(ca.vertcat(x[0], S, xx[n_var]), p[:N_SCAL], 0.0,
                                      ca.DM.zeros(n_cheb))
     J = ca.vertcat(ca.horzcat(Jt.T, ca.MX.zeros(R * (P + K), nx - n_var)), jk(xx),
                    ca.mtimes(dcheb, _ju(JS, n_var, nx)))
@@ -201,15 +197,12 @@ def gradient_function(nlp: RefineNLP, model, cg) -> ca.Function:
     """``grad_f(x, p)`` -> ``(f, df/dx)`` for ``casadi.nlpsol``, through the quadratures
     ``S`` and their Jacobian (``cg``, :func:`point_functions`)."""
     param, grid = model.param, model.grid
-    n_var, nx, P = param.n_var, nlp.n_x, nlp.n_nodes
+    n_var, nx = param.n_var, nlp.n_x
     xx, p = ca.MX.sym("x", nx), ca.MX.sym("p", nlp.nlp["p"].numel())
     x = xx[:n_var]
-    nodes = _node_columns(param, grid)
-    S, JS = cg.map("cg_nodes", "serial", P, [0], [0, 1])(x, nodes, ca.DM(grid.weights).T)
-    u = ca.SX.sym("u", 6)
-    ps = ca.SX.sym("p", N_SCAL)
-    fo, _ = nlp.psi(u[0], u[1:5], u[5], ps)
-    psi_f = ca.Function("psi_f", [u, ps], [fo, ca.gradient(fo, u)])
-    f, df = psi_f(ca.vertcat(x[0], S, xx[n_var]), p[:N_SCAL])
+    _, S, JS = _quadratures(cg, param, grid, x)
+    n_cheb = nlp.cheb_rows.stop - nlp.cheb_rows.start
+    _, df, _, f = _psi_function(nlp)(ca.vertcat(x[0], S, xx[n_var]), p[:N_SCAL], 1.0,
+                                     ca.DM.zeros(n_cheb))
     return ca.Function("nlp_grad_f", [xx, p], [f, ca.mtimes(_ju(JS, n_var, nx).T, df)],
                        ["x", "p"], ["f", "grad_f_x"])

@@ -144,9 +144,7 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     # the slots: normalised time and basis rows from the parameters
     S = ca.reshape(p[N_SCAL:], n_slot_p, K)
     nj = robot.n_joints
-    Vfull = ca.horzcat(ca.repmat(ca.DM(p_.start), 1, 3), ca.reshape(x[1:], nj, p_.n_free),
-                       ca.repmat(ca.DM(p_.goal), 1, 3))
-    sm = [ca.mtimes(Vfull, S[1 + m * n_ctrl:1 + (m + 1) * n_ctrl, :]) / T ** m for m in range(4)]
+    *sm, ts = point_motion(p_, nj, x, S)
     # a lean per-point Function with only what the NLP uses (the derivative Functions
     # of a mapped SX Function carry every output; this makes the Hessian ~35% cheaper)
     sym = {k: ca.SX.sym(k, nj) for k in ("q", "qd", "qdd")}
@@ -189,7 +187,6 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     R = lo.size
     lbg, ubg = [np.tile(lo, P)], [np.tile(hi, P)]
     if K:
-        ts = T * S[0, :]
         phs = mapped(K)(q=sm[0], qd=sm[1], qdd=sm[2], t=ts)
         slot_rows, _, _ = point_rows(sm[1], sm[2], sm[3], phs["tau"], phs["load"], K)
         g.append(ca.vec(ca.vertcat(slot_rows, phs["re"])))
@@ -199,10 +196,8 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     # task refinement left a jerk 8.7 % over its limit between nodes, for the exchange
     # to close (slowly: each point it adds moves the bulge).
     inner = _inner_grid(grid)
-    _, (_, qd_i, qdd_i, jerk_i, _), _ = model.joint_motion_mx(x, inner)
-    kin = ca.vertcat(*[v / ca.repmat(ca.DM(lim[k]), 1, inner.n_nodes)
-                       for k, v in zip(("qd", "qdd", "jerk"), (qd_i, qdd_i, jerk_i))])
-    g.append(ca.vec(kin))
+    kin = kin_rows(model, inner, x)
+    g.append(kin)
     lbg.append(np.full(kin.numel(), -1.0 + MARGIN)), ubg.append(np.full(kin.numel(), 1.0 - MARGIN))
 
     wq = ca.DM(grid.weights)
@@ -249,6 +244,29 @@ def _objective(T, S, s, p):
     obj = (a_sum * sum(w[i] * clipped[i] for i in range(6)) / ca.sum1(w)
            + b_cheb * (s + RHO * sum(w[i] * zn[i] for i in range(6))))
     return obj, cheb
+
+
+def point_motion(param, n_joints, x, cols):
+    """``[q, qd, qdd, jerk, t]`` (each n x K, t 1 x K) of decision vector ``x`` (MX or SX)
+    at the points given by the columns ``cols = (u, B0, B1, B2, B3)`` (K columns, as
+    :func:`slot_parameters` lays them out)."""
+    n_ctrl, T = param.n_ctrl, x[0]
+    V = ca.horzcat(ca.repmat(ca.DM(param.start), 1, 3),
+                   ca.reshape(x[1:param.n_var], n_joints, param.n_free),
+                   ca.repmat(ca.DM(param.goal), 1, 3))
+    ys = [ca.mtimes(V, cols[1 + m * n_ctrl:1 + (m + 1) * n_ctrl, :]) / T ** m for m in range(4)]
+    return ys + [T * cols[0, :]]
+
+
+def kin_rows(model, inner, x):
+    """The rows of the joint motion between the nodes (:func:`build_nlp`): ``qd``,
+    ``qdd`` and ``jerk`` over their limits at ``inner``'s points, as one column (MX or SX
+    ``x``, without the epigraph variable)."""
+    _, (_, qd_i, qdd_i, jerk_i, _), _ = model.joint_motion_mx(x, inner)
+    lim = model.task.robot.limits
+    kin = ca.vertcat(*[v / ca.repmat(ca.DM(lim[k]), 1, inner.n_nodes)
+                       for k, v in zip(("qd", "qdd", "jerk"), (qd_i, qdd_i, jerk_i))])
+    return ca.vec(kin)
 
 
 INNER = (0.25, 0.5, 0.75)  # where, within each interval between nodes, the joint motion is bounded
