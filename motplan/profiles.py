@@ -28,7 +28,22 @@ certified feasible at every instant):
   duration, IPOPT iterations of the polishing): 8 members + 3 starts with 200
   iterations 0.942 / 0.891 (seeds 1, 3), 705 / 867 iterations; 6 + 2 with 60: 0.938 /
   0.893, 359 / 317 iterations; 4 + 2 with 200: 0.937 / 0.890, 402 / 422. Every
-  configuration reached the same shortest duration, 7.264 s, on every seed.
+  configuration reached the same shortest duration, 7.264 s, on every seed (with the
+  paper's weights; see below);
+- the representation: a cubic B-spline (all weights 1) on 8 equal spans, where the paper
+  has the per-segment weight pattern {1, 2, 2, 1}. The rational weights put a jerk spike
+  in every span: the paper task's time-optimal motion (3.8854 s, joint 1's bang-bang
+  jerk switching at T/4, T/2, 3T/4) needs 9.31 s when fitted on the paper's
+  representation and 3.889 s (its own duration, plus the seeds' 0.1 % slack) on the
+  uniform one, which represents it exactly with any multiple of 4 spans
+  (:mod:`symbolic.seeds`; README "Profiles" has the fronts, measured);
+- seeds at the front's ends (:mod:`symbolic.seeds`): the time-optimal jerk-limited motion
+  (ruckig) and slower time-synchronised ones, the representation's minimum-jerk and
+  minimum-acceleration motions at durations spread over T's range, in every initial
+  population (10 of them beside the straight-line motions).
+
+A scenario's own ``[trajectory]`` ``segments``/``weights`` and ``[algorithms] seeds``
+override the profile's, like its algorithm keys.
 """
 from __future__ import annotations
 
@@ -39,6 +54,8 @@ PROFILES = {
         "mode": {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": True},
         "stop": {"hv_stagnation": False, "window": 50, "tol": 0.002, "max_time": None},
         "polish": {"members": 0, "min_time_starts": 0, "max_iter": 200},
+        "trajectory": {"segments": 8, "weights": (1.0, 2.0, 2.0, 1.0)},
+        "seeds": False,
     },
     "default": {
         "nsga2": {"pop_size": 300, "n_gen": 400, "crossover_prob": 0.9, "eta_c": 15.0,
@@ -46,6 +63,8 @@ PROFILES = {
         "mode": {"pop_size": 500, "n_gen": 400, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": False},
         "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": None},
         "polish": {"members": 6, "min_time_starts": 2, "max_iter": 60},
+        "trajectory": {"segments": 8, "weights": (1.0,)},
+        "seeds": True,
     },
 }
 DEFAULT = "default"

@@ -53,16 +53,24 @@ class RunOptions:
     parallel_algorithms: bool = True  # the last algorithm in a forked process (_SideRun)
 
 
-def initial_population(problem, n: int, rng: np.random.Generator, straight_fraction: float):
+def initial_population(problem, n: int, rng: np.random.Generator, straight_fraction: float,
+                       seeds: bool = False):
     """Uniform random decision vectors, of which a fraction are straight joint-space
     motions at durations spread over T's range (the paper starts from random vectors
-    only, which under the 60 deg/s^3 jerk limit are all infeasible — DESIGN 3)."""
+    only, which under the 60 deg/s^3 jerk limit are all infeasible — DESIGN 3), and,
+    with ``seeds``, the seeds at the front's ends of :func:`symbolic.seeds.seed_vectors`
+    after them (time-optimal, minimum-jerk and minimum-acceleration motions)."""
     X = problem.xl + rng.random((n, problem.n_var)) * (problem.xu - problem.xl)
     k = int(round(straight_fraction * n))
     if k:
         lo, hi = problem.xl[0], problem.xu[0]
         for i, T in enumerate(np.linspace(lo + 0.3 * (hi - lo), hi, k)):
             X[i] = problem.param.straight_line(T)
+    if seeds:
+        from symbolic.seeds import seed_vectors
+        S, _ = seed_vectors(problem.param, problem.task.robot.limits)
+        S = S[:max(n - k, 0)]
+        X[k:k + len(S)] = S
     return X
 
 
@@ -362,7 +370,8 @@ def _search(problem, scenario, opts, name, state, hist, callback):
     X0 = None
     if state is None:
         rng = np.random.default_rng([opts.seed, 7])  # the initial population's own stream
-        X0 = initial_population(problem, alg.pop_size, rng, opts.straight_fraction)
+        X0 = initial_population(problem, alg.pop_size, rng, opts.straight_fraction,
+                                bool(scenario.algorithms.get("seeds", False)))
     stop = scenario.algorithms.get("stop") or {}
     res = minimize(problem, alg, n_gen=alg.default_n_gen, seed=opts.seed,
                    callback=lambda info: callback(info, hist), initial_X=X0, state=state,

@@ -446,9 +446,14 @@ class _Builder:
         robot, raw_robot = self.robot(top.table("robot", _ROBOT_KEYS, ("alpha", "theta")))
         _retired(data, self.file, "trajectory", RETIRED["trajectory"])
         _retired(data, self.file, "refine", RETIRED["refine"])
+        algorithms, seed, raw_alg = self.algorithms(top.table("algorithms", ("run", "seed", "profile",
+                                                                           "nsga2", "mode", "stop",
+                                                                           "straight_fraction", "seeds")))
+        # the profile's representation unless the file sets its own (motplan.profiles)
         traj, raw_traj = self.trajectory(top.table("trajectory", ("segments", "weights", "nodes",
                                                                   "check_nodes", "duration_min",
-                                                                  "duration_max")))
+                                                                  "duration_max")),
+                                         algorithms["profile"])
         coll = top.table("collision", ("points", "margin", "allow_ends_inside"))
         raw_coll = {"points": coll.text("points", _task_defaults()["collision_points"], ("tool", "arm")),
                     "margin": coll.number("margin", 0.01, ge=0.0),
@@ -458,9 +463,6 @@ class _Builder:
                                                       "payload_in_dynamics", "tool_offset", "gripper"),
                                              ("start", "goal")),
                                    robot, traj, obstacles, raw_coll["points"], name)
-        algorithms, seed, raw_alg = self.algorithms(top.table("algorithms", ("run", "seed", "profile",
-                                                                           "nsga2", "mode", "stop",
-                                                                           "straight_fraction")))
         refine, raw_ref = self.refine(top.table("refine", ("enabled", "objective", "weights", "reference",
                                                            "max_iter", "friction_eps", "compile",
                                                            "expand", "polish", "min_time_starts",
@@ -628,10 +630,11 @@ class _Builder:
         return robot, raw
 
     # ------------------------------------------------------------------ trajectory
-    def trajectory(self, t: _Table):
-        d = TrajectorySpec()  # defaults live in symbolic.task
-        raw = {"segments": t.integer("segments", d.segments, ge=4),
-               "weights": t.array("weights", (None,), d.weight_pattern, gt=0.0).tolist(),
+    def trajectory(self, t: _Table, profile: str):
+        d = TrajectorySpec()  # defaults live in symbolic.task, the representation in the profile
+        rep = PROFILES[profile]["trajectory"]
+        raw = {"segments": t.integer("segments", rep["segments"], ge=4),
+               "weights": t.array("weights", (None,), rep["weights"], gt=0.0).tolist(),
                "nodes": t.integer("nodes", d.nodes, ge=3),
                "check_nodes": t.integer("check_nodes", d.check_nodes, ge=3),
                "duration_min": t.number("duration_min", float(d.t_bounds[0]), gt=0.0),
@@ -799,9 +802,12 @@ class _Builder:
         # fraction of each initial population that are straight joint-space motions
         # (motplan.runner.initial_population); 0 = the paper's purely random start
         frac = t.number("straight_fraction", 0.1, ge=0.0, le=1.0)
+        # seeds at the front's ends in each initial population (symbolic.seeds)
+        seeds = t.flag("seeds", P["seeds"])
         algorithms = {"run": tuple(names), "profile": profile, "nsga2": nsga2, "mode": mode,
-                      "stop": stop, "straight_fraction": frac}
+                      "stop": stop, "straight_fraction": frac, "seeds": seeds}
         raw = {"run": list(names), "seed": seed, "profile": profile, "straight_fraction": frac,
+               "seeds": seeds,
                "nsga2": dict(nsga2), "mode": dict(mode), "stop": dict(stop)}
         return algorithms, seed, raw
 

@@ -60,7 +60,13 @@ def test_did_you_mean():
 def test_builtin_is_the_paper_task(builtin):
     ref = paper_task()
     assert builtin.source == BUILTIN and builtin.name == "puma560_paper"
-    assert tasks_equal(builtin.task, ref)
+    # the paper profile: the paper's representation (weights 1, 2, 2, 1 on 8 spans) exactly
+    assert tasks_equal(load_scenario(None, profile="paper").task, ref)
+    # the default profile: the same task on a plain cubic B-spline (motplan.profiles)
+    assert builtin.task.trajectory.weight_pattern == (1.0,)
+    assert not tasks_equal(builtin.task, ref)
+    assert tasks_equal(builtin.task, replace(ref, trajectory=replace(ref.trajectory,
+                                                                      weight_pattern=(1.0,))))
     # the same facts spelled out (DESIGN section 2, symbolic.task.paper_obstacles)
     t = builtin.task
     assert np.array_equal(t.start, ref.start) and np.array_equal(t.goal, ref.goal)
@@ -125,7 +131,8 @@ def test_refine_settings_fit_the_refine_stage(builtin):
 def test_example_file_equals_builtin_and_package_copy(builtin):
     assert DATA_FILE.read_bytes() == PAPER_FILE.read_bytes()
     from_file = load_scenario(PAPER_FILE)
-    assert from_file == builtin and tasks_equal(from_file.task, paper_task())
+    assert from_file == builtin
+    assert tasks_equal(load_scenario(PAPER_FILE, profile="paper").task, paper_task())
     assert load_scenario(str(PAPER_FILE)).source == str(PAPER_FILE)
 
 
@@ -145,7 +152,13 @@ def test_defaults_are_the_papers():
     ref = paper_task()
     sc = scenario_from_dict({"name": "puma560_paper",
                              "task": {"start": ref.start.tolist(), "goal": ref.goal.tolist()}}, "min.toml")
-    assert tasks_equal(sc.task, replace(ref, obstacles=()))
+    # the paper's task; its representation is the profile's (motplan.profiles)
+    paper = scenario_from_dict({"name": "puma560_paper",
+                                "task": {"start": ref.start.tolist(), "goal": ref.goal.tolist()}},
+                               "min.toml", profile="paper")
+    assert tasks_equal(paper.task, replace(ref, obstacles=()))
+    uniform = replace(ref.trajectory, weight_pattern=(1.0,))
+    assert tasks_equal(sc.task, replace(ref, obstacles=(), trajectory=uniform))
     assert sc.algorithms == load_scenario(None).algorithms
     assert sc.raw["robot"]["preset"] == "puma560"
 

@@ -95,6 +95,14 @@ def test_decision_bounds_are_the_one_sided_ranges(panda_problem, panda):
     assert np.all(X >= xl) and np.all(X <= xu)
     q4 = X[:, 1:].reshape(200, n_free, 7)[:, :, 3]
     assert q4.max() < 0 and q4.min() < panda.q_lower[3] + 0.1  # fills the one-sided range
+    # with the seeds (the default profile): after the 20 straight motions, in the ranges
+    from symbolic.seeds import seed_vectors
+    Xs = initial_population(panda_problem, 200, np.random.default_rng(5), 0.1, seeds=True)
+    S, _ = seed_vectors(panda_problem.param, panda.limits)
+    np.testing.assert_array_equal(Xs[:20], X[:20])
+    np.testing.assert_array_equal(Xs[20:20 + len(S)], S)
+    np.testing.assert_array_equal(Xs[20 + len(S):], X[20 + len(S):])
+    assert np.all(Xs >= xl) and np.all(Xs <= xu)
 
 
 def test_one_sided_range_constraint_by_hand():
