@@ -7,6 +7,9 @@ For each task (the paper's PUMA 560 task and the work cell, examples/) and seed:
   reported fronts: ``default EA`` (the non-dominated union of both algorithms' fronts
   certified feasible at every instant) and ``default polished`` (merged with every
   accepted refinement);
+- ``old default``: the default profile as it was before issue 22 -- the paper's NURBS
+  weights {1, 2, 2, 1} and no seeds at the front's ends -- to show what the
+  representation and the seeds buy (same algorithms, budgets, polishing);
 - ``paper``: the same with ``--profile paper`` (the paper's operators and budgets; the
   picks refined, nothing polished), its EA front;
 - ``pymoo``: pymoo's NSGA-II with its default operators (SBX p 0.9 eta 15, PM eta 20) and
@@ -24,7 +27,8 @@ its whole run at most 30 s warm on 2 cores (``motplan run``, figures included, i
 timed by the before-stop check; the time here is the run without files and figures).
 
 Run: ``python benchmarks/bench_profiles.py [--seeds 1,2,3,4,5] [--tasks paper,workcell]
-[--json out.json]`` (about 1 minute per task and seed); ``--quick``: seed 1, paper task.
+[--configs default,old,paper,pymoo] [--json out.json]`` (about 1.5 minutes per task and
+seed with all four); ``--quick``: seed 1, paper task.
 """
 from __future__ import annotations
 
@@ -41,7 +45,8 @@ sys.path.insert(0, str(ROOT))
 
 import evolution as ev  # noqa: E402
 from motplan.runner import RunOptions, initial_population, run_scenario  # noqa: E402
-from motplan.scenario import load_scenario  # noqa: E402
+from motplan.errors import parse_toml, read_toml  # noqa: E402
+from motplan.scenario import BUILTIN, load_scenario, scenario_from_dict  # noqa: E402
 from refine.polish import nondominated  # noqa: E402
 from symbolic.model import MAXIMIZE  # noqa: E402
 
@@ -111,23 +116,49 @@ def hypervolumes(fronts: dict) -> dict:
             for k, (F, _) in fronts.items()}
 
 
+def old_default(path):
+    """The default profile as it was before issue 22: the paper's weights, no seeds."""
+    if path is None:
+        from importlib import resources
+        data = parse_toml(resources.files("motplan").joinpath("data/puma560_paper.toml").read_bytes(),
+                          BUILTIN)
+    else:
+        data = read_toml(path, "scenario file")
+    data.setdefault("trajectory", {})["weights"] = [1.0, 2.0, 2.0, 1.0]
+    data.setdefault("algorithms", {})["seeds"] = False
+    return scenario_from_dict(data, BUILTIN if path is None else str(path), "default")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="1,2,3,4,5")
     ap.add_argument("--tasks", default="paper,workcell")
     ap.add_argument("--json", help="write the per-seed numbers here")
     ap.add_argument("--quick", action="store_true", help="seed 1 of the paper task only")
+    ap.add_argument("--configs", default="default,old,paper,pymoo",
+                    help="which of default, old (the default before issue 22), paper, pymoo")
     args = ap.parse_args(argv)
+    configs = args.configs.split(",")
     seeds = [1] if args.quick else [int(s) for s in args.seeds.split(",")]
     tasks = ["paper"] if args.quick else args.tasks.split(",")
     rows = {}
     for task in tasks:
         sc = {p: load_scenario(TASKS[task], profile=p) for p in ("default", "paper")}
-        problem = sc["default"].problem()  # the same compiled model for both profiles
+        sc["old"] = old_default(TASKS[task])
+        # each representation its own compiled model (the paper's weights: old and paper)
+        prob = {k: v.problem() for k, v in sc.items() if k in configs or k == "paper"}
         for seed in seeds:
-            fronts = {f"default {k}": v for k, v in run_fronts(sc["default"], problem, seed).items()}
-            fronts["paper EA"] = run_fronts(sc["paper"], problem, seed)["EA"]
-            fronts[f"pymoo NSGA-II {PYMOO_EVALS // 1000}k"] = pymoo_front(problem, seed)
+            fronts = {}
+            if "default" in configs:
+                fronts.update({f"default {k}": v for k, v in
+                               run_fronts(sc["default"], prob["default"], seed).items()})
+            if "old" in configs:
+                fronts.update({f"old default {k}": v for k, v in
+                               run_fronts(sc["old"], prob["old"], seed).items()})
+            if "paper" in configs:
+                fronts["paper EA"] = run_fronts(sc["paper"], prob["paper"], seed)["EA"]
+            if "pymoo" in configs:  # on the paper's representation, as it was measured
+                fronts[f"pymoo NSGA-II {PYMOO_EVALS // 1000}k"] = pymoo_front(prob["paper"], seed)
             hv = hypervolumes(fronts)
             for k, (F, wall) in fronts.items():
                 rows.setdefault((task, k), []).append(
@@ -143,6 +174,8 @@ def main(argv=None) -> int:
               f"{np.median([r['time'] for r in rs]):.1f} | "
               f"{np.median(d) if d else float('nan'):.3f} |")
     for task in tasks:
+        if (task, f"pymoo NSGA-II {PYMOO_EVALS // 1000}k") not in rows:
+            continue
         ours = np.median([r["hv"] for r in rows[(task, "default polished")]]) \
             if (task, "default polished") in rows else np.median([r["hv"] for r in rows[(task, "default EA")]])
         theirs = np.median([r["hv"] for r in rows[(task, f"pymoo NSGA-II {PYMOO_EVALS // 1000}k")]])

@@ -311,10 +311,13 @@ def test_verify_fails_a_motion_that_breaks_a_limit(cli, cli_run, tmp_path):
 # ---------------------------------------------------------------------- infeasible task
 def test_an_infeasible_task_is_reported_not_an_error(cli, tmp_path):
     # 110 deg on joint 1 in at most 4.2 s: not excluded by the pre-flight bound (a
-    # bang-bang jerk needs 3.885 s), but no motion of the search is that fast (the
-    # duration bounds are not part of the generated C: the session's library is reused)
+    # bang-bang jerk needs 3.885 s), but no motion of a small search from random and
+    # straight starts is that fast (the duration bounds are not part of the generated C:
+    # the session's library is reused). The seeds are off: their time-optimal motion
+    # (3.889 s, symbolic.seeds) is feasible, and would make the task so.
     toml = cli.write_scenario(tmp_path / "rushed.toml", cli.small_dict(
-        name="rushed", trajectory={"duration_min": 3.0, "duration_max": 4.2}))
+        name="rushed", trajectory={"duration_min": 3.0, "duration_max": 4.2},
+        algorithms={"seeds": False}))
     out = tmp_path / "run"
     proc = cli.run("run", toml, "--out", out, "--no-plots", "--quiet")
     cli.assert_ok(proc)

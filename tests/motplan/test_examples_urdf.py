@@ -31,9 +31,10 @@ from symbolic.task import TrajectorySpec
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 # file, n joints, (joint, bump [deg]) of the avoiding motion, closest approaches (r_e) of
-# the straight motion, as the file's comments state them
+# the straight motion, as the file's comments state them (the default profile's plain
+# cubic B-spline)
 CASES = {
-    "ur5_cell": ("ur5_cell.toml", 6, (4, 40.0), {"hanging_part": 0.364, "fixture": 0.417}),
+    "ur5_cell": ("ur5_cell.toml", 6, (4, 40.0), {"hanging_part": 0.363, "fixture": 0.417}),
     "panda_shelf": ("panda_shelf.toml", 7, (6, -40.0), {"bottle": 0.497, "carton": 0.612}),
 }
 BUMP = np.array([0.5, 1, 1, 1, 0.5])  # over the free control points (the files' comments)
