@@ -221,19 +221,22 @@ class Transcription:
         return self.pack(T, q.T, qd.T, qdd.T, jerk.T)
 
     # ------------------------------------------------------------------ solving
-    def solver(self, max_iter: int = 3000) -> ca.Function:
+    def solver(self, max_iter: int = 3000, expand: bool = True) -> ca.Function:
         """IPOPT on ``p . (z1, z2, z4, z5, z6)``, ``p`` a parameter: one solver (one
         expansion to SX, the costly part of its construction) for every objective, each
         selected by its weight (negative for z6, maximised). ``mu_init`` is small
         because the start is a good motion: IPOPT's default 0.1 pushes the iterates
         towards the middle of the boxes of normalised states and jerks, far from any
         motion from start to goal (on the paper task at N = 200 it ended min z5 in a
-        local optimum 2.5 times the one found from 1e-3)."""
+        local optimum 2.5 times the one found from 1e-3). ``expand``: the NLP in SX
+        (about three times faster per iteration; its construction takes about 20 s at
+        N = 200 for the PUMA 560), else in CasADi's MX virtual machine (built in well
+        under a second: small N, tests)."""
         p = ca.MX.sym("p", len(OBJECTIVES))
         f = ca.dot(p, ca.vertcat(*(self.z[k] for k in OBJECTIVES)))
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": max_iter,
                 "ipopt.tol": 1e-9, "ipopt.mu_init": 1e-3, "ipopt.linear_solver": "mumps",
-                "expand": True}
+                "expand": bool(expand)}
         return ca.nlpsol("limits", "ipopt", {"x": self.w, "f": f, "g": self.g, "p": p}, opts)
 
     def starts(self, objective: str) -> list:
@@ -334,7 +337,7 @@ class Transcription:
 
 
 def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICTION_EPS,
-           check: int = 16, verbose: bool = False) -> dict:
+           check: int = 16, verbose: bool = False, expand: bool = True) -> dict:
     """Each objective's optimum alone for ``task`` (module docstring).
 
     Parameters
@@ -350,6 +353,8 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         Dense check points per interval (even).
     verbose : bool
         Print each result as it is found.
+    expand : bool
+        Solve the NLP in SX (:meth:`Transcription.solver`).
 
     Returns
     -------
@@ -361,7 +366,7 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
     """
     t0 = time.perf_counter()
     tr = Transcription(task, intervals, eps)
-    solver = tr.solver()
+    solver = tr.solver(expand=expand)
     out = {"_setup": {"intervals": int(intervals), "eps": float(eps),
                       "build": time.perf_counter() - t0}}
     for name in objectives:
@@ -398,6 +403,8 @@ def main(argv=None):
     ap.add_argument("--eps", type=float, default=FRICTION_EPS, help="friction smoothing [rad/s]")
     ap.add_argument("--check", type=int, default=16, help="dense check points per interval")
     ap.add_argument("--json", help="write the results here")
+    ap.add_argument("--no-expand", action="store_true",
+                    help="keep the NLP in MX (quicker to build, slower to solve)")
     a = ap.parse_args(argv)
     results = {}
     for path in a.scenarios or [None]:
@@ -405,7 +412,8 @@ def main(argv=None):
         print(f"\n{sc.name} ({sc.task.robot.n_joints} joints, T in {sc.task.trajectory.t_bounds} s, "
               f"N = {a.intervals}, eps = {a.eps} rad/s)")
         print(HEADER, flush=True)
-        res = limits(sc.task, a.intervals, a.objectives, a.eps, a.check, verbose=True)
+        res = limits(sc.task, a.intervals, a.objectives, a.eps, a.check, verbose=True,
+                     expand=not a.no_expand)
         print(f"(NLP built in {res['_setup']['build']:.1f} s; 'max g' is the largest normalised "
               f"constraint on the dense check, <= 0 met)")
         results[sc.name] = res

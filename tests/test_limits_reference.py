@@ -1,0 +1,133 @@
+"""benchmarks/limits.py, the single-objective reference (issue 22 item 4), against what
+is known in closed form, and its dense certificate against its NLP.
+
+The reference values come from textbook solutions of the rest-to-rest triple
+integrator, computed here from the task's own numbers (nothing is hard-coded):
+
+- minimum time under a jerk limit J alone (bang-bang jerk +J, -J, +J on T/4, T/2, T/4)
+  moves a joint by D = J T^3 / 32, so T_min = max_i (32 D_i / J_i)^(1/3) when no other
+  limit binds (3.8854 s for the paper task, joint 1: D = 110 deg, J = 60 deg/s^3);
+- the minimum of int jerk^2 dt in a fixed T with zero speed and acceleration at both
+  ends is the quintic's, 720 sum_i D_i^2 / T^5 (Flash and Hogan, 1985).
+
+The MX form of the NLP (``expand=False``) keeps the build under a second; small N keeps
+each solve under a second or two.
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import pathlib
+
+import numpy as np
+import pytest
+
+from symbolic.task import paper_task
+
+PATH = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "limits.py"
+
+
+@pytest.fixture(scope="module")
+def lim():
+    spec = importlib.util.spec_from_file_location("limits_reference", PATH)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def task():
+    return paper_task()
+
+
+@pytest.fixture(scope="module")
+def small(lim, task):
+    """N = 8 (a multiple of 4, so the bang-bang switches at T/4 and 3T/4 fall on nodes)."""
+    tr = lim.Transcription(task, 8)
+    return tr, tr.solver(expand=False)
+
+
+def _t_min(task):
+    D = np.abs(task.goal - task.start)
+    return float(np.max(np.cbrt(32 * D / task.robot.jerk_max)))
+
+
+def _quintic_z4(task, T):
+    return 720 * float(np.sum((task.goal - task.start) ** 2)) / T**5
+
+
+def test_min_time_is_the_bang_bang_jerk_duration(small, task):
+    tr, solver = small
+    r = tr.solve("z1_time", solver)
+    assert r["status"] == "Solve_Succeeded"
+    assert _t_min(task) == pytest.approx(3.8854, rel=1e-4)  # the issue's number
+    assert r["value"] == pytest.approx(_t_min(task), rel=1e-3)
+    cert = tr.certify(r["w"])
+    assert cert["max_violation"] <= 1e-7 and cert["worst"] == "jerk1"  # joint 1's jerk binds
+    assert cert["end_error"] <= 1e-9
+
+
+def test_min_jerk_converges_to_the_quintic_from_above(lim, task):
+    T = task.trajectory.t_bounds[1]
+    ref = _quintic_z4(task, T)
+    err = []
+    for n in (8, 16):
+        tr = lim.Transcription(task, n)
+        r = tr.solve("z4_jerk", tr.solver(expand=False))
+        assert r["status"] == "Solve_Succeeded"
+        assert r["duration"] == pytest.approx(T, rel=1e-6)  # longest is smoothest
+        err.append(r["value"] / ref - 1)
+    # piecewise-constant jerk is a subset of all motions: never below; second order in h
+    assert err[0] > err[1] > 0
+    assert err[0] / err[1] == pytest.approx(4.0, rel=0.1)
+
+
+@pytest.mark.parametrize("objective", ["z4_jerk", "z5_accel"])
+def test_dense_numpy_check_recomputes_the_polynomial_objectives(small, objective):
+    """z4, z5 are exact in both the NLP and the dense numpy check: equal to rounding."""
+    tr, solver = small
+    r = tr.solve(objective, solver)
+    cert = tr.certify(r["w"])
+    assert cert["objectives"][objective] == pytest.approx(r["value"], rel=1e-9)
+    assert cert["objectives"]["z1_time"] == r["duration"]
+    assert cert["max_violation"] <= 1e-7 and cert["end_error"] <= 1e-9
+
+
+def test_dense_check_sees_a_violated_limit(small, task):
+    """The certificate is not vacuous: the quintic in 3 s exceeds joint 1's jerk limit
+    by 60 D / (T^3 J) - 1 (its peak jerk is 60 D / T^3)."""
+    tr, _ = small
+    cert = tr.certify(tr.guess(3.0))
+    D = abs(task.goal[0] - task.start[0])
+    assert cert["worst"] == "jerk1"
+    # the guess's jerk is the quintic's at interval midpoints, a little below the peak
+    assert 0 < cert["max_violation"] < 60 * D / (27 * task.robot.jerk_max[0]) - 1
+
+
+def test_cli_writes_the_table_and_json(lim, tmp_path, capsys):
+    out = tmp_path / "limits.json"
+    lim.main(["--intervals", "8", "--objectives", "z1_time", "z4_jerk", "--no-expand",
+              "--json", str(out)])
+    data = json.loads(out.read_text())
+    (name, res), = data.items()
+    assert name == "puma560_paper"
+    for k in ("z1_time", "z4_jerk"):
+        assert set(res[k]) >= {"value", "duration", "status", "time"}
+    text = capsys.readouterr().out
+    assert "min z1" in text and "min z4" in text
+
+
+@pytest.mark.slow
+def test_default_intervals_meet_the_closed_forms(lim, task):
+    """At the default N = 200: min T within 0.1 %, min z4 within 0.5 % of the quintic,
+    every limit certified by the dense numpy check."""
+    tr = lim.Transcription(task, 200)
+    solver = tr.solver(expand=False)
+    r1, r4 = tr.solve("z1_time", solver), tr.solve("z4_jerk", solver)
+    assert r1["value"] == pytest.approx(_t_min(task), rel=1e-3)
+    T = task.trajectory.t_bounds[1]
+    assert r4["duration"] == pytest.approx(T, rel=1e-6)
+    assert r4["value"] == pytest.approx(_quintic_z4(task, T), rel=5e-3)
+    assert r4["value"] >= _quintic_z4(task, T)
+    for r in (r1, r4):
+        assert tr.certify(r["w"])["max_violation"] <= 1e-7
