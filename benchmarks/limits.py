@@ -319,8 +319,11 @@ class Transcription:
     def certify(self, w, per_interval: int = 16) -> dict:
         """Dense independent check of ``w`` (module docstring): ``max_violation`` (the
         largest normalised constraint, ``<= 0`` met), ``worst`` (its name), ``end_error``
-        (largest |state - required| at the two ends) and ``objectives`` (z1, z2, z4,
-        z5, z6 recomputed from the dense samples, exact friction and |det J|)."""
+        (largest |state - required| at the two ends), ``objectives`` (z1, z2, z4,
+        z5, z6 recomputed from the dense samples, exact friction and |det J|) and
+        ``exact_model``: z2 and z6 from the project's unsmoothed CasADi model on the same
+        samples, and its largest differences from the reference's torques (relative to
+        the limits) and finger forces [N]."""
         ph = self.dense(w, per_interval)
         g = reference.constraint_values(self.task, ph).max(axis=0)
         names = constraint_names(self.n)
@@ -332,8 +335,51 @@ class Transcription:
              "z6_manip": float(wq @ ph["manip"]) / T}
         end = max(np.max(np.abs(ph["q"][0] - self.task.start)), np.max(np.abs(ph["q"][-1] - self.task.goal)),
                   *(float(np.max(np.abs(ph[k][i]))) for k in ("qd", "qdd") for i in (0, -1)))
+        # the project's own exact (unsmoothed) model on the same samples
+        M = len(ph["t"])
+        ex = TrajectoryModel(self.task).physics.map(M)(q=ph["q"].T, qd=ph["qd"].T,
+                                                        qdd=ph["qdd"].T, t=ph["t"][None, :])
+        ex = {k: np.asarray(ex[k]).T for k in ("tau", "forces", "manip", "power_sq")}
+        exact = {"z2_energy": float(wq @ ex["power_sq"].ravel()),
+                 "z6_manip": float(wq @ ex["manip"].ravel()) / T,
+                 "tau_diff": float(np.max(np.abs(ex["tau"] - ph["tau"]) / self.lim["tau"])),
+                 "force_diff": float(np.max(np.abs(ex["forces"] - ph["forces"])))}
         return {"max_violation": float(g.max()), "worst": names[int(np.argmax(g))],
-                "end_error": float(end), "objectives": z}
+                "end_error": float(end), "objectives": z, "exact_model": exact}
+
+
+def manipulability_bound(task, starts: int = 8, seed: int = 0) -> dict:
+    """An upper bound of z6 for any motion: the largest manipulability of a *posture*
+    in the joint range (the time average cannot exceed its largest value), by IPOPT on
+    the exact-model manipulability from the start, the goal, the range's middle and
+    ``starts`` postures drawn uniformly in the range (``numpy.random.default_rng(seed)``).
+    The best of local maxima, so a bound only as good as the search for it; with the
+    start and goal as starts it is never below their manipulability.
+
+    Returns
+    -------
+    dict
+        ``value`` (the bound), ``q`` (the posture) [rad], ``status`` (IPOPT's of the best).
+    """
+    r = task.robot
+    n = r.n_joints
+    phys = TrajectoryModel(replace(task, obstacles=()), smooth=FRICTION_EPS).physics
+    x = ca.SX.sym("x", n)
+    z = ca.DM.zeros(n)
+    w = phys(q=x, qd=z, qdd=z, t=0)["manip"]
+    solver = ca.nlpsol("manip_bound", "ipopt", {"x": x, "f": -w},
+                       {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10})
+    rng = np.random.default_rng(seed)
+    lo, hi = np.asarray(r.q_lower, float), np.asarray(r.q_upper, float)
+    x0s = [task.start, task.goal, (lo + hi) / 2] + list(rng.uniform(lo, hi, (starts, n)))
+    best = None
+    for x0 in x0s:
+        sol = solver(x0=x0, lbx=lo, ubx=hi)
+        q = np.clip(np.asarray(sol["x"]).ravel(), lo, hi)
+        val = float(reference.manipulability(r, q[None, :])[0])  # exact |det J|, numpy
+        if best is None or val > best["value"]:
+            best = {"value": val, "q": q.tolist(), "status": solver.stats()["return_status"]}
+    return best
 
 
 def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICTION_EPS,
@@ -362,7 +408,8 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         objective name -> ``{value, duration, status, time, iterations, starts,
         objectives, check_value, max_violation, worst, end_error}``; ``time`` [s] is the
         solve (all starts), ``build`` [s] the NLP's construction (under ``"_setup"``,
-        with ``intervals`` and ``eps``).
+        with ``intervals`` and ``eps``); with z6, ``"z6_bound"``: its upper bound
+        (:func:`manipulability_bound`).
     """
     t0 = time.perf_counter()
     tr = Transcription(task, intervals, eps)
@@ -374,10 +421,15 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         cert = tr.certify(res.pop("w"), check)
         res.update({"check_value": cert["objectives"][name], "max_violation": cert["max_violation"],
                     "worst": cert["worst"], "end_error": cert["end_error"],
-                    "check_objectives": cert["objectives"]})
+                    "check_objectives": cert["objectives"], "exact_model": cert["exact_model"]})
         out[name] = res
         if verbose:
             print(_row(name, res), flush=True)
+    if "z6_manip" in objectives:
+        out["z6_bound"] = manipulability_bound(task)
+        if verbose:
+            print(f"z6 <= {out['z6_bound']['value']:.6g} for any motion (the best posture's "
+                  f"manipulability, {out['z6_bound']['status']})", flush=True)
     return out
 
 
