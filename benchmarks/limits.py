@@ -348,6 +348,42 @@ class Transcription:
                 "end_error": float(end), "objectives": z, "exact_model": exact}
 
 
+def scurve_time(D: float, V: float, A: float, J: float) -> float:
+    """Shortest rest-to-rest time [s] of ONE joint moving ``D`` under |qd| <= V,
+    |qdd| <= A, |jerk| <= J alone: the classical seven-segment (S-curve) profile.
+
+    Every motion of the arm moves each joint so, and torques or forces can only make it
+    slower, so ``max_i scurve_time(D_i, ...)`` is a lower bound of z1 for any motion
+    (:func:`time_bound`), met when neither torques nor finger forces bind.
+    """
+    D = abs(float(D))
+    if D == 0.0:
+        return 0.0
+    # accelerating to V and back to rest: with a constant-acceleration phase if V J >= A^2
+    t_acc = V / A + A / J if V * J >= A * A else 2.0 * np.sqrt(V / J)
+    if D >= V * t_acc:  # V is reached: cruise for the rest
+        return 2.0 * t_acc + (D - V * t_acc) / V
+    if V * J >= A * A and D >= 2.0 * A**3 / J**2:  # A is reached, V is not
+        tj = A / J  # ta from D = A (ta + tj) (ta + 2 tj), T = 2 (ta + 2 tj)
+        ta = (-3.0 * tj + np.sqrt(tj * tj + 4.0 * D / A)) / 2.0
+        return 2.0 * (ta + 2.0 * tj)
+    return float(np.cbrt(32.0 * D / J))  # bang-bang jerk: D = J T^3 / 32
+
+
+def time_bound(task) -> dict:
+    """Lower bound of z1 for any motion: the slowest joint's :func:`scurve_time`.
+
+    Returns
+    -------
+    dict
+        ``value`` [s] and ``joint`` (1-based) of the slowest joint.
+    """
+    r = task.robot
+    T = [scurve_time(d, v, a, j) for d, v, a, j in
+         zip(task.goal - task.start, r.qd_max, r.qdd_max, r.jerk_max)]
+    return {"value": float(max(T)), "joint": int(np.argmax(T)) + 1}
+
+
 def manipulability_bound(task, starts: int = 8, seed: int = 0) -> dict:
     """An upper bound of z6 for any motion: the largest manipulability of a *posture*
     in the joint range (the time average cannot exceed its largest value), by IPOPT on
@@ -408,7 +444,8 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         objective name -> ``{value, duration, status, time, iterations, starts,
         objectives, check_value, max_violation, worst, end_error}``; ``time`` [s] is the
         solve (all starts), ``build`` [s] the NLP's construction (under ``"_setup"``,
-        with ``intervals`` and ``eps``); with z6, ``"z6_bound"``: its upper bound
+        with ``intervals`` and ``eps``); with z1, ``"z1_bound"``: its lower bound
+        (:func:`time_bound`); with z6, ``"z6_bound"``: its upper bound
         (:func:`manipulability_bound`).
     """
     t0 = time.perf_counter()
@@ -425,6 +462,11 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         out[name] = res
         if verbose:
             print(_row(name, res), flush=True)
+    if "z1_time" in objectives:
+        out["z1_bound"] = time_bound(task)
+        if verbose:
+            print(f"z1 >= {out['z1_bound']['value']:.6g} s for any motion (joint "
+                  f"{out['z1_bound']['joint']}'s S-curve under its qd, qdd, jerk limits)", flush=True)
     if "z6_manip" in objectives:
         out["z6_bound"] = manipulability_bound(task)
         if verbose:

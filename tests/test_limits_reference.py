@@ -67,6 +67,36 @@ def test_min_time_is_the_bang_bang_jerk_duration(small, task):
     assert cert["end_error"] <= 1e-9
 
 
+def test_scurve_time_cases_meet_at_their_boundaries(lim):
+    """The one-joint time bound: bang-bang below ``2 A^3 / J^2``, the acceleration
+    limit reached above it, the speed limit reached beyond ``V (V / A + A / J)``; the
+    formula is continuous across both boundaries and each case is the textbook one."""
+    V, A, J = 2.0, 3.0, 30.0
+    d1 = 2 * A**3 / J**2  # bang-bang reaches A exactly: T = 4 A / J
+    assert lim.scurve_time(d1, 1e9, A, J) == pytest.approx(4 * A / J, rel=1e-12)
+    assert lim.scurve_time(d1 * (1 - 1e-9), 1e9, A, J) == pytest.approx(4 * A / J, rel=1e-8)
+    d2 = V * (V / A + A / J)  # reaches V exactly, no cruise
+    assert lim.scurve_time(d2 * (1 + 1e-9), V, A, J) == pytest.approx(
+        lim.scurve_time(d2 * (1 - 1e-9), V, A, J), rel=1e-8)
+    # far beyond: cruise time ~ D / V plus one acceleration and one deceleration
+    assert lim.scurve_time(100.0, V, A, J) == pytest.approx(100 / V + V / A + A / J, rel=1e-12)
+
+
+def test_min_time_meets_the_joint_bound_where_acceleration_binds(lim):
+    """UR5 cell: joint 1 (90 deg) reaches qdd_max = 5 rad/s^2 under jerk 50 rad/s^3,
+    so min T is the S-curve's 1.22545 s (jerk phases A / J = 0.1 s, constant
+    acceleration 0.41273 s from pi/2 = A (ta + 0.1) (ta + 0.2)), not the bang-bang's; N = 20 is measured 0.80 %
+    above it (the jerk switches fall between nodes: first order in h)."""
+    from motplan.scenario import load_scenario
+    task = load_scenario(PATH.parents[1] / "examples" / "ur5_cell.toml").task
+    bound = lim.time_bound(task)
+    assert bound["joint"] == 1 and bound["value"] == pytest.approx(1.22545, rel=1e-5)
+    tr = lim.Transcription(task, 20)
+    r = tr.solve("z1_time", tr.solver(expand=False))
+    assert r["status"] == "Solve_Succeeded"
+    assert bound["value"] * (1 - 1e-9) <= r["value"] <= bound["value"] * 1.01
+
+
 def test_min_jerk_converges_to_the_quintic_from_above(lim, task):
     T = task.trajectory.t_bounds[1]
     ref = _quintic_z4(task, T)
