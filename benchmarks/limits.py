@@ -444,15 +444,15 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         objective name -> ``{value, duration, status, time, iterations, starts,
         objectives, check_value, max_violation, worst, end_error}``; ``time`` [s] is the
         solve (all starts), ``build`` [s] the NLP's construction (under ``"_setup"``,
-        with ``intervals`` and ``eps``); with z1, ``"z1_bound"``: its lower bound
-        (:func:`time_bound`); with z6, ``"z6_bound"``: its upper bound
-        (:func:`manipulability_bound`).
+        with ``intervals`` and ``eps``); under ``"_bounds"`` the bounds for any motion:
+        ``z1_time`` its lower bound (:func:`time_bound`), ``z6_manip`` its upper bound
+        (:func:`manipulability_bound`). Keys starting with ``_`` are not objectives.
     """
     t0 = time.perf_counter()
     tr = Transcription(task, intervals, eps)
     solver = tr.solver(expand=expand)
     out = {"_setup": {"intervals": int(intervals), "eps": float(eps),
-                      "build": time.perf_counter() - t0}}
+                      "build": time.perf_counter() - t0}, "_bounds": {}}
     for name in objectives:
         res = tr.solve(name, solver)
         cert = tr.certify(res.pop("w"), check)
@@ -463,29 +463,29 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         if verbose:
             print(_row(name, res), flush=True)
     if "z1_time" in objectives:
-        out["z1_bound"] = time_bound(task)
+        b = out["_bounds"]["z1_time"] = time_bound(task)
         if verbose:
-            print(f"z1 >= {out['z1_bound']['value']:.6g} s for any motion (joint "
-                  f"{out['z1_bound']['joint']}'s S-curve under its qd, qdd, jerk limits)", flush=True)
+            print(f"z1 >= {b['value']:.6g} s for any motion (joint {b['joint']}'s S-curve "
+                  f"under its qd, qdd, jerk limits)", flush=True)
     if "z6_manip" in objectives:
-        out["z6_bound"] = manipulability_bound(task)
+        b = out["_bounds"]["z6_manip"] = manipulability_bound(task)
         if verbose:
-            print(f"z6 <= {out['z6_bound']['value']:.6g} for any motion (the best posture's "
-                  f"manipulability, {out['z6_bound']['status']})", flush=True)
+            print(f"z6 <= {b['value']:.6g} for any motion (the best posture's "
+                  f"manipulability, {b['status']})", flush=True)
     return out
 
 
 _UNITS = {"z1_time": "s", "z2_energy": "W^2 s", "z4_jerk": "rad^2/s^5", "z5_accel": "rad^2/s^3",
           "z6_manip": "-"}
 HEADER = (f"{'objective':<10} {'optimum':>12} {'dense check':>12} {'T [s]':>8} {'max g':>9} "
-          f"{'worst':>6} {'status':<26} {'time [s]':>8}")
+          f"{'worst':>6} {'status':<26} {'iter':>5} {'time [s]':>8}")
 
 
 def _row(name, r) -> str:
     goal = "max" if MAXIMISE.get(name) else "min"
     return (f"{goal + ' ' + name[:2]:<10} {r['value']:>12.6g} {r['check_value']:>12.6g} "
             f"{r['duration']:>8.4f} {r['max_violation']:>9.2e} {r['worst']:>6} {r['status']:<26} "
-            f"{r['time']:>8.1f}")
+            f"{r['iterations']:>5d} {r['time']:>8.1f}")
 
 
 def main(argv=None):

@@ -94,7 +94,7 @@ def test_min_time_meets_the_joint_bound_where_acceleration_binds(lim):
     tr = lim.Transcription(task, 20)
     r = tr.solve("z1_time", tr.solver(expand=False))
     assert r["status"] == "Solve_Succeeded"
-    assert bound["value"] * (1 - 1e-9) <= r["value"] <= bound["value"] * 1.01
+    assert bound["value"] * (1 - 1e-7) <= r["value"] <= bound["value"] * 1.01
 
 
 def test_min_jerk_converges_to_the_quintic_from_above(lim, task):
@@ -143,6 +143,8 @@ def test_cli_writes_the_table_and_json(lim, tmp_path, capsys):
     assert name == "puma560_paper"
     for k in ("z1_time", "z4_jerk"):
         assert set(res[k]) >= {"value", "duration", "status", "time"}
+    # IPOPT relaxes bounds by 1e-8 (bound_relax_factor): the optimum may undercut by that
+    assert res["_bounds"]["z1_time"]["value"] <= res["z1_time"]["value"] * (1 + 1e-7)
     text = capsys.readouterr().out
     assert "min z1" in text and "min z4" in text
 
