@@ -271,12 +271,9 @@ class Transcription:
                    "iterations": int(st["iter_count"]), "value": float(self.objectives(w)[k]),
                    "w": w, "ok": st["return_status"] in SUCCESS, "g_excess": viol}
             tried.append(run)
-            if run["ok"]:
-                better = best is None or ((run["value"] > best["value"]) if MAXIMISE.get(objective)
-                                          else (run["value"] < best["value"]))
-                if better:
-                    best = run
-                break  # one success is enough: further starts only for failures
+            if run["ok"]:  # one success is enough: further starts only for failures
+                best = run
+                break
         if best is None:  # report the least infeasible attempt
             best = min(tried, key=lambda r: r["g_excess"])
         z = np.asarray(self.objectives(best["w"])).ravel()
@@ -319,12 +316,18 @@ class Transcription:
     def certify(self, w, per_interval: int = 16) -> dict:
         """Dense independent check of ``w`` (module docstring): ``max_violation`` (the
         largest normalised constraint, ``<= 0`` met), ``worst`` (its name), ``end_error``
-        (largest |state - required| at the two ends), ``objectives`` (z1, z2, z4,
+        (largest |state - required| at the two ends), ``gap`` (largest jump between an
+        interval's end and the next node, q, qd, qdd normalised by their limits: 0 for a
+        motion, the NLP's defects), ``objectives`` (z1, z2, z4,
         z5, z6 recomputed from the dense samples, exact friction and |det J|) and
         ``exact_model``: z2 and z6 from the project's unsmoothed CasADi model on the same
         samples, and its largest differences from the reference's torques (relative to
         the limits) and finger forces [N]."""
         ph = self.dense(w, per_interval)
+        # each interval's polynomial at its end against the next node: is it one motion?
+        x, m = self.unpack(w), int(per_interval)
+        gap = max(float(np.max(np.abs(ph[k][m::m + 1][:-1] - x[k][:, 1:-1].T) / self.lim[lk]))
+                  for k, lk in (("q", "q"), ("qd", "qd"), ("qdd", "qdd"))) if self.N > 1 else 0.0
         g = reference.constraint_values(self.task, ph).max(axis=0)
         names = constraint_names(self.n)
         T, wq = float(np.asarray(w).ravel()[0]), ph["quad"]
@@ -345,7 +348,7 @@ class Transcription:
                  "tau_diff": float(np.max(np.abs(ex["tau"] - ph["tau"]) / self.lim["tau"])),
                  "force_diff": float(np.max(np.abs(ex["forces"] - ph["forces"])))}
         return {"max_violation": float(g.max()), "worst": names[int(np.argmax(g))],
-                "end_error": float(end), "objectives": z, "exact_model": exact}
+                "end_error": float(end), "gap": gap, "objectives": z, "exact_model": exact}
 
 
 def scurve_time(D: float, V: float, A: float, J: float) -> float:
@@ -457,7 +460,7 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         res = tr.solve(name, solver)
         cert = tr.certify(res.pop("w"), check)
         res.update({"check_value": cert["objectives"][name], "max_violation": cert["max_violation"],
-                    "worst": cert["worst"], "end_error": cert["end_error"],
+                    "worst": cert["worst"], "end_error": cert["end_error"], "gap": cert["gap"],
                     "check_objectives": cert["objectives"], "exact_model": cert["exact_model"]})
         out[name] = res
         if verbose:

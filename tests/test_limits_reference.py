@@ -121,6 +121,7 @@ def test_dense_numpy_check_recomputes_the_polynomial_objectives(small, objective
     assert cert["objectives"][objective] == pytest.approx(r["value"], rel=1e-9)
     assert cert["objectives"]["z1_time"] == r["duration"]
     assert cert["max_violation"] <= 1e-7 and cert["end_error"] <= 1e-9
+    assert cert["gap"] <= 1e-9  # the intervals' polynomials join into one motion
 
 
 def test_dense_check_sees_a_violated_limit(small, task):
@@ -130,6 +131,7 @@ def test_dense_check_sees_a_violated_limit(small, task):
     cert = tr.certify(tr.guess(3.0))
     D = abs(task.goal[0] - task.start[0])
     assert cert["worst"] == "jerk1"
+    assert cert["gap"] > 1e-3  # nodes and jerks of the quintic are not one such motion
     # the guess's jerk is the quintic's at interval midpoints, a little below the peak
     assert 0 < cert["max_violation"] < 60 * D / (27 * task.robot.jerk_max[0]) - 1
 
