@@ -56,7 +56,7 @@ composite Simpson on the dense samples. ``check_value`` and ``max_violation`` in
 results are those.
 
 Run: ``python benchmarks/limits.py [SCENARIO ...] [--intervals N] [--json OUT]``
-(no SCENARIO: the paper's PUMA 560 task). :func:`limits` is the same for other code.
+(no SCENARIO, or ``paper``: the paper's PUMA 560 task). :func:`limits` is the same for other code.
 """
 from __future__ import annotations
 
@@ -196,7 +196,8 @@ class Transcription:
         return lbx, ubx
 
     def pack(self, T, q, qd, qdd, jerk) -> np.ndarray:
-        """Decision vector from physical arrays: ``q``, ``qd``, ``qdd`` (n, N+1), ``jerk`` (n, N)."""
+        """Decision vector from physical arrays: ``q``, ``qd``, ``qdd`` (n, N+1) and
+        ``jerk`` (n, N)."""
         xs = [(q - self.mid[:, None]) / self.half[:, None], qd / self.lim["qd"][:, None],
               qdd / self.lim["qdd"][:, None], jerk / self.lim["jerk"][:, None]]
         return np.concatenate([[T]] + [x.ravel(order="F") for x in xs])
@@ -206,7 +207,8 @@ class Transcription:
         w = np.asarray(w, float).ravel()
         n, N = self.n, self.N
         m = n * (N + 1)
-        part = lambda i, cols: w[1 + i * m:1 + i * m + n * cols].reshape((n, cols), order="F")  # noqa: E731
+        def part(i, cols):
+            return w[1 + i * m:1 + i * m + n * cols].reshape((n, cols), order="F")
         return {"T": float(w[0]),
                 "q": self.mid[:, None] + self.half[:, None] * part(0, N + 1),
                 "qd": self.lim["qd"][:, None] * part(1, N + 1),
@@ -336,7 +338,8 @@ class Transcription:
              "z4_jerk": float(wq @ np.sum(ph["jerk"] ** 2, axis=1)),
              "z5_accel": float(wq @ np.sum(ph["qdd"] ** 2, axis=1)),
              "z6_manip": float(wq @ ph["manip"]) / T}
-        end = max(np.max(np.abs(ph["q"][0] - self.task.start)), np.max(np.abs(ph["q"][-1] - self.task.goal)),
+        end = max(np.max(np.abs(ph["q"][0] - self.task.start)),
+                  np.max(np.abs(ph["q"][-1] - self.task.goal)),
                   *(float(np.max(np.abs(ph[k][i]))) for k in ("qd", "qdd") for i in (0, -1)))
         # the project's own exact (unsmoothed) model on the same samples
         M = len(ph["t"])
@@ -494,7 +497,8 @@ def _row(name, r) -> str:
 def main(argv=None):
     from motplan.scenario import load_scenario
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("scenarios", nargs="*", help="scenario TOML files (none: the paper task)")
+    ap.add_argument("scenarios", nargs="*",
+                    help="scenario TOML files; 'paper' (or none at all) is the built-in paper task")
     ap.add_argument("--intervals", type=int, default=200, help="intervals of constant jerk (N)")
     ap.add_argument("--objectives", nargs="+", default=list(OBJECTIVES), choices=OBJECTIVES)
     ap.add_argument("--eps", type=float, default=FRICTION_EPS, help="friction smoothing [rad/s]")
@@ -505,9 +509,9 @@ def main(argv=None):
     a = ap.parse_args(argv)
     results = {}
     for path in a.scenarios or [None]:
-        sc = load_scenario(path)
-        print(f"\n{sc.name} ({sc.task.robot.n_joints} joints, T in {sc.task.trajectory.t_bounds} s, "
-              f"N = {a.intervals}, eps = {a.eps} rad/s)")
+        sc = load_scenario(None if path == "paper" else path)
+        print(f"\n{sc.name} ({sc.task.robot.n_joints} joints, "
+              f"T in {sc.task.trajectory.t_bounds} s, N = {a.intervals}, eps = {a.eps} rad/s)")
         print(HEADER, flush=True)
         res = limits(sc.task, a.intervals, a.objectives, a.eps, a.check, verbose=True,
                      expand=not a.no_expand)

@@ -85,8 +85,8 @@ def test_scurve_time_cases_meet_at_their_boundaries(lim):
 def test_min_time_meets_the_joint_bound_where_acceleration_binds(lim):
     """UR5 cell: joint 1 (90 deg) reaches qdd_max = 5 rad/s^2 under jerk 50 rad/s^3,
     so min T is the S-curve's 1.22545 s (jerk phases A / J = 0.1 s, constant
-    acceleration 0.41273 s from pi/2 = A (ta + 0.1) (ta + 0.2)), not the bang-bang's; N = 20 is measured 0.80 %
-    above it (the jerk switches fall between nodes: first order in h)."""
+    acceleration 0.41273 s from pi/2 = A (ta + 0.1) (ta + 0.2)), not the bang-bang's;
+    N = 20 is measured 0.80 % above it (the jerk switches fall between nodes: first order in h)."""
     from motplan.scenario import load_scenario
     task = load_scenario(PATH.parents[1] / "examples" / "ur5_cell.toml").task
     bound = lim.time_bound(task)
@@ -138,7 +138,7 @@ def test_dense_check_sees_a_violated_limit(small, task):
 
 def test_cli_writes_the_table_and_json(lim, tmp_path, capsys):
     out = tmp_path / "limits.json"
-    lim.main(["--intervals", "8", "--objectives", "z1_time", "z4_jerk", "--no-expand",
+    lim.main(["paper", "--intervals", "8", "--objectives", "z1_time", "z4_jerk", "--no-expand",
               "--json", str(out)])
     data = json.loads(out.read_text())
     (name, res), = data.items()
