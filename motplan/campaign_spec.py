@@ -160,7 +160,8 @@ def variant_raw(raw: dict, variant: Variant, refine: bool) -> dict:
     raw = copy.deepcopy(raw)
     raw["algorithms"]["run"] = [variant.algorithm]
     if variant.profile is not None:
-        # the profile's algorithm, stop and polishing settings replace the scenario's
+        # the profile's algorithm, stop, seeds, representation and polishing settings
+        # replace the scenario's
         from .profiles import PROFILES
         P = PROFILES[variant.profile]
         raw["algorithms"]["profile"] = variant.profile
@@ -168,6 +169,10 @@ def variant_raw(raw: dict, variant: Variant, refine: bool) -> dict:
         raw["algorithms"]["stop"] = dict(P["stop"])
         raw["refine"]["polish"] = P["polish"]["members"]
         raw["refine"]["min_time_starts"] = P["polish"]["min_time_starts"]
+        raw["refine"]["ends"] = P["polish"]["ends"]
+        raw["algorithms"]["seeds"] = P["seeds"]
+        raw["trajectory"]["segments"] = P["trajectory"]["segments"]
+        raw["trajectory"]["weights"] = list(P["trajectory"]["weights"])
         raw["refine"]["max_iter"] = P["polish"]["max_iter"]
     raw["algorithms"][variant.algorithm].update(variant.params)
     raw["refine"]["enabled"] = bool(refine)

@@ -157,7 +157,7 @@ class _Run:
 
     def polished(self) -> tuple[np.ndarray, np.ndarray, list]:
         """The accepted refinements of the front polishing: their objectives (k, 6), their
-        start members' objectives (k, 6) and kinds ("member" or "min_time"); empty
+        start members' objectives (k, 6) and kinds ("member", "min_time" or "end"); empty
         without a ``polish`` record (a malformed one draws nothing rather than fail)."""
         empty = np.zeros((0, len(OBJECTIVES)))
         pol = self.result.get("polish")
@@ -594,7 +594,7 @@ def fig_polish(run: _Run, path: Path) -> Path:
         for F in fronts:
             ax.scatter(F[:, j], F[:, i], s=8, color="0.65", alpha=0.6)
         for f, f0, kind in zip(P, P0, kinds):
-            c = "tab:red" if kind == "min_time" else "tab:green"
+            c = {"min_time": "tab:red", "end": "tab:purple"}.get(kind, "tab:green")
             ax.annotate("", (f[j], f[i]), (f0[j], f0[i]),
                         arrowprops={"arrowstyle": "->", "color": c, "lw": 1.4})
             ax.scatter(f[j], f[i], s=45, marker="^", color=c, edgecolor="k", zorder=3)
@@ -607,7 +607,9 @@ def fig_polish(run: _Run, path: Path) -> Path:
                Line2D([], [], ls="", marker="^", color="tab:green", markeredgecolor="k",
                       label="member polished in place"),
                Line2D([], [], ls="", marker="^", color="tab:red", markeredgecolor="k",
-                      label="minimum-time refinement")]
+                      label="minimum-time refinement"),
+               Line2D([], [], ls="", marker="^", color="tab:purple", markeredgecolor="k",
+                      label="end refinement (one objective)")]
     axes[0].legend(handles=handles, fontsize=9)
     try:
         title = (f"Front polishing: hypervolume {pol['evolutionary']['hypervolume']:.4f} "

@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from refine.polish import (member_options, merge, min_time_options, nondominated,
-                           representative)
+from refine.polish import (END_OBJECTIVES, end_options, member_options, merge,
+                           min_time_options, nondominated, representative)
+from symbolic.model import MAXIMIZE, OBJECTIVES
 
 from .records import hv, solution
 
@@ -23,7 +24,9 @@ from .records import hv, solution
 class PolishPlan:
     """The evolutionary front (``F`` (k, 6), ``X`` (k, n_var), ``origin``: algorithm and
     index in its front per row), its ranges, and the refinement jobs:
-    ``jobs[f"polish:{j}"] = (x, zmin, zmax, options)`` with ``kinds[j] = (kind, row)``."""
+    ``jobs[f"polish:{j}"] = (x, zmin, zmax, options)`` with ``kinds[j] = (kind, row)``
+    (kind ``member``, ``min_time`` or ``end``) and ``objectives[j]`` the index of the
+    objective an ``end`` refinement improves (None for the others)."""
 
     F: np.ndarray
     X: np.ndarray
@@ -34,6 +37,8 @@ class PolishPlan:
     min_time_starts: int
     jobs: dict = field(default_factory=dict)
     kinds: list = field(default_factory=list)
+    objectives: list = field(default_factory=list)
+    ends: bool = False
 
 
 def evolutionary_front(algorithms: dict) -> tuple[np.ndarray, np.ndarray, list]:
@@ -53,24 +58,35 @@ def evolutionary_front(algorithms: dict) -> tuple[np.ndarray, np.ndarray, list]:
     return F[keep], X[keep], [origin[i] for i in keep]
 
 
-def polish_plan(algorithms: dict, base, members: int, min_time_starts: int) -> PolishPlan | None:
+def polish_plan(algorithms: dict, base, members: int, min_time_starts: int,
+                ends: bool = False) -> PolishPlan | None:
     """The polishing jobs for the run's ``result.json`` algorithm records: ``members``
     representative members of the evolutionary front (:func:`refine.polish.representative`,
-    away from the fuzzy picks) polished in place, and minimum-time refinements from the
-    ``min_time_starts`` fastest members; None when there is nothing to polish."""
-    if members <= 0 and min_time_starts <= 0:
+    away from the fuzzy picks) polished in place, minimum-time refinements from the
+    ``min_time_starts`` fastest members and, with ``ends``, one end refinement per
+    objective of :data:`refine.polish.END_OBJECTIVES` from the member best on it; None
+    when there is nothing to polish."""
+    if members <= 0 and min_time_starts <= 0 and not ends:
         return None
     F, X, origin = evolutionary_front(algorithms)
     if len(F) == 0:
         return None
     picks = np.array([rec["pick"]["f"] for rec in algorithms.values() if rec.get("feasible")])
-    plan = PolishPlan(F, X, origin, F.min(axis=0), F.max(axis=0), int(members), int(min_time_starts))
-    rows = [("member", k) for k in representative(F, members, avoid=picks)]
-    rows += [("min_time", int(k)) for k in np.argsort(F[:, 0], kind="stable")[:min_time_starts]]
-    for j, (kind, k) in enumerate(rows):
-        opts = member_options(base, F[k]) if kind == "member" else min_time_options(base, F[k])
+    plan = PolishPlan(F, X, origin, F.min(axis=0), F.max(axis=0), int(members),
+                      int(min_time_starts), ends=bool(ends))
+    rows = [("member", k, None) for k in representative(F, members, avoid=picks)]
+    rows += [("min_time", int(k), None)
+             for k in np.argsort(F[:, 0], kind="stable")[:min_time_starts]]
+    if ends:
+        sign = np.where(np.asarray(MAXIMIZE), -1.0, 1.0)
+        rows += [("end", int(np.argsort(sign[i] * F[:, i], kind="stable")[0]), i)
+                 for i in END_OBJECTIVES]
+    for j, (kind, k, i) in enumerate(rows):
+        opts = member_options(base, F[k]) if kind == "member" else \
+            min_time_options(base, F[k]) if kind == "min_time" else end_options(base, F[k], i)
         plan.jobs[f"polish:{j}"] = (X[k], plan.zmin, plan.zmax, opts)
         plan.kinds.append((kind, k))
+        plan.objectives.append(i)
     return plan
 
 
@@ -82,6 +98,7 @@ def polish_record(problem, plan: PolishPlan, refs: dict, algorithms: dict, bound
     for j, (kind, k) in enumerate(plan.kinds):
         ref = refs[f"polish:{j}"]
         entry = {"kind": kind, "start": plan.origin[k], "start_f": plan.F[k].tolist(),
+                 **({"objective": OBJECTIVES[plan.objectives[j]]} if kind == "end" else {}),
                  "accepted": bool(ref.accepted), "status": ref.status, "reason": ref.reason,
                  "iterations": ref.iterations, "time": ref.time,
                  "objective_before": ref.objective_before, "objective_after": ref.objective_after,
@@ -106,6 +123,11 @@ def polish_record(problem, plan: PolishPlan, refs: dict, algorithms: dict, bound
                "reason": sols[j]["reason"]}
               for j, (kind, k) in enumerate(plan.kinds) if kind == "min_time"]
     found = [s["duration"] for s in starts if s["duration"] is not None]
+    ends = [{"objective": sols[j]["objective"], "start": plan.origin[k],
+             "start_value": float(plan.F[k, plan.objectives[j]]),
+             "value": sols[j]["f"][plan.objectives[j]] if sols[j]["accepted"] else None,
+             "reason": sols[j]["reason"]}
+            for j, (kind, k) in enumerate(plan.kinds) if kind == "end"]
     return {
         "members": plan.members, "min_time_starts": plan.min_time_starts,
         "zmin": plan.zmin.tolist(), "zmax": plan.zmax.tolist(), "time": float(wall),
@@ -116,4 +138,5 @@ def polish_record(problem, plan: PolishPlan, refs: dict, algorithms: dict, bound
         "front": {"f": F_pol.tolist(), "origin": origin, "hypervolume": hv(F_pol, bounds),
                   "min_duration": float(F_pol[:, 0].min())},
         "min_time": {"starts": starts, "best": min(found) if found else None},
+        **({"ends": ends} if plan.ends else {}),
     }

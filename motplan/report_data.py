@@ -77,7 +77,8 @@ def report_members(result: dict, param: Parameterisation) -> list[dict]:
             start = f"{alg}:{(e.get('pick') or {}).get('index')}"
             refined.append((f"{alg}:refined", "refined pick", f"{alg} refined pick", start, r))
     for _, j, s in polished_solutions(result):
-        what = "minimum-time refinement" if s.get("kind") == "min_time" else "polished member"
+        what = {"min_time": "minimum-time refinement",
+                "end": f"end refinement ({s.get('objective')})"}.get(s.get("kind"), "polished member")
         st = s.get("start") or {}
         start = f"{st.get('algorithm')}:{st.get('index')}"
         refined.append((f"polish:{j}", what, f"{what} from {start}", start, s))

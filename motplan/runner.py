@@ -582,7 +582,7 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
         jobs = {name: (*picks[name], base) for name in picks}
         cfg = scenario.refine or {}
         plan = polish_plan(out_algs, base, int(cfg.get("polish", 0)),
-                           int(cfg.get("min_time_starts", 0)))
+                           int(cfg.get("min_time_starts", 0)), bool(cfg.get("ends", False)))
         if plan is not None:
             jobs.update(plan.jobs)
         if hasattr(opts.progress, "stage"):

@@ -465,7 +465,7 @@ class _Builder:
                                    robot, traj, obstacles, raw_coll["points"], name)
         refine, raw_ref = self.refine(top.table("refine", ("enabled", "objective", "weights", "reference",
                                                            "max_iter", "friction_eps", "compile",
-                                                           "expand", "polish", "min_time_starts",
+                                                           "expand", "polish", "min_time_starts", "ends",
                                                            "ipopt")), algorithms["profile"])
         refine["margin"] = raw_coll["margin"]
         codegen = self.codegen(top.table("codegen", ("flags", "compiler")))
@@ -824,6 +824,7 @@ class _Builder:
                "expand": t.flag("expand", True),
                "polish": t.integer("polish", d["members"], ge=0),
                "min_time_starts": t.integer("min_time_starts", d["min_time_starts"], ge=0),
+               "ends": t.flag("ends", d["ends"]),
                "ipopt": self.ipopt(t)}
         if not any(raw["weights"]):
             raise t.error("weights", "at least one weight must be > 0")

@@ -112,4 +112,13 @@ def front_table(polish: dict) -> str:
             d = "kept start (" + s["reason"] + ")" if s["duration"] is None else f"{s['duration']:.4f}"
             lines.append(f"| {o['algorithm']} front member {o['index']} | "
                          f"{s['start_duration']:.4f} | {d} |")
+    ends = polish.get("ends", [])
+    if ends:
+        lines += ["", "| end refinement (one objective alone) | from | start value | refined value |",
+                  "|---|---|---|---|"]
+        for e in ends:
+            o = e["start"]
+            v = "kept start (" + e["reason"] + ")" if e["value"] is None else f"{e['value']:.6g}"
+            lines.append(f"| {e['objective']} | {o['algorithm']} front member {o['index']} | "
+                         f"{e['start_value']:.6g} | {v} |")
     return "\n".join(lines)

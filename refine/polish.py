@@ -14,7 +14,9 @@ refines, with which scalarisation, and the polished front they make.
   every refinement (:func:`refine.stage.refine_pick`).
 - The minimum-time refinements start from the fastest members and minimise the
   duration alone (:func:`min_time_options`): a Chebyshev row for z1 only, the other
-  objectives free.
+  objectives free. The end refinements (:func:`end_options`) do the same for z2, z4, z5
+  (minimised) and z6 (maximised), each from the member best on it: the front's other
+  ends, which the evolutionary search approaches slowest.
 - The polished front is the non-dominated set of the evolutionary front and every
   accepted refinement (:func:`merge`), so its hypervolume is never below the
   evolutionary front's on the same normalisation.
@@ -99,11 +101,22 @@ def member_options(base, f):
                    reference=tuple(float(v) for v in f))
 
 
+END_OBJECTIVES = (1, 3, 4, 5)  # z2, z4, z5 minimised and z6 maximised alone (z1: min-time)
+
+
+def end_options(base, f, i: int):
+    """Refinement options that improve objective ``i`` alone from a member with objectives
+    ``f`` (6,): a Chebyshev scalarisation with weight on z_i only (the others free)."""
+    w = [0.0] * 6
+    w[int(i)] = 1.0
+    return replace(base, objective="chebyshev", weights=tuple(w),
+                   reference=tuple(float(v) for v in f))
+
+
 def min_time_options(base, f):
     """Refinement options that minimise the duration from a member with objectives
     ``f`` (6,): a Chebyshev scalarisation with weight on z1 only."""
-    return replace(base, objective="chebyshev", weights=(1.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-                   reference=tuple(float(v) for v in f))
+    return end_options(base, f, 0)
 
 
 def merge(F_front, F_new, maximize=MAXIMIZE) -> tuple[np.ndarray, np.ndarray]:

@@ -1,5 +1,5 @@
-"""The front polishing of a real run (the session's ``cli_run``: 3 members and 1
-minimum-time start polished): the ``polish`` record of result.json against definitions
+"""The front polishing of a real run (the session's ``cli_run``: 3 members, 1
+minimum-time start and the 4 end refinements polished): the ``polish`` record of result.json against definitions
 recomputed here -- the non-dominated union by brute force, the hypervolumes with
 moocore on the run's recorded normalisation -- and what each refinement promises."""
 from __future__ import annotations
@@ -68,7 +68,9 @@ def test_hypervolumes_on_the_run_normalisation(cli_run, pol):
 def test_what_each_refinement_promises(cli_run, pol):
     kinds = [s["kind"] for s in pol["solutions"]]
     assert kinds.count("min_time") == 1 and 1 <= kinds.count("member") <= 3
-    assert kinds == sorted(kinds)  # members first, then the minimum-time starts
+    assert kinds.count("end") == 4  # z2, z4, z5, z6 (the default profile's ends)
+    order = {"member": 0, "min_time": 1, "end": 2}  # members, minimum-time starts, ends
+    assert kinds == sorted(kinds, key=order.get)
     fastest = min(f[0] for f in pol["evolutionary"]["f"])
     for s in pol["solutions"]:
         assert s["start_f"] in pol["evolutionary"]["f"]
@@ -82,6 +84,19 @@ def test_what_each_refinement_promises(cli_run, pol):
             assert np.all(f[[0, 1, 3, 4, 5]] < f0[[0, 1, 3, 4, 5]])
         if s["kind"] == "min_time":
             assert f[0] < f0[0]
+        if s["kind"] == "end":  # its own objective improved (z6 is maximised: negated)
+            i = ["z1_time", "z2_energy", "z3_obstacle", "z4_jerk", "z5_accel",
+                 "z6_manip"].index(s["objective"])
+            assert f[i] < f0[i]
+    # each end refinement starts from the member best on its objective
+    E = np.asarray(pol["evolutionary"]["f"]) * SIGN
+    ends = [s for s in pol["solutions"] if s["kind"] == "end"]
+    assert [e["objective"] for e in pol["ends"]] == [s["objective"] for s in ends]
+    assert [e["objective"] for e in ends] == ["z2_energy", "z4_jerk", "z5_accel", "z6_manip"]
+    for e, s, i in zip(pol["ends"], ends, (1, 3, 4, 5)):
+        assert (np.asarray(s["start_f"]) * SIGN)[i] == E[:, i].min()
+        assert e["start_value"] == s["start_f"][i]
+        assert e["value"] == (s["f"][i] if s["accepted"] else None)
     start = pol["min_time"]["starts"][0]
     assert start["start_duration"] == fastest  # the fastest member of the front
     done = [s["duration"] for s in pol["min_time"]["starts"] if s["duration"] is not None]

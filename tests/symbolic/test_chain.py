@@ -77,7 +77,9 @@ def test_workcell_whole_arm_check_unchanged():
     from motplan.scenario import load_scenario
     from symbolic.problem import TrajectoryProblem
     root = Path(__file__).resolve().parents[2]
-    task = replace(load_scenario(root / "examples" / "puma560_workcell.toml").task, collision_points="arm")
+    # on the paper's representation (weights 1, 2, 2, 1), which the reference was recorded on
+    task = replace(load_scenario(root / "examples" / "puma560_workcell.toml", profile="paper").task,
+                   collision_points="arm")
     ref = REF["workcell_arm"]
     prob = TrajectoryProblem(task, compiled=False)
     F, G = prob.evaluate(np.array(ref["x"]))
