@@ -98,27 +98,28 @@ def front_rows(polish: dict) -> list[dict]:
 
 
 def front_table(polish: dict) -> str:
-    """:func:`front_rows` and the minimum-time refinements as markdown."""
+    """:func:`front_rows`, the minimum-time and the end refinements as markdown."""
     lines = ["| front | members | hypervolume | shortest duration [s] | |", "|---|---|---|---|---|"]
     for r in front_rows(polish):
         lines.append(f"| {r['front']} | {r['members']} | {r['hypervolume']:.4f} | "
                      f"{r['min_duration']:.4f} | {r['note']} |")
-    starts = polish.get("min_time", {}).get("starts", [])
-    if starts:
-        lines += ["", "| minimum-time refinement from | start duration [s] | refined duration [s] |",
-                  "|---|---|---|"]
-        for s in starts:
-            o = s["start"]
-            d = "kept start (" + s["reason"] + ")" if s["duration"] is None else f"{s['duration']:.4f}"
-            lines.append(f"| {o['algorithm']} front member {o['index']} | "
-                         f"{s['start_duration']:.4f} | {d} |")
-    ends = polish.get("ends", [])
-    if ends:
-        lines += ["", "| end refinement (one objective alone) | from | start value | refined value |",
-                  "|---|---|---|---|"]
-        for e in ends:
-            o = e["start"]
-            v = "kept start (" + e["reason"] + ")" if e["value"] is None else f"{e['value']:.6g}"
-            lines.append(f"| {e['objective']} | {o['algorithm']} front member {o['index']} | "
-                         f"{e['start_value']:.6g} | {v} |")
+    def result(value, reason, fmt):
+        return "kept start (" + reason + ")" if value is None else format(value, fmt)
+
+    def member(o):
+        return f"{o['algorithm']} front member {o['index']}"
+
+    tables = [
+        (["minimum-time refinement from", "start duration [s]", "refined duration [s]"],
+         [[member(s["start"]), f"{s['start_duration']:.4f}",
+           result(s["duration"], s["reason"], ".4f")]
+          for s in polish.get("min_time", {}).get("starts", [])]),
+        (["end refinement (one objective alone)", "from", "start value", "refined value"],
+         [[e["objective"], member(e["start"]), f"{e['start_value']:.6g}",
+           result(e["value"], e["reason"], ".6g")] for e in polish.get("ends", [])]),
+    ]
+    for head, rows in tables:
+        if rows:
+            lines += ["", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)
