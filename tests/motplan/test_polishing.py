@@ -84,10 +84,11 @@ def test_what_each_refinement_promises(cli_run, pol):
             assert np.all(f[[0, 1, 3, 4, 5]] < f0[[0, 1, 3, 4, 5]])
         if s["kind"] == "min_time":
             assert f[0] < f0[0]
-        if s["kind"] == "end":  # its own objective improved (z6 is maximised: negated)
+        if s["kind"] == "end":  # its own objective improved (z6 is maximised: negated),
+            # or a start touching an obstacle made clear of all of them (refine_pick's rule)
             i = ["z1_time", "z2_energy", "z3_obstacle", "z4_jerk", "z5_accel",
                  "z6_manip"].index(s["objective"])
-            assert f[i] < f0[i]
+            assert f[i] < f0[i] or (f0[2] > 0 and f[2] == 0 and "clear" in s["reason"])
     # each end refinement starts from the member best on its objective
     E = np.asarray(pol["evolutionary"]["f"]) * SIGN
     ends = [s for s in pol["solutions"] if s["kind"] == "end"]
