@@ -347,3 +347,103 @@ W3 = np.ones(7)
 def test_bad_input_raises(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+# ---------------------------------------------------------------------------------------
+# knot insertion (Boehm): the same curve on a finer knot vector
+
+
+def _paper_curve(rng, n_spans=8, pattern=(1.0, 2.0, 2.0, 1.0), dim=6):
+    """A trajectory-like curve: equal spans, the weight pattern, the first and last three
+    control points equal (start and goal)."""
+    from symbolic.nurbs import refine_uniform  # noqa: F401 (imported where used)
+    t = clamped_uniform_knots(n_spans)
+    w = np.resize(np.asarray(pattern, float), n_spans + 3)
+    V = rng.normal(size=(n_spans + 3, dim))
+    V[:3], V[-3:] = V[0], V[-1]
+    return t, w, V
+
+
+def _max_rel(a, b):
+    """Largest difference per derivative order, relative to that order's magnitude."""
+    return np.abs(a - b).max(axis=(1, 2)) / np.abs(a).max(axis=(1, 2))
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("factor", [2, 4])
+def test_insertion_keeps_the_curve_and_three_derivatives(seed, factor):
+    from symbolic.nurbs import insert_knots, refine_uniform
+    rng = np.random.default_rng(seed)
+    t, w, V = _paper_curve(rng)
+    new = refine_uniform(t, factor)
+    assert new.size == 8 * (factor - 1)
+    t2, w2, V2 = insert_knots(t, w, V, new)
+    assert t2.size == t.size + new.size and V2.shape == (V.shape[0] + new.size, 6)
+    assert np.all(np.isin(t, t2))  # the search's knots are a subset
+    assert np.allclose(np.diff(np.unique(t2)), 1.0 / (8 * factor), rtol=1e-12)
+    u = np.concatenate([rng.random(400), np.unique(t2)])  # the new knots too
+    a = nurbs_eval(u, t, w, V, 3, 3)
+    b = nurbs_eval(u, t2, w2, V2, 3, 3)
+    assert np.all(_max_rel(a, b) < 1e-12)
+    # the first and last three control points are still the start and the goal
+    assert np.allclose(V2[:3], V[0], rtol=0, atol=1e-14)
+    assert np.allclose(V2[-3:], V[-1], rtol=0, atol=1e-14)
+    # the paper's pattern does not survive: the new weights are no repeated pattern
+    assert not np.allclose(w2, np.resize(w2[:4], w2.size))
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_insertion_on_random_knots_and_weights(seed):
+    """Non-uniform knots, random weights, one knot at a time and repeated knots."""
+    from symbolic.nurbs import insert_knot
+    rng = np.random.default_rng(seed)
+    t = random_knots(rng, 3)
+    w = rng.uniform(0.3, 3.0, t.size - 4)
+    V = rng.normal(size=(t.size - 4, 2))
+    u = rng.random(300)
+    ref = nurbs_eval(u, t, w, V, 3, 3)
+    t2, w2, V2 = t, w, V
+    for v in (0.37, 0.37, t[5], 0.91):  # a double knot, an existing knot raised
+        t2, w2, V2 = insert_knot(t2, w2, V2, v, 3)
+    assert np.all(_max_rel(ref, nurbs_eval(u, t2, w2, V2, 3, 3)) < 1e-12)
+    t2, w2, V2 = insert_knot(t2, w2, V2, 0.37, 3)  # multiplicity 3: C0 there, same curve
+    assert np.all(_max_rel(ref, nurbs_eval(u, t2, w2, V2, 3, 3)) < 1e-12)
+    with pytest.raises(ValueError, match="multiplicity"):
+        insert_knot(t2, w2, V2, 0.37, 3)  # a fourth 0.37 in a cubic
+    with pytest.raises(ValueError, match="strictly inside"):
+        insert_knot(t, w, V, 1.0, 3)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_insertion_against_scipy_insert(seed):
+    """Uniform weights (a plain B-spline): the same new knots and control points as
+    scipy.interpolate.insert, joint by joint."""
+    from scipy.interpolate import insert
+
+    from symbolic.nurbs import insert_knots, refine_uniform
+    rng = np.random.default_rng(seed)
+    t, _, V = _paper_curve(rng, pattern=(1.0,))
+    w = np.ones(V.shape[0])
+    new = refine_uniform(t, 4)
+    t2, w2, V2 = insert_knots(t, w, V, new)
+    assert np.allclose(w2, 1.0, rtol=0, atol=1e-15)
+    for j in range(V.shape[1]):
+        tck = (t, V[:, j], 3)
+        for v in np.sort(new):
+            tck = insert(v, tck)
+        ts, cs, _ = tck
+        n = ts.size - 4
+        assert np.array_equal(ts, t2)
+        assert np.allclose(cs[:n], V2[:, j], rtol=0, atol=1e-12)
+
+
+def test_insertion_matrix_is_convex_and_linear():
+    from symbolic.nurbs import insert_knots, insertion_matrix, refine_uniform
+    rng = np.random.default_rng(3)
+    t, w, V = _paper_curve(rng)
+    new = refine_uniform(t, 4)
+    t2, w2, A = insertion_matrix(t, w, new)
+    assert A.shape == (t2.size - 4, t.size - 4)
+    assert np.all(A >= -1e-15) and np.allclose(A.sum(axis=1), 1.0, rtol=0, atol=1e-14)
+    _, w3, V3 = insert_knots(t, w, V, new)
+    assert np.array_equal(w2, w3) and np.allclose(A @ V, V3, rtol=0, atol=1e-13)
