@@ -38,14 +38,14 @@ PROFILES = {
                   "eta_m": 100.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": True},
         "stop": {"hv_stagnation": False, "window": 50, "tol": 0.002, "max_time": None},
-        "polish": {"members": 0, "min_time_starts": 0, "max_iter": 200},
+        "polish": {"members": 0, "min_time_starts": 0, "max_iter": 200, "segments_factor": None},
     },
     "default": {
         "nsga2": {"pop_size": 300, "n_gen": 400, "crossover_prob": 0.9, "eta_c": 15.0,
                   "eta_m": 20.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 400, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": False},
         "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": None},
-        "polish": {"members": 6, "min_time_starts": 2, "max_iter": 60},
+        "polish": {"members": 6, "min_time_starts": 2, "max_iter": 60, "segments_factor": 4},
     },
 }
 DEFAULT = "default"

@@ -464,7 +464,8 @@ class _Builder:
         refine, raw_ref = self.refine(top.table("refine", ("enabled", "objective", "weights", "reference",
                                                            "max_iter", "friction_eps", "compile",
                                                            "expand", "polish", "min_time_starts",
-                                                           "ipopt")), algorithms["profile"])
+                                                           "segments", "ipopt")), algorithms["profile"],
+                                      traj.segments)
         refine["margin"] = raw_coll["margin"]
         codegen = self.codegen(top.table("codegen", ("flags", "compiler")))
         raw = {"name": name, "description": description, "robot": raw_robot, "task": raw_task,
@@ -806,7 +807,7 @@ class _Builder:
         return algorithms, seed, raw
 
     # ------------------------------------------------------------------ refine / codegen
-    def refine(self, t: _Table, profile: str):
+    def refine(self, t: _Table, profile: str, search_segments: int):
         d = PROFILES[profile]["polish"]
         raw = {"enabled": t.flag("enabled", True),
                "objective": t.text("objective", "fuzzy", REFINE_OBJECTIVES),
@@ -818,12 +819,25 @@ class _Builder:
                "expand": t.flag("expand", True),
                "polish": t.integer("polish", d["members"], ge=0),
                "min_time_starts": t.integer("min_time_starts", d["min_time_starts"], ge=0),
+               # the refinement's knot spans (symbolic.trajectory.fine_spec); None: the
+               # search's; the profile's default is a multiple of the search's spans
+               "segments": t.integer("segments", None if not d.get("segments_factor") else
+                                     int(d["segments_factor"]) * search_segments, ge=4),
                "ipopt": self.ipopt(t)}
         if not any(raw["weights"]):
             raise t.error("weights", "at least one weight must be > 0")
+        self.refine_segments(t, raw["segments"], search_segments)
         refine = {**raw, "weights": tuple(raw["weights"]), "ipopt": dict(raw["ipopt"]),
                   "reference": None if raw["reference"] is None else tuple(raw["reference"])}
         return refine, raw
+
+    def refine_segments(self, t: _Table, segments, search: int) -> None:
+        """``refine.segments``: a multiple of the search's ``trajectory.segments`` (the
+        search's knots a subset of the refinement's, so that a front member is exactly a
+        curve of the finer space), at least that many."""
+        if segments is not None and (segments < search or segments % search):
+            raise t.error("segments", f"must be a multiple of trajectory.segments ({search} "
+                                      f"knot spans) and at least that, got {segments}")
 
     def ipopt(self, t: _Table) -> dict:
         opts = t.data.get("ipopt", {})

@@ -51,6 +51,10 @@ class RefineOptions:
     threads: int = 1  # threads of f and g's per-point evaluations when not expanded (build_nlp)
     exchange_rounds: int = 6  # restarts with added constraint points (module docstring)
     slots: int = 16  # constraint points the exchange can add
+    # knot spans of the refinements' space (None: the search's own): the runner refines in
+    # the problem of symbolic.trajectory.fine_task (motplan.runner.refine_problem), the
+    # search's members lifted onto it exactly by knot insertion
+    segments: int | None = None
 
     def __post_init__(self):
         if self.objective not in METHODS:
@@ -62,6 +66,11 @@ class RefineOptions:
         if isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1:
             raise ValueError(f"refine field 'threads': expected an integer >= 1, got "
                              f"{self.threads!r}")
+        if self.segments is not None and (isinstance(self.segments, bool)
+                                          or not isinstance(self.segments, int)
+                                          or self.segments < 4):
+            raise ValueError(f"refine field 'segments': expected an integer >= 4 or None, got "
+                             f"{self.segments!r}")
 
 
 @dataclass
@@ -85,6 +94,7 @@ class Refinement:
     method: str
     certificate: dict | None = None
     exchange: list = field(default_factory=list)
+    segments: int | None = None  # knot spans of the problem ``x`` belongs to
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -227,6 +237,11 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     opts = options or RefineOptions()
     t0 = time.perf_counter()
     x0 = np.asarray(x0, float)
+    if x0.shape != (problem.n_var,):
+        raise ValueError(f"refine_pick: x0 has {x0.size} entries, the problem's decision vector "
+                         f"{problem.n_var} (lift a search member onto a finer problem first: "
+                         f"symbolic.trajectory.lift)")
+    segments = int(problem.task.trajectory.segments)
     f0, g0 = problem.evaluate_one(x0)
     cert0, _ = certificate(problem, x0)
     # the objectives as reported: integrals on the check grid, z3 the certificate's
@@ -350,10 +365,11 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
                   "refined: the infeasible pick was made feasible at every instant")
         mu = mu_avg(f1, zmin, zmax, MAXIMIZE)
         return Refinement(True, status, reason, x1, f1, g1, x1, s0, s1, mu, gmax1, iters,
-                          time.perf_counter() - t0, opts.objective, cert1.to_dict(), rounds)
+                          time.perf_counter() - t0, opts.objective, cert1.to_dict(), rounds,
+                          segments)
     mu = mu_avg(f0, zmin, zmax, MAXIMIZE)
     return Refinement(False, status, reason, x0, f0, g0, x1, s0, s1, mu, gmax0, iters,
-                      time.perf_counter() - t0, opts.objective, cert0.to_dict(), rounds)
+                      time.perf_counter() - t0, opts.objective, cert0.to_dict(), rounds, segments)
 
 
 ALPHAS_NEAR = (0.99, 0.97, 0.94, 0.9)

@@ -94,6 +94,11 @@ class TrajectorySpec:
     ``nodes`` Gauss-Lobatto nodes per span for the search (objective quadrature and
     constraint bounds), ``check_nodes`` evenly spaced nodes per span for the
     certification of reported motions.
+
+    ``knots`` and ``weight_vector`` (optional, together): an explicit clamped knot vector
+    on [0, 1] with ``segments`` non-empty spans and simple interior knots, and one weight
+    per control point. The refinement's finer space (:func:`symbolic.trajectory.fine_task`)
+    is the search's curve after knot insertion, whose weights follow no pattern.
     """
 
     segments: int = 8
@@ -102,6 +107,8 @@ class TrajectorySpec:
     t_bounds: tuple = (3.0, 20.0)
     nodes: int = 6
     check_nodes: int = 65
+    knots: tuple | None = None
+    weight_vector: tuple | None = None
 
     def __post_init__(self):
         if self.degree != 3:
@@ -117,6 +124,23 @@ class TrajectorySpec:
         lo, hi = self.t_bounds
         if not (0 < lo < hi):
             raise ValueError("trajectory field 't_bounds': need 0 < T_min < T_max")
+        if (self.knots is None) != (self.weight_vector is None):
+            raise ValueError("trajectory fields 'knots' and 'weight_vector': give both or neither")
+        if self.knots is not None:
+            from .nurbs import _check_knots
+            t, _, n_ctrl = _check_knots(self.knots, self.degree)
+            if t[0] != 0.0 or t[-1] != 1.0:
+                raise ValueError("trajectory field 'knots': must run from 0 to 1")
+            inner = t[self.degree + 1:t.size - self.degree - 1]
+            if np.unique(inner).size != inner.size or inner.size != self.segments - 1:
+                raise ValueError(f"trajectory field 'knots': expected {self.segments - 1} simple "
+                                 f"interior knots ({self.segments} spans), got {inner.size}")
+            w = np.asarray(self.weight_vector, float)
+            if w.shape != (n_ctrl,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+                raise ValueError(f"trajectory field 'weight_vector': expected {n_ctrl} finite "
+                                 f"weights > 0")
+            object.__setattr__(self, "knots", tuple(float(k) for k in t))
+            object.__setattr__(self, "weight_vector", tuple(float(v) for v in w))
 
     @property
     def n_ctrl(self) -> int:
@@ -128,8 +152,17 @@ class TrajectorySpec:
         return self.segments * self.nodes
 
     def weights(self) -> np.ndarray:
+        if self.weight_vector is not None:
+            return np.asarray(self.weight_vector, float)
         pat = np.asarray(self.weight_pattern, float)
         return np.resize(pat, self.n_ctrl)
+
+    def knot_vector(self) -> np.ndarray:
+        """The clamped knot vector: the explicit ``knots``, else ``segments`` equal spans."""
+        if self.knots is not None:
+            return np.asarray(self.knots, float)
+        from .nurbs import clamped_uniform_knots
+        return clamped_uniform_knots(self.segments, self.degree)
 
 
 @dataclass(frozen=True)

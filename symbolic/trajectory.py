@@ -34,8 +34,7 @@ class Parameterisation:
     @classmethod
     def from_task(cls, task: Task) -> "Parameterisation":
         spec = task.trajectory
-        knots = nurbs.clamped_uniform_knots(spec.segments, spec.degree)
-        return cls(task.start, task.goal, knots, spec.weights(), spec.degree,
+        return cls(task.start, task.goal, spec.knot_vector(), spec.weights(), spec.degree,
                    task.robot.q_lower, task.robot.q_upper, tuple(spec.t_bounds))
 
     @property
@@ -127,3 +126,67 @@ def motion_from_record(rec: dict, t, span=None) -> dict:
     P = nurbs.rational_basis(u, knots, w, int(rec["degree"]), 4, span) @ V
     return {"t": np.asarray(t, float), "q": P[0], "qd": P[1] / T, "qdd": P[2] / T ** 2,
             "jerk": P[3] / T ** 3, "snap": P[4] / T ** 4}
+
+
+# ---------------------------------------------------------------------------------------
+# the refinement's finer space: the search's curves, exactly, on a finer knot vector
+
+
+def fine_spec(spec, segments: int):
+    """The :class:`~symbolic.task.TrajectorySpec` of ``segments`` spans that holds every
+    curve of ``spec`` exactly: each of ``spec``'s equal spans cut into
+    ``segments / spec.segments`` equal spans (its knots a subset of the result's), the
+    weights those knot insertion gives (:func:`symbolic.nurbs.insertion_matrix`).
+    The nodes and check nodes per span stay the same (so a motion of either space is
+    evaluated, certified and re-checked by ``motplan verify`` the same way, span by
+    span). ``segments == spec.segments`` returns ``spec`` itself.
+
+    Raises
+    ------
+    ValueError
+        ``segments`` is not a multiple of ``spec.segments`` (>= it).
+    """
+    from dataclasses import replace
+    base = int(spec.segments)
+    if isinstance(segments, bool) or int(segments) != segments or segments < base \
+            or segments % base:
+        raise ValueError(f"refine segments: must be a multiple of the search's "
+                         f"{base} spans (>= {base}), got {segments!r}")
+    segments = int(segments)
+    if segments == base:
+        return spec
+    knots, weights, _ = nurbs.insertion_matrix(
+        spec.knot_vector(), spec.weights(),
+        nurbs.refine_uniform(spec.knot_vector(), segments // base, spec.degree), spec.degree)
+    return replace(spec, segments=segments, knots=tuple(knots), weight_vector=tuple(weights))
+
+
+def fine_task(task: Task, segments: int) -> Task:
+    """``task`` with the trajectory space of :func:`fine_spec` (the refinement's)."""
+    from dataclasses import replace
+    spec = fine_spec(task.trajectory, segments)
+    return task if spec is task.trajectory else replace(task, trajectory=spec)
+
+
+def lift(param: Parameterisation, fine: Parameterisation, x) -> np.ndarray:
+    """Decision vector ``x`` of ``param`` as the decision vector of ``fine`` describing the
+    same motion (knot insertion, :func:`symbolic.nurbs.insert_knots`). ``fine``'s knots
+    must contain ``param``'s, and its weights be those insertion gives; the first and last
+    three control points stay the start and goal (checked by
+    :meth:`Parameterisation.decision_vector`). An ``x`` of ``fine`` already is returned
+    as it is."""
+    x = np.asarray(x, float)
+    if x.shape == (fine.n_var,) and np.array_equal(param.knots, fine.knots):
+        return x.copy()
+    if x.shape == (fine.n_var,) and x.shape != (param.n_var,):
+        return x.copy()  # already in the fine space
+    if x.shape != (param.n_var,):
+        raise ValueError(f"lift: x must have shape ({param.n_var},), got {x.shape}")
+    extra = [k for k in fine.knots if not np.any(param.knots == k)]
+    t, w, V = nurbs.insert_knots(param.knots, param.weights, param.control_points(x), extra,
+                                 param.degree)
+    if t.shape != fine.knots.shape or not np.array_equal(t, fine.knots):
+        raise ValueError("lift: the fine knot vector is not the search's with knots inserted")
+    if not np.allclose(w, fine.weights, rtol=1e-12, atol=0.0):
+        raise ValueError("lift: the fine weights are not those knot insertion gives")
+    return fine.decision_vector(float(x[0]), V)

@@ -122,6 +122,34 @@ def test_refine_settings_fit_the_refine_stage(builtin):
     assert (paper.max_iter, builtin.refine["polish"], builtin.refine["min_time_starts"]) == (200, 6, 2)
 
 
+def test_refine_segments_default_explicit_and_echo():
+    """``[refine] segments``: the paper profile refines in the search's own space (None),
+    the default profile on a multiple of the search's spans; an explicit value wins and
+    is checked against the search's spans (also after a change of trajectory.segments);
+    the resolved value round-trips through the echo."""
+    from motplan.profiles import PROFILES
+    from motplan.runner import refine_options
+    start = {"task": {"start": [0.1] * 6, "goal": [0.2] * 6}}
+    paper = scenario_from_dict(start, profile="paper")
+    assert paper.refine["segments"] is None and refine_options(paper.refine).segments is None
+    default = scenario_from_dict(start)
+    factor = PROFILES["default"]["polish"]["segments_factor"]
+    assert default.refine["segments"] == factor * default.task.trajectory.segments
+    assert refine_options(default.refine).segments == default.refine["segments"]
+    twelve = scenario_from_dict({**start, "trajectory": {"segments": 12}})
+    assert twelve.refine["segments"] == factor * 12
+    own = scenario_from_dict({**start, "refine": {"segments": 8}})
+    assert own.refine["segments"] == 8
+    for sc in (paper, default, own):
+        again = scenario_from_dict(json.loads(json.dumps(sc.raw)), profile=None)
+        assert again.refine["segments"] == sc.refine["segments"]
+    with pytest.raises(UserError, match="refine.segments: must be a multiple of "
+                                        r"trajectory.segments \(12 knot spans\)"):
+        scenario_from_dict({**start, "trajectory": {"segments": 12}, "refine": {"segments": 32}})
+    with pytest.raises(ValueError, match="refine field 'segments'"):
+        refine_options({"segments": 3})
+
+
 def test_example_file_equals_builtin_and_package_copy(builtin):
     assert DATA_FILE.read_bytes() == PAPER_FILE.read_bytes()
     from_file = load_scenario(PAPER_FILE)
@@ -364,6 +392,11 @@ BAD = [
     (_set("refine.friction_eps", 0.0), "refine.friction_eps", "must be > 0"),
     (_set("refine.feas_tol", 1e-6), "refine.feas_tol", "no longer used"),
     (_set("refine.reference", [1, 2, 3]), "refine.reference", "6 numbers"),
+    (_set("refine.segments", 12), "refine.segments",
+     "must be a multiple of trajectory.segments (8 knot spans) and at least that, got 12"),
+    (_set("refine.segments", 2), "refine.segments", "must be >= 4"),
+    (_set("refine.segments", 16.0), "refine.segments", "expected an integer"),
+    (_set("refine.segments", True), "refine.segments", "expected an integer"),
     # both forms, missing keys
     (_set("task.start_deg", [0] * 6), "task.start_deg", "give either 'start' or 'start_deg', not both"),
     (_del("task.start"), "task.start", "required key is missing (give 'start' in rad or 'start_deg'"),
