@@ -12,8 +12,14 @@ The same refinement with CasADi's own Hessian and Jacobian of the expanded NLP
 timed in the same run as the baseline (``--no-baseline`` skips it). With --unexpanded,
 the NLP in CasADi's MX virtual machine is timed too.
 
+With ``--spans N`` (a multiple of the search's 8) the pick is lifted exactly onto N knot
+spans (:func:`symbolic.trajectory.lift`, the refinement's finer space, ``[refine]
+segments``) and refined there; the problem's model and the refinement's derivative pieces
+are compiled into the cache first (``MOTPLAN_CACHE`` set to a fresh folder measures the
+cold compile, printed as ``compile``).
+
 Run: ``taskset -c 0 python benchmarks/bench_refine.py [--repeat 3] [--unexpanded]
-[--profile default]``.
+[--profile default] [--spans 16]``.
 """
 from __future__ import annotations
 
@@ -28,7 +34,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import refine.stage as stage  # noqa: E402
-from motplan.runner import RunOptions, build_problem, refine_options, run_scenario  # noqa: E402
+from motplan.runner import (RunOptions, build_problem, refine_options, refine_problem,  # noqa: E402
+                            run_scenario)
 from motplan.scenario import load_scenario  # noqa: E402
 
 
@@ -38,6 +45,8 @@ def main():
     ap.add_argument("--unexpanded", action="store_true")
     ap.add_argument("--no-baseline", action="store_true")
     ap.add_argument("--profile", default="paper", choices=("paper", "default"))
+    ap.add_argument("--spans", type=int, default=None,
+                    help="refine on this many knot spans (default: the search's)")
     args = ap.parse_args()
     sc = load_scenario(None, profile=args.profile)
     problem = build_problem(sc)
@@ -45,7 +54,18 @@ def main():
                              problem=problem)
     rec = result["algorithms"]["nsga2"]
     x0, zmin, zmax = np.array(rec["pick"]["x"]), rec["zmin"], rec["zmax"]
-    X = problem.xl + np.random.default_rng(0).random((10000, problem.n_var)) * (problem.xu - problem.xl)
+    search = problem
+    if args.spans is not None:
+        from symbolic.trajectory import lift
+        sc = replace(sc, refine={**sc.refine, "segments": int(args.spans)})
+        t0 = time.perf_counter()
+        fine = refine_problem(sc, problem)
+        t_model = time.perf_counter() - t0
+        x0 = lift(problem.param, fine.param, x0)
+        problem = fine
+        print(f"# {args.spans} spans: {problem.n_var} decision variables, model built/loaded "
+              f"in {t_model:.2f} s")
+    X = search.xl + np.random.default_rng(0).random((10000, search.n_var)) * (search.xu - search.xl)
     print(f"# refinement of the paper task's NSGA-II pick (seed 1, profile {args.profile}), "
           "one process")
     print(f"{'NLP':<12} {'build [s]':>9} {'refine [s]':>10} {'10k evals [s]':>13} {'ratio':>6} "
@@ -62,7 +82,7 @@ def main():
         t_build = time.perf_counter() - t0
         for _ in range(args.repeat):
             t0 = time.perf_counter()
-            problem.evaluate(X)
+            search.evaluate(X)
             t_eval = time.perf_counter() - t0
             t0 = time.perf_counter()
             ref = stage.refine_pick(problem, x0, zmin, zmax, opts)

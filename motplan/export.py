@@ -172,7 +172,11 @@ def select_member(result: dict, key: str, which: str = "refined") -> Selection:
     else:
         note = ""
     from symbolic.trajectory import Parameterisation
-    rec = Parameterisation.from_task(task_from_result(result)).to_record(m.x)
+    if m.trajectory is not None:  # a polished motion: its own record (possibly finer knots)
+        check_record(m.trajectory, where, key=f"polish.solutions[{m.index}].trajectory")
+        rec = m.trajectory
+    else:
+        rec = Parameterisation.from_task(task_from_result(result)).to_record(m.x)
     sol = {"trajectory": rec, "f": m.f.tolist(), "g": m.g.tolist(),
            "max_constraint": float(np.max(m.g)) if m.g.size else 0.0}
     mc = sol["max_constraint"]

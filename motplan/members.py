@@ -79,7 +79,7 @@ def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int
         The folder is not a readable run, ``key`` is not a member of it, or
         ``scalarisation`` is not one of :data:`SCALARISATIONS`.
     """
-    from .runner import refine_all, refine_options
+    from .runner import refine_all, refine_options, refine_problem
     if scalarisation not in SCALARISATIONS:
         raise UserError(None, "--scalarisation", f"{scalarisation!r} is not one of "
                         f"{', '.join(SCALARISATIONS)}")
@@ -88,13 +88,23 @@ def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int
     sc = _scenario(data)
     if problem is None:
         problem = sc.problem()
-    if m.x.shape != (problem.n_var,):
+    # the refinements' space ([refine] segments): a front member (the search's space) is
+    # lifted onto it exactly, a polished motion is in it already
+    fine = refine_problem(sc, problem)
+    if m.x.shape == (problem.n_var,):
+        from symbolic.trajectory import lift
+        x = lift(problem.param, fine.param, m.x)
+    elif m.x.shape == (fine.n_var,):
+        x = m.x
+    else:
+        sizes = sorted({problem.n_var, fine.n_var})
         raise UserError(data["_path"], "--member", f"{key}: {m.x.size} decision variables, "
-                        f"the run's problem has {problem.n_var}")
+                        f"the run's problems have {' or '.join(map(str, sizes))}")
+    problem = fine
     base = refine_options(sc.refine, threads)
     opts = member_options(base, m.f) if scalarisation == "member" else base
     t0 = time.perf_counter()
-    ref = refine_all(problem, {key: (m.x, m.zmin, m.zmax, opts)}, parallel=False)[key]
+    ref = refine_all(problem, {key: (x, m.zmin, m.zmax, opts)}, parallel=False)[key]
     entry = {
         "member": m.key, "scalarisation": scalarisation, "objective": opts.objective,
         "weights": None if opts.weights is None else list(opts.weights),

@@ -32,7 +32,7 @@ import zlib
 import numpy as np
 
 from refine.polish import nondominated
-from symbolic import grasp, obstacles
+from symbolic import grasp, nurbs, obstacles
 from symbolic.model import MAXIMIZE
 from symbolic.numeric import link_frames_np, link_kinematics_np, point_np
 from symbolic.trajectory import Parameterisation
@@ -111,13 +111,26 @@ def _mark_polished(rows: list) -> None:
 def member_curves(task, param: Parameterisation, records: list, n_t: int = N_T) -> dict:
     """Curves of every trajectory record (module docstring) at ``u = linspace(0, 1, n_t)``:
     ``t`` (K, n_t) [s] and ``q, qd, qdd, jerk`` (K, n_t, n), ``tool`` (K, n_t, 3) [m],
-    ``clearance`` (K, n_t, n_obstacles) [m], ``forces`` (K, n_t, 2) [N]."""
+    ``clearance`` (K, n_t, n_obstacles) [m], ``forces`` (K, n_t, 2) [N].
+
+    The records may differ in their knots and weights (the refinements' finer space,
+    ``[refine] segments``): the basis is computed once per distinct (knots, weights),
+    ``param``'s for the search's own."""
     K, n = len(records), task.robot.n_joints
     u = np.linspace(0.0, 1.0, n_t)
-    B = param.basis(u, None, 3)  # (4, n_t, n_ctrl), shared (same knots and weights)
-    V = np.array([r["control_points"] for r in records], float).reshape(K, -1, n)
     T = np.array([float(r["duration"]) for r in records])
-    P = np.einsum("dmc,kcj->kdmj", B, V)  # (K, 4, n_t, n)
+    P = np.empty((K, 4, n_t, n))
+    groups: dict = {}
+    for k, r in enumerate(records):
+        groups.setdefault((tuple(map(float, r["knots"])), tuple(map(float, r["weights"])),
+                           int(r["degree"])), []).append(k)
+    for (knots, weights, degree), ks in groups.items():
+        if np.array_equal(knots, param.knots) and np.array_equal(weights, param.weights):
+            B = param.basis(u, None, 3)  # (4, n_t, n_ctrl), shared by the group
+        else:
+            B = nurbs.rational_basis(u, np.asarray(knots), np.asarray(weights), degree, 3)
+        V = np.array([records[k]["control_points"] for k in ks], float).reshape(len(ks), -1, n)
+        P[ks] = np.einsum("dmc,kcj->kdmj", B, V)  # (k, 4, n_t, n)
     scale = T[:, None, None, None] ** -np.arange(4)[None, :, None, None]
     P = P * scale
     q, qd, qdd, jerk = (P[:, d] for d in range(4))

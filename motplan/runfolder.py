@@ -253,6 +253,7 @@ class Member:
     g: np.ndarray
     zmin: np.ndarray
     zmax: np.ndarray
+    trajectory: dict | None = None  # a refined motion's own record (its knots may be finer)
 
 
 def parse_member(text: str) -> tuple[str, int]:
@@ -287,7 +288,8 @@ def member(result: dict, text: str) -> Member:
         s = sols[k]
         return Member(f"polish:{k}", "polish", k, np.asarray(s["x"], float),
                       np.asarray(s["f"], float), np.asarray(s["g"], float),
-                      np.asarray(pol["zmin"], float), np.asarray(pol["zmax"], float))
+                      np.asarray(pol["zmin"], float), np.asarray(pol["zmax"], float),
+                      s.get("trajectory") if isinstance(s.get("trajectory"), dict) else None)
     if alg not in algs:
         raise ValueError(f"{text}: {alg!r} is not an algorithm of this run (it has: "
                          f"{', '.join(algs)}; or polish)")

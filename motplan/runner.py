@@ -157,13 +157,13 @@ class _SolverBuild:
         import threading
         self.error = None
         base = refine_options(scenario.refine, opts.refine_threads)
-        self.thread = threading.Thread(target=self._build, args=(problem, base),
+        self.thread = threading.Thread(target=self._build, args=(problem, scenario, base),
                                        name="motplan-refine-build", daemon=True)
         self.thread.start()
 
-    def _build(self, problem, base):
+    def _build(self, problem, scenario, base):
         try:
-            prepare(problem, base)
+            prepare(refine_problem(scenario, problem), base)
         except Exception as exc:  # noqa: BLE001 — rebuilt, and reported, by refine_all
             self.error = exc
 
@@ -174,6 +174,34 @@ class _SolverBuild:
 def build_problem(scenario) -> TrajectoryProblem:
     """The scenario's compiled problem (:meth:`motplan.scenario.Scenario.problem`)."""
     return scenario.problem()
+
+
+def refine_problem(scenario, problem) -> TrajectoryProblem:
+    """The problem the refinements optimise: ``problem`` itself, or with ``[refine]
+    segments`` finer than the search's the same task on the finer knot vector
+    (:func:`symbolic.trajectory.fine_task`: every curve of the search exactly, more
+    freedom), built once and kept on ``problem`` (compiled into the same cache)."""
+    seg = (scenario.refine or {}).get("segments")
+    if seg is None or int(seg) == int(problem.task.trajectory.segments):
+        return problem
+    from symbolic.trajectory import fine_task
+    cache = problem.__dict__.setdefault("_fine_problems", {})
+    if int(seg) not in cache:
+        lib = problem.library
+        cache_dir = lib.path.parent if lib.compiled and lib.path is not None else None
+        cache[int(seg)] = TrajectoryProblem(
+            fine_task(problem.task, int(seg)), chunk=problem.chunk, compiled=problem.compiled,
+            cache_dir=cache_dir, flags=scenario.codegen["flags"], cc=scenario.codegen["compiler"])
+    return cache[int(seg)]
+
+
+def lift_jobs(problem, fine, jobs: dict) -> dict:
+    """Refinement jobs ``{name: (x, zmin, zmax, options)}`` of ``problem``'s decision
+    vectors as jobs of ``fine`` (the same motions, :func:`symbolic.trajectory.lift`)."""
+    if fine is problem:
+        return dict(jobs)
+    from symbolic.trajectory import lift
+    return {k: (lift(problem.param, fine.param, x), *rest) for k, (x, *rest) in jobs.items()}
 
 
 class Interrupted(Exception):
@@ -582,18 +610,20 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
                 what += f" and {len(plan.jobs)} front members"
             opts.progress.stage(f"refining {what} with IPOPT ...")
         t_ref = time.perf_counter()
-        refs = refine_all(problem, jobs, opts.parallel_refine, opts.refine_workers)
+        fine = refine_problem(scenario, problem)  # the refinements' space ([refine] segments)
+        refs = refine_all(fine, lift_jobs(problem, fine, jobs), opts.parallel_refine,
+                          opts.refine_workers)
         for name in picks:
             ref, (_, zmin, zmax) = refs[name], picks[name]
             out_algs[name]["refined"] = {
                 "status": ref.status, "accepted": bool(ref.accepted), "reason": ref.reason,
-                **_solution(problem, ref.x, ref.f, ref.g, zmin, zmax, ref.certificate),
+                **_solution(fine, ref.x, ref.f, ref.g, zmin, zmax, ref.certificate),
                 "iterations": ref.iterations, "time": ref.time, "method": ref.method,
                 "threads": opts.refine_threads, "exchange": ref.exchange,
                 "objective_before": ref.objective_before, "objective_after": ref.objective_after}
-            samples.update({f"{name}_refined_{k}": v for k, v in problem.sample(ref.x).items()})
+            samples.update({f"{name}_refined_{k}": v for k, v in fine.sample(ref.x).items()})
         if plan is not None:
-            result["polish"] = polish_record(problem, plan, refs, out_algs, bounds, samples,
+            result["polish"] = polish_record(fine, plan, refs, out_algs, bounds, samples,
                                              time.perf_counter() - t_ref)
     result["algorithms"] = out_algs
     result["time_total"] = time.perf_counter() - t_start
@@ -738,7 +768,8 @@ def refine_options(cfg: dict | None, threads: int = 1) -> RefineOptions:
     """The :class:`RefineOptions` of a scenario's ``refine`` table, on ``threads``."""
     cfg = dict(cfg or {})
     keep = {k: cfg[k] for k in ("objective", "weights", "reference", "max_iter",
-                                "friction_eps", "margin", "compile", "expand", "ipopt")
+                                "friction_eps", "margin", "compile", "expand", "ipopt",
+                                "segments")
             if cfg.get(k) is not None}
     for k in ("weights", "reference"):
         if k in keep:

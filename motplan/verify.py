@@ -41,6 +41,7 @@ from symbolic.grid import lobatto_grid, uniform_grid
 from symbolic.model import MAXIMIZE, OBJECTIVES, QUANTITIES, constraint_names
 from symbolic import reference as ref
 from symbolic.task import Task
+from symbolic.trajectory import check_nodes_on
 
 from .runfolder import (check_record, load_result, load_samples, member_refinements,
                         polished_solutions, solutions, task_from_result)
@@ -135,7 +136,9 @@ def _crosscheck(task: Task, rec: dict, f_rep, compiled: dict | None) -> dict:
     the physics at the search grid's nodes (``samples.npz``)."""
     knots = np.asarray(rec["knots"], float)
     grid = lobatto_grid(knots, task.trajectory.nodes)
-    cgrid = uniform_grid(knots, task.trajectory.check_nodes)
+    # the motion's own check grid: the search's, on a finer space's spans too (symbolic.
+    # trajectory.check_nodes_on: the refinements' [refine] segments)
+    cgrid = uniform_grid(knots, check_nodes_on(task.trajectory, _spans(knots).size))
     T = float(rec["duration"])
     ph = ref.physics(task, rec, T * grid.u, grid.span)
     ph_c = ref.physics(task, rec, T * cgrid.u, cgrid.span)

@@ -237,11 +237,13 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     opts = options or RefineOptions()
     t0 = time.perf_counter()
     x0 = np.asarray(x0, float)
-    if x0.shape != (problem.n_var,):
+    n_var = getattr(problem, "n_var", None)
+    if n_var is not None and x0.shape != (n_var,):
         raise ValueError(f"refine_pick: x0 has {x0.size} entries, the problem's decision vector "
-                         f"{problem.n_var} (lift a search member onto a finer problem first: "
+                         f"{n_var} (lift a search member onto a finer problem first: "
                          f"symbolic.trajectory.lift)")
-    segments = int(problem.task.trajectory.segments)
+    spec = getattr(getattr(problem, "task", None), "trajectory", None)
+    segments = None if spec is None else int(spec.segments)
     f0, g0 = problem.evaluate_one(x0)
     cert0, _ = certificate(problem, x0)
     # the objectives as reported: integrals on the check grid, z3 the certificate's

@@ -137,9 +137,11 @@ def fine_spec(spec, segments: int):
     curve of ``spec`` exactly: each of ``spec``'s equal spans cut into
     ``segments / spec.segments`` equal spans (its knots a subset of the result's), the
     weights those knot insertion gives (:func:`symbolic.nurbs.insertion_matrix`).
-    The nodes and check nodes per span stay the same (so a motion of either space is
-    evaluated, certified and re-checked by ``motplan verify`` the same way, span by
-    span). ``segments == spec.segments`` returns ``spec`` itself.
+    The search nodes per span stay the same; the check nodes per span are
+    :func:`check_nodes_on` (the search's check grid itself where it can be: a lifted
+    member is then certified and integrated on the very same instants, so its
+    certificate and reported objectives are its own in the search, to rounding).
+    ``segments == spec.segments`` returns ``spec`` itself.
 
     Raises
     ------
@@ -158,7 +160,32 @@ def fine_spec(spec, segments: int):
     knots, weights, _ = nurbs.insertion_matrix(
         spec.knot_vector(), spec.weights(),
         nurbs.refine_uniform(spec.knot_vector(), segments // base, spec.degree), spec.degree)
-    return replace(spec, segments=segments, knots=tuple(knots), weight_vector=tuple(weights))
+    return replace(spec, segments=segments, knots=tuple(knots), weight_vector=tuple(weights),
+                   check_nodes=check_nodes_on(spec, segments))
+
+
+MIN_FINE_CHECK_NODES = 17  # per span of a finer space: its objectives' quadrature (below)
+
+
+def check_nodes_on(spec, n_spans: int) -> int:
+    """Check nodes per span of a motion on ``n_spans`` equal spans, for a search of
+    ``spec``: the search's check grid itself when its nodes fall on the finer spans'
+    (``(check_nodes - 1) * segments`` divisible by ``n_spans``, the same parity, so that
+    Simpson's pairs coincide too) with at least :data:`MIN_FINE_CHECK_NODES` per span
+    (and ``nodes``), else ``spec.check_nodes`` (a denser grid). ``motplan verify``
+    rebuilds a motion's check grid from its knots with this rule.
+
+    The minimum: refined motions of a finer space vary faster within a span than the
+    search's (measured, a 16-span polished motion of the tests' scenario: its jerk
+    integral 1.7e-3 off the dense one on 9 check nodes per span, beyond ``motplan
+    verify``'s 1e-3); 17 per span are four times as many intervals. The default 65 on 8
+    spans give 33 on 16 spans and 17 on 32."""
+    c, base, n = int(spec.check_nodes), int(spec.segments), int(n_spans)
+    if n == base or n <= 0 or ((c - 1) * base) % n:
+        return c
+    m = (c - 1) * base // n + 1
+    ok = m >= max(spec.nodes, MIN_FINE_CHECK_NODES) and m % 2 == c % 2
+    return m if ok else c
 
 
 def fine_task(task: Task, segments: int) -> Task:

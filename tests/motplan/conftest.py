@@ -37,10 +37,14 @@ PAPER_TOML = REPO / "examples" / "puma560_paper.toml"
 # the small budget shared by the CLI tests (one compiled library for all of them)
 SMALL = {
     "name": "cli_small",
-    "trajectory": {"nodes": 6, "check_nodes": 17},
+    # 33 check nodes: on the refinements' 16 spans the same instants (17 per span,
+    # symbolic.trajectory.check_nodes_on), so a lifted member keeps its own numbers
+    "trajectory": {"nodes": 6, "check_nodes": 33},
     "algorithms": {"nsga2": {"pop_size": 20, "n_gen": 5}, "mode": {"pop_size": 20, "n_gen": 5}},
-    # the default profile's polishing made small: 3 members and 1 minimum-time start
-    "refine": {"max_iter": 30, "polish": 3, "min_time_starts": 1},
+    # the default profile's polishing made small: 3 members and 1 minimum-time start, on
+    # 16 spans (the refinements' finer space: every run folder of the CLI tests holds
+    # motions of two sizes, the search's 8 spans and the refinements' 16)
+    "refine": {"max_iter": 30, "polish": 3, "min_time_starts": 1, "segments": 16},
 }
 
 

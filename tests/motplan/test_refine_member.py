@@ -36,6 +36,18 @@ def refined_run(cli_run, tmp_path_factory, cli):
                                 "member_f": F[k], "zmin": e["zmin"], "zmax": e["zmax"]})
 
 
+def _lifted(refined_run):
+    """The refined member's decision vector lifted onto the run's refinement space
+    (``[refine] segments``, 16 in the test scenario)."""
+    from motplan.runfolder import task_from_result
+    from symbolic.trajectory import Parameterisation, fine_task, lift
+    task = task_from_result(refined_run.result)
+    x = refined_run.result["algorithms"]["nsga2"]["front"]["x"][refined_run.k]
+    segments = refined_run.result["scenario"]["refine"]["segments"]
+    return lift(Parameterisation.from_task(task),
+                Parameterisation.from_task(fine_task(task, segments)), x)
+
+
 def test_the_refinements_are_recorded_certified_and_not_worse(refined_run):
     recs = refined_run.result["member_refinements"]
     assert [(r["member"], r["scalarisation"]) for r in recs] == \
@@ -53,9 +65,10 @@ def test_the_refinements_are_recorded_certified_and_not_worse(refined_run):
             assert r["max_constraint"] <= 0
             assert s1 <= s0 + 1e-12, (r["objective"], s1, s0)
             assert r["trajectory"]["duration"] == r["x"][0] == r["f"][0]
-        else:  # kept: the member itself, and the reason says so
-            assert "member is kept" in r["reason"] and r["x"] == refined_run.result[
-                "algorithms"]["nsga2"]["front"]["x"][refined_run.k]
+        else:  # kept: the member itself (lifted onto the refinements' finer space, the
+            # same motion), and the reason says so
+            assert "member is kept" in r["reason"]
+            np.testing.assert_array_equal(r["x"], _lifted(refined_run))
     # the member chosen farthest from the compromise is improved toward it
     pick = recs[1]
     assert pick["objective"] == "fuzzy" and pick["accepted"], pick["reason"]

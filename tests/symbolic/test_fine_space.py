@@ -49,7 +49,11 @@ def test_the_fine_spec_carries_explicit_knots_and_weights():
     spec = TrajectorySpec()
     assert fine_spec(spec, 8) is spec  # the search's own space
     f = fine_spec(spec, 16)
-    assert (f.segments, f.n_ctrl, f.nodes, f.check_nodes) == (16, 19, spec.nodes, spec.check_nodes)
+    # the search's check grid: 65 nodes on 8 spans are 33 on 16, 17 on 32
+    assert (f.segments, f.n_ctrl, f.nodes, f.check_nodes) == (16, 19, spec.nodes, 33)
+    assert fine_spec(spec, 32).check_nodes == 17
+    assert fine_spec(spec, 64).check_nodes == 65  # 9 per span: fewer than 17, denser
+    assert fine_spec(replace(spec, check_nodes=17), 32).check_nodes == 17  # 5 < 6 nodes
     t, w, _ = nurbs.insertion_matrix(spec.knot_vector(), spec.weights(),
                                      nurbs.refine_uniform(spec.knot_vector(), 2))
     np.testing.assert_array_equal(f.knot_vector(), t)
