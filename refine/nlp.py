@@ -63,7 +63,8 @@ class RefineNLP:
     then the five Chebyshev rows (``cheb_rows``). Within a point the rows are
     ``qd (n), qdd (n), jerk (n), tau (n), F1, F2, r_e (n_re)`` for n joints. ``x`` is the
     decision vector and the epigraph variable ``s``. ``p`` holds the scalarisation
-    (:data:`N_SCAL`) then, per slot, ``u`` and the four basis rows (``4 * n_ctrl``).
+    (:data:`N_SCAL`) then, per slot, ``u``, the four basis rows (``4 * n_ctrl``), its
+    span as a one-hot vector and its 16 local basis values (:func:`slot_width`).
 
     ``point`` is the per-point part of the NLP as one SX Function: a node's or a slot's
     constraint rows and the four integrands ``c = (power^2, sum jerk^2, sum qdd^2,
@@ -138,7 +139,7 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     n_var, n_ctrl = p_.n_var, p_.n_ctrl
     xx = ca.MX.sym("x", n_var + 1)
     x = xx[:n_var]
-    n_slot_p = 1 + 4 * n_ctrl
+    n_slot_p = slot_width(p_)
     p = ca.MX.sym("p", N_SCAL + K * n_slot_p)
     T, (q, qd, qdd, jerk, _), t = model.joint_motion_mx(x)
     # the slots: normalised time and basis rows from the parameters
@@ -298,10 +299,28 @@ def parameters(method, zmin, zmax, weights=None, reference=None) -> np.ndarray:
     return np.concatenate([offset, scale, w, r, [a, b]])
 
 
+def slot_width(param) -> int:
+    """Parameters per slot: ``u``, the four basis rows (``4 n_ctrl``: the NLP's rows), the
+    one-hot vector of its knot span (one entry per non-empty span) and its 16 local
+    basis values (:func:`local_basis`; both for :mod:`refine.hessian`)."""
+    return 1 + 4 * param.n_ctrl + int(np.count_nonzero(np.diff(param.knots) > 0)) + 16
+
+
+def local_basis(param, u, span) -> np.ndarray:
+    """The four nonzero basis values of each derivative order 0..3 at each point
+    ``(u, span)`` (knot span index ``j``: the control points ``j - 3 .. j``), shape
+    (K, 16): ``[m * 4 + c]`` for order m and local control point c (cubic)."""
+    u, span = np.atleast_1d(np.asarray(u, float)), np.atleast_1d(np.asarray(span, int))
+    B = param.basis(u, span, 3)  # (4, K, n_ctrl)
+    cols = span[:, None] - 3 + np.arange(4)[None, :]  # (K, 4)
+    return np.stack([B[m][np.arange(u.size)[:, None], cols] for m in range(4)],
+                    axis=1).reshape(u.size, 16)
+
+
 def slot_parameters(param, points, n_slots: int) -> np.ndarray:
     """The slot part of the parameter vector for exchange ``points`` (a list of
-    ``(u, span)``, at most ``n_slots``); unused slots repeat the first knot (their
-    rows have infinite bounds)."""
+    ``(u, span)``, at most ``n_slots``; :func:`slot_width` per slot); unused slots repeat
+    the first knot (their rows have infinite bounds)."""
     if len(points) > n_slots:
         raise ValueError(f"{len(points)} exchange points for {n_slots} slots")
     u = np.array([pt[0] for pt in points] + [0.0] * (n_slots - len(points)))
@@ -309,5 +328,11 @@ def slot_parameters(param, points, n_slots: int) -> np.ndarray:
     if n_slots == 0:
         return np.zeros(0)
     B = param.basis(u, span, 3)  # (4, K, n_ctrl)
-    cols = [np.concatenate([[u[k]], *[B[m, k] for m in range(4)]]) for k in range(n_slots)]
+    spans = np.nonzero(np.diff(param.knots) > 0)[0]
+    onehot = (span[:, None] == spans[None, :]).astype(float)  # (K, n_spans)
+    if np.any(onehot.sum(axis=1) != 1):
+        raise ValueError("slot_parameters: every span must be a non-empty knot span")
+    loc = local_basis(param, u, span)
+    cols = [np.concatenate([[u[k]], *[B[m, k] for m in range(4)], onehot[k], loc[k]])
+            for k in range(n_slots)]
     return np.concatenate(cols)

@@ -4,6 +4,8 @@ The reference is the ``nlp_hess_l`` CasADi generates by automatic differentiatio
 whole expanded NLP (``casadi.nlpsol(..., expand=True)``): an independent derivation of
 the same Hessian, so any error in the chain rule, the multiplier layout (nodes, slots,
 the rows between the nodes, the Chebyshev rows) or the objective's weights shows up.
+Both on the search's 8 knot spans and on the refinement's finer space (16 spans, the
+weights knot insertion gives): the per-point pieces are the same for both.
 """
 import casadi as ca
 import numpy as np
@@ -11,14 +13,40 @@ import pytest
 
 from refine.hessian import hessian_function, point_functions
 from refine.nlp import build_nlp, parameters, slot_parameters
+from symbolic.task import paper_task
+
+
+@pytest.fixture(scope="module", params=[8, 16], ids=["8 spans", "16 spans"])
+def sized(request, paper_problem):
+    """``(problem, nlp, reference solver)`` on 8 spans (the search's) or 16 (finer)."""
+    if request.param == 8:
+        problem = paper_problem
+    else:
+        from symbolic.problem import TrajectoryProblem
+        from symbolic.trajectory import fine_task
+        problem = TrajectoryProblem(fine_task(paper_task(), request.param), compiled=False,
+                                    chunk=1)
+    nlp = build_nlp(problem.task, n_slots=3)
+    solver = ca.nlpsol("ref", "ipopt", nlp.nlp, {"expand": True, "print_time": False,
+                                                  "ipopt": {"print_level": 0, "sb": "yes"}})
+    return problem, nlp, solver
 
 
 @pytest.fixture(scope="module")
-def paper_nlp(paper_problem):
-    nlp = build_nlp(paper_problem.task, n_slots=3)
-    solver = ca.nlpsol("ref", "ipopt", nlp.nlp, {"expand": True, "print_time": False,
-                                                  "ipopt": {"print_level": 0, "sb": "yes"}})
+def paper_nlp(sized):
+    _, nlp, solver = sized
     return nlp, solver.get_function("nlp_hess_l")
+
+
+@pytest.fixture(scope="module")
+def sized_problem(sized):
+    return sized[0]
+
+
+def _slot(param, u, left=False):
+    """``(u, span)``: the knot span containing ``u`` (``left``: the span ending at a knot
+    ``u``, its left-hand limit)."""
+    return u, int(np.searchsorted(param.knots, u, side="left" if left else "right") - 1)
 
 
 def _point(problem, rng):
@@ -33,14 +61,16 @@ def _inputs(problem, nlp, rng, method):
     weights = [1.0, 0.5, 0.0, 2.0, 1.0, 0.3]
     p = parameters(method, zmin, zmax, weights, f * 0.8 if method == "chebyshev" else None)
     # two of the three slots in use (their rows get multipliers too), one unused
-    slots = slot_parameters(problem.param, [(0.31, 5), (0.125, 3)], nlp.n_slots)
+    slots = slot_parameters(problem.param, [_slot(problem.param, 0.31), _slot(problem.param, 0.125, True)],
+                            nlp.n_slots)
     xs = np.append(x, 0.02)
     lam_g = rng.normal(size=nlp.lbg.size)
     return xs, np.concatenate([p, slots]), 0.7, lam_g
 
 
 @pytest.mark.parametrize("method", ["fuzzy", "chebyshev", "weighted"])
-def test_point_hessian_is_casadis_hessian(paper_problem, paper_nlp, method):
+def test_point_hessian_is_casadis_hessian(sized_problem, paper_nlp, method):
+    paper_problem = sized_problem
     nlp, reference = paper_nlp
     hp, cg = point_functions(nlp, nlp.model.param, paper_problem.task.robot.n_joints)
     mine = hessian_function(nlp, nlp.model, hp, cg)
@@ -53,7 +83,8 @@ def test_point_hessian_is_casadis_hessian(paper_problem, paper_nlp, method):
         assert np.max(np.abs(got - want)) <= 1e-11 * np.max(np.abs(want))
 
 
-def test_each_block_of_multipliers_is_used(paper_problem, paper_nlp):
+def test_each_block_of_multipliers_is_used(sized_problem, paper_nlp):
+    paper_problem = sized_problem
     # multipliers on one block of rows at a time, so a block read from the wrong place in
     # lam_g (or ignored) cannot hide behind the others
     nlp, reference = paper_nlp
@@ -83,10 +114,10 @@ def test_compiled_pieces_agree_with_casadis_functions(paper_problem, paper_nlp, 
     lib = compile_functions([hp, cg], "test_refine_hess", cache_dir=tmp_path, flags=FLAGS)
     assert lib.compiled
     rng = np.random.default_rng(11)
-    x, _ = _point(paper_problem, rng)
-    col = slot_parameters(paper_problem.param, [(0.44, 6)], 1)
+    z = np.concatenate([[9.0], rng.uniform(-1.0, 1.0, 24)])  # T and four control points
+    b, u = rng.normal(size=16), 0.44
     lam, mu = rng.normal(size=nlp.rows), rng.normal(size=4)
-    for name, args in (("refine_hp", (x, col, lam, mu)), ("refine_cg", (x, col, 0.3))):
+    for name, args in (("refine_hp", (z, b, u, lam, mu)), ("refine_cg", (z, b, u, 0.3))):
         f = hp if name == "refine_hp" else cg
         want = [np.array(v) for v in f.call(list(args))]
         got = [np.array(v) for v in lib.functions[name].call(list(args))]
@@ -101,14 +132,13 @@ def test_hessian_option_is_checked():
         RefineOptions(hessian="exact")
 
 
-def test_point_jacobian_is_casadis_jacobian(paper_problem, paper_nlp):
+def test_point_jacobian_is_casadis_jacobian(sized_problem, sized):
+    paper_problem = sized_problem
     # same sparsity (IPOPT is told it once) and the same values as CasADi's nlp_jac_g of
     # the expanded NLP, with slots in use and a Chebyshev objective (its rows depend on
     # every node through the quadratures)
     from refine.hessian import jacobian_function, row_jacobian_function
-    nlp, _ = paper_nlp
-    ref = ca.nlpsol("ref_j", "ipopt", nlp.nlp, {"expand": True, "print_time": False,
-                                                  "ipopt": {"print_level": 0, "sb": "yes"}})
+    _, nlp, ref = sized
     reference = ref.get_function("nlp_jac_g")
     n = paper_problem.task.robot.n_joints
     _, cg = point_functions(nlp, nlp.model.param, n)
@@ -123,11 +153,10 @@ def test_point_jacobian_is_casadis_jacobian(paper_problem, paper_nlp):
         assert np.max(np.abs(B - A)) <= 1e-12 * np.max(np.abs(A))
 
 
-def test_point_gradient_is_casadis_gradient(paper_problem, paper_nlp):
+def test_point_gradient_is_casadis_gradient(sized_problem, sized):
     from refine.hessian import gradient_function
-    nlp, _ = paper_nlp
-    ref = ca.nlpsol("ref_g", "ipopt", nlp.nlp, {"expand": True, "print_time": False,
-                                                  "ipopt": {"print_level": 0, "sb": "yes"}})
+    paper_problem = sized_problem
+    _, nlp, ref = sized
     reference = ref.get_function("nlp_grad_f")
     _, cg = point_functions(nlp, nlp.model.param, paper_problem.task.robot.n_joints)
     mine = gradient_function(nlp, nlp.model, cg)
