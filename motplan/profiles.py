@@ -29,6 +29,17 @@ certified feasible at every instant):
   iterations 0.942 / 0.891 (seeds 1, 3), 705 / 867 iterations; 6 + 2 with 60: 0.938 /
   0.893, 359 / 317 iterations; 4 + 2 with 200: 0.937 / 0.890, 402 / 422. Every
   configuration reached the same shortest duration, 7.264 s, on every seed.
+- the refinements optimise on twice the search's knot spans (``segments_factor``:
+  ``[refine] segments`` = 2 x ``trajectory.segments``, 16 for the paper task; each
+  member lifted exactly by knot insertion, :func:`symbolic.trajectory.fine_task`).
+  Measured on the paper task, seed 1, ``motplan run`` warm, two alternations in one
+  session (polished front: hypervolume, shortest duration, smallest z2, z4, z5,
+  largest z6; the polishing's time, the run's time): the search's own 8 spans 1.023,
+  7.264 s, 493.4, 0.0282, 0.0338, 0.0721, 4.3-6.1 s, 16.6-21.8 s; 16 spans 1.165,
+  6.044 s, 402.7, 0.0090, 0.0192, 0.0748, 6.0-6.1 s, 18.4-19.6 s; 32 spans 1.208,
+  4.992 s, 385.6, 0.0041, 0.0168, 0.0756, 15.8-23.0 s, 27.4-43.1 s. 16 spans keep the
+  run within 1.2 x its time on 8; 32 cost 1.6-2 x (``[refine] segments = 32`` asks
+  for them). The paper profile refines in the search's own space (None).
 """
 from __future__ import annotations
 
@@ -45,7 +56,7 @@ PROFILES = {
                   "eta_m": 20.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 400, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": False},
         "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": None},
-        "polish": {"members": 6, "min_time_starts": 2, "max_iter": 60, "segments_factor": 4},
+        "polish": {"members": 6, "min_time_starts": 2, "max_iter": 60, "segments_factor": 2},
     },
 }
 DEFAULT = "default"

@@ -819,15 +819,19 @@ class _Builder:
                "expand": t.flag("expand", True),
                "polish": t.integer("polish", d["members"], ge=0),
                "min_time_starts": t.integer("min_time_starts", d["min_time_starts"], ge=0),
-               # the refinement's knot spans (symbolic.trajectory.fine_spec); None: the
-               # search's; the profile's default is a multiple of the search's spans
-               "segments": t.integer("segments", None if not d.get("segments_factor") else
-                                     int(d["segments_factor"]) * search_segments, ge=4),
+               # the refinement's knot spans (symbolic.trajectory.fine_spec); None (absent):
+               # the profile's, a multiple of the search's spans (echoed as None, so that
+               # the echo with another trajectory.segments still reads)
+               "segments": t.integer("segments", None, ge=4),
                "ipopt": self.ipopt(t)}
         if not any(raw["weights"]):
             raise t.error("weights", "at least one weight must be > 0")
         self.refine_segments(t, raw["segments"], search_segments)
-        refine = {**raw, "weights": tuple(raw["weights"]), "ipopt": dict(raw["ipopt"]),
+        factor = d.get("segments_factor")
+        segments = raw["segments"] if raw["segments"] is not None else \
+            (int(factor) * search_segments if factor else None)
+        refine = {**raw, "segments": segments, "weights": tuple(raw["weights"]),
+                  "ipopt": dict(raw["ipopt"]),
                   "reference": None if raw["reference"] is None else tuple(raw["reference"])}
         return refine, raw
 

@@ -232,7 +232,13 @@ def _re_lower_bounds(problem, x0, margin):
 
 def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -> Refinement:
     """Refine decision vector ``x0`` (the fuzzy pick) of ``problem``
-    (a ``symbolic.problem.TrajectoryProblem``) on the front ranges ``zmin``/``zmax``."""
+    (a ``symbolic.problem.TrajectoryProblem``) on the front ranges ``zmin``/``zmax``.
+
+    ``problem`` may be a finer space than the search's (``[refine] segments``,
+    :func:`symbolic.trajectory.fine_task`), ``x0`` then the search member lifted onto it
+    (:func:`symbolic.trajectory.lift`: the same motion, so the same certificate and
+    objectives); the :class:`Refinement`'s ``x`` belongs to ``problem`` (``segments``
+    says its knot spans), accepted or not."""
     from symbolic.certify import certificate
     opts = options or RefineOptions()
     t0 = time.perf_counter()

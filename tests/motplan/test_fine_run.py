@@ -142,3 +142,24 @@ def test_a_lifted_pick_has_the_picks_certificate_and_objectives(two_sizes):
         assert c1.feasible == c0.feasible
         np.testing.assert_allclose(fine.reported_objectives(xf, c1.z3),
                                    coarse.reported_objectives(x, c0.z3), rtol=1e-10)
+
+
+def test_a_real_run_refines_on_its_finer_space(cli_run):
+    """The CLI tests' run (``[refine] segments = 16``): the front members and picks on
+    the search's 8 spans, every refinement (the picks', the polishing's) on 16, each
+    accepted one certified feasible at every instant; ``motplan verify`` re-checks the
+    folder (tests/motplan/test_refine_member.py runs it on a copy with member
+    refinements too)."""
+    r = cli_run.result
+    assert r["scenario"]["refine"]["segments"] == 16 and r["n_var"] == 31
+    refined = [e["refined"] for e in r["algorithms"].values()]
+    refined += [s for s in r["polish"]["solutions"] if s["accepted"]]
+    assert any(s["accepted"] for s in refined)
+    for e in r["algorithms"].values():
+        assert len(e["pick"]["x"]) == 31 and len(e["pick"]["trajectory"]["knots"]) == 8 + 7
+    for s in refined:
+        assert len(s["x"]) == 79 and len(s["trajectory"]["knots"]) == 16 + 7
+        if s.get("accepted"):
+            assert s["certificate"]["feasible"] and s["max_constraint"] <= 0
+    rep = verify_run(cli_run.path)
+    assert rep["ok"], rep["problems"]

@@ -142,7 +142,12 @@ def test_refine_segments_default_explicit_and_echo():
     assert own.refine["segments"] == 8
     for sc in (paper, default, own):
         again = scenario_from_dict(json.loads(json.dumps(sc.raw)), profile=None)
-        assert again.refine["segments"] == sc.refine["segments"]
+        assert again.refine["segments"] == sc.refine["segments"] and again == sc
+    # the profile's choice is echoed as such: the echo with other spans still reads
+    assert default.raw["refine"]["segments"] is None and own.raw["refine"]["segments"] == 8
+    raw = json.loads(json.dumps(default.raw))
+    raw["trajectory"]["segments"] = 6
+    assert scenario_from_dict(raw).refine["segments"] == factor * 6
     with pytest.raises(UserError, match="refine.segments: must be a multiple of "
                                         r"trajectory.segments \(12 knot spans\)"):
         scenario_from_dict({**start, "trajectory": {"segments": 12}, "refine": {"segments": 32}})
