@@ -40,7 +40,18 @@ certified feasible at every instant):
 - seeds at the front's ends (:mod:`symbolic.seeds`): the time-optimal jerk-limited motion
   (ruckig) and slower time-synchronised ones, the representation's minimum-jerk and
   minimum-acceleration motions at durations spread over T's range, in every initial
-  population (10 of them beside the straight-line motions).
+  population (10 of them beside the straight-line motions);
+- the refinements optimise on twice the search's knot spans (``segments_factor``:
+  ``[refine] segments`` = 2 x ``trajectory.segments``, 16 for the paper task; each
+  member lifted exactly by knot insertion, :func:`symbolic.trajectory.fine_task`).
+  Measured on the paper task, seed 1, ``motplan run`` warm, two alternations in one
+  session (polished front: hypervolume, shortest duration, smallest z2, z4, z5,
+  largest z6; the polishing's time, the run's time): the search's own 8 spans 1.023,
+  7.264 s, 493.4, 0.0282, 0.0338, 0.0721, 4.3-6.1 s, 16.6-21.8 s; 16 spans 1.165,
+  6.044 s, 402.7, 0.0090, 0.0192, 0.0748, 6.0-6.1 s, 18.4-19.6 s; 32 spans 1.208,
+  4.992 s, 385.6, 0.0041, 0.0168, 0.0756, 15.8-23.0 s, 27.4-43.1 s. 16 spans keep the
+  run within 1.2 x its time on 8; 32 cost 1.6-2 x (``[refine] segments = 32`` asks
+  for them). The paper profile refines in the search's own space (None).
 
 A scenario's own ``[trajectory]`` ``segments``/``weights`` and ``[algorithms] seeds``
 override the profile's, like its algorithm keys.
@@ -53,7 +64,7 @@ PROFILES = {
                   "eta_m": 100.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": True},
         "stop": {"hv_stagnation": False, "window": 50, "tol": 0.002, "max_time": None},
-        "polish": {"members": 0, "min_time_starts": 0, "ends": False, "max_iter": 200},
+        "polish": {"members": 0, "min_time_starts": 0, "ends": False, "max_iter": 200, "segments_factor": None},
         "trajectory": {"segments": 8, "weights": (1.0, 2.0, 2.0, 1.0)},
         "seeds": False,
     },
@@ -62,7 +73,7 @@ PROFILES = {
                   "eta_m": 20.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 400, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": False},
         "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": None},
-        "polish": {"members": 6, "min_time_starts": 2, "ends": True, "max_iter": 60},
+        "polish": {"members": 6, "min_time_starts": 2, "ends": True, "max_iter": 60, "segments_factor": 2},
         "trajectory": {"segments": 8, "weights": (1.0,)},
         "seeds": True,
     },
