@@ -30,7 +30,7 @@ from motplan.runner import CHECKPOINT
 from motplan.scenario import load_scenario
 from symbolic.grid import lobatto_grid
 from symbolic.model import CONSTRAINTS, OBJECTIVES
-from symbolic.trajectory import Parameterisation, motion_from_record
+from symbolic.trajectory import Parameterisation, fine_task, motion_from_record
 
 ALGS = ("nsga2", "mode")
 SAMPLE_KEYS = ("t", "q", "qd", "qdd", "jerk", "tau", "forces", "load", "grasp_torque", "manip",
@@ -93,6 +93,10 @@ def test_result_json_is_complete(cli_run):
     param = Parameterisation.from_task(sc.task)
     n_var = res["n_var"]
     assert n_var == param.n_var == 31
+    # the refinements' space ([refine] segments = 16 in the test scenario): the search's
+    # curves exactly, on a finer knot vector (symbolic.trajectory.fine_task)
+    fine = Parameterisation.from_task(fine_task(sc.task, sc.refine["segments"]))
+    assert fine.n_var == 79
     assert list(res["algorithms"]) == list(ALGS)
     for alg in ALGS:
         rec = res["algorithms"][alg]
@@ -127,14 +131,14 @@ def test_result_json_is_complete(cli_run):
         assert isinstance(ref["status"], str) and isinstance(ref["accepted"], bool)
         assert {"reason", "iterations", "time", "method", "objective_before",
                 "objective_after"} <= set(ref)
-        for sol in (pick, ref):
-            assert len(sol["x"]) == n_var and len(sol["f"]) == 6 and len(sol["g"]) == 32
+        for sol, par in ((pick, param), (ref, fine)):
+            assert len(sol["x"]) == par.n_var and len(sol["f"]) == 6 and len(sol["g"]) == 32
             cert = sol["certificate"]  # the dense verdict on the whole motion
             assert len(cert["g"]) == 32 and sol["max_constraint"] == max(cert["g"])
             assert cert["feasible"] == (max(cert["g"]) <= 0) == (not cert["violations"])
             assert 0.0 <= sol["mu_avg"] <= 1.0
             # the section-3 record is exactly the decision vector's
-            assert sol["trajectory"] == param.to_record(np.array(sol["x"]))
+            assert sol["trajectory"] == par.to_record(np.array(sol["x"]))
             assert sol["trajectory"]["duration"] == sol["x"][0]
 
 
@@ -147,12 +151,13 @@ def test_record_reproduces_the_saved_samples(cli_run):
         rec = sol["trajectory"]
         t = S[f"{alg}_{which}_t"]
         grid = lobatto_grid(np.array(rec["knots"]), 6)  # the search's nodes: 6 per span
-        assert t.shape == (48,)
+        n = 6 * (len(rec["knots"]) - 7)  # on the search's 8 spans, or a refinement's 16
+        assert t.shape == (n,) and n == (96 if which == "refined" or alg == "polish" else 48)
         np.testing.assert_allclose(t, rec["duration"] * grid.u, rtol=0, atol=1e-12)
         m = motion_from_record(rec, t, grid.span)
         for k in ("q", "qd", "qdd", "jerk"):
             saved = S[f"{alg}_{which}_{k}"]
-            assert saved.shape == (48, 6), k
+            assert saved.shape == (n, 6), k
             err = np.max(np.abs(m[k] - saved))
             assert err <= 1e-9, f"{alg} {which} {k}: |rebuilt - saved| = {err:.3g}"
         assert np.all(np.abs(S[f"{alg}_{which}_qd"][[0, -1]]) < 1e-12)  # rest to rest
@@ -282,10 +287,14 @@ def test_verify_rechecks_every_solution_and_passes_a_certified_run(cli, cli_run)
     assert out.startswith(f"motplan verify: {cli_run.path}\n")
     for alg, which, sol in _solutions(cli_run.result):
         assert f"\n{alg} {which}" in out
-    # the numpy re-evaluation agrees with the compiled model at the search's nodes
-    cc = [ln for ln in out.splitlines() if "cross-check at the 48 search nodes" in ln]
-    n = len(list(_solutions(cli_run.result)))  # picks, refinements and polished members
+    # the numpy re-evaluation agrees with the compiled model at the search's nodes (6 per
+    # span: 48 on the search's 8 spans, 96 on the refinements' 16)
+    cc = [ln for ln in out.splitlines() if "cross-check at the" in ln]
+    sols = list(_solutions(cli_run.result))
+    n = len(sols)  # picks, refinements and polished members
     assert n > 4 and len(cc) == n and all(ln.endswith("OK") for ln in cc), cc
+    assert sum("at the 48 search nodes" in ln for ln in cc) == sum(w == "pick" for _, w, _ in sols)
+    assert sum("at the 96 search nodes" in ln for ln in cc) == n - sum(w == "pick" for _, w, _ in sols)
     assert out.count("certificate: every reported bound holds") == n
     assert out.strip().splitlines()[-1] == "result: OK -- 0 violation(s), 0 problem(s)"
 
