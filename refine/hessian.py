@@ -45,7 +45,12 @@ through ``S``), on the sparsity of CasADi's own Jacobian of the expanded NLP.
 Measured on the paper task, one evaluation (``tests/refine/test_hessian.py`` checks all
 three against CasADi's own derivatives of the expanded NLP, on the search's 8 spans and
 on 16): Hessian 1.4 ms against 21 ms, Jacobian 1.7 ms against 5.2-6.1 ms (the
-full-vector pieces, before the local variables).
+full-vector pieces, before the local variables). The local variables, measured with
+``benchmarks/bench_refine.py --profile default --spans N`` from a cold cache in one
+session: on 32 spans (175 variables) the solver built in 13.1 s against 43.7 s with
+pieces of the whole x, the pick refined in 1.12-1.20 s against 1.23-1.60 s (the same 12
+iterations and optimum); on 16 spans 11.2 s against 11.3 s, 0.43-0.45 s against
+0.47-0.74 s; and one compiled library serves every knot vector.
 """
 from __future__ import annotations
 
