@@ -37,9 +37,10 @@ certified feasible at every instant):
   largest z6; the polishing's time, the run's time): the search's own 8 spans 1.023,
   7.264 s, 493.4, 0.0282, 0.0338, 0.0721, 4.3-6.1 s, 16.6-21.8 s; 16 spans 1.165,
   6.044 s, 402.7, 0.0090, 0.0192, 0.0748, 6.0-6.1 s, 18.4-19.6 s; 32 spans 1.208,
-  4.992 s, 385.6, 0.0041, 0.0168, 0.0756, 15.8-23.0 s, 27.4-43.1 s. 16 spans keep the
-  run within 1.2 x its time on 8; 32 cost 1.6-2 x (``[refine] segments = 32`` asks
-  for them). The paper profile refines in the search's own space (None).
+  4.992 s, 385.6, 0.0041, 0.0168, 0.0756, 15.8-23.0 s, 27.4-43.1 s (seeds 2 and 3 in
+  the README). 16 spans keep the run within 1.2 x its time on 8; 32 cost 1.4-1.5 x
+  (``[refine] segments = 32`` asks for them). The paper profile refines in the search's
+  own space (None).
 """
 from __future__ import annotations
 
