@@ -356,7 +356,6 @@ def test_bad_input_raises(call, match):
 def _paper_curve(rng, n_spans=8, pattern=(1.0, 2.0, 2.0, 1.0), dim=6):
     """A trajectory-like curve: equal spans, the weight pattern, the first and last three
     control points equal (start and goal)."""
-    from symbolic.nurbs import refine_uniform  # noqa: F401 (imported where used)
     t = clamped_uniform_knots(n_spans)
     w = np.resize(np.asarray(pattern, float), n_spans + 3)
     V = rng.normal(size=(n_spans + 3, dim))
