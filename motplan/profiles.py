@@ -41,6 +41,11 @@ certified feasible at every instant):
   (ruckig) and slower time-synchronised ones, the representation's minimum-jerk and
   minimum-acceleration motions at durations spread over T's range, in every initial
   population (10 of them beside the straight-line motions);
+- the end refinements (``[refine] ends``: z2, z4, z5, z6 each alone, from the member best
+  on it) are off: on the paper task (seed 1, with the 16-span refinement) they brought the
+  smallest z4 from 8.4 % above its optimum to 2.1 % and z5 from 26.5 % to 11.2 %, but
+  most of the 4 extra solves ran into the 60-iteration cap, and the polishing took
+  15.5 s instead of about 6 s: beyond the run's 1.2 x budget;
 - the refinements optimise on twice the search's knot spans (``segments_factor``:
   ``[refine] segments`` = 2 x ``trajectory.segments``, 16 for the paper task; each
   member lifted exactly by knot insertion, :func:`symbolic.trajectory.fine_task`).
@@ -49,9 +54,10 @@ certified feasible at every instant):
   largest z6; the polishing's time, the run's time): the search's own 8 spans 1.023,
   7.264 s, 493.4, 0.0282, 0.0338, 0.0721, 4.3-6.1 s, 16.6-21.8 s; 16 spans 1.165,
   6.044 s, 402.7, 0.0090, 0.0192, 0.0748, 6.0-6.1 s, 18.4-19.6 s; 32 spans 1.208,
-  4.992 s, 385.6, 0.0041, 0.0168, 0.0756, 15.8-23.0 s, 27.4-43.1 s. 16 spans keep the
-  run within 1.2 x its time on 8; 32 cost 1.6-2 x (``[refine] segments = 32`` asks
-  for them). The paper profile refines in the search's own space (None).
+  4.992 s, 385.6, 0.0041, 0.0168, 0.0756, 15.8-23.0 s, 27.4-43.1 s (seeds 2 and 3 in
+  the README). 16 spans keep the run within 1.2 x its time on 8; 32 cost 1.4-1.5 x
+  (``[refine] segments = 32`` asks for them). The paper profile refines in the search's
+  own space (None).
 
 A scenario's own ``[trajectory]`` ``segments``/``weights`` and ``[algorithms] seeds``
 override the profile's, like its algorithm keys.
@@ -73,7 +79,7 @@ PROFILES = {
                   "eta_m": 20.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 400, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": False},
         "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": None},
-        "polish": {"members": 6, "min_time_starts": 2, "ends": True, "max_iter": 60, "segments_factor": 2},
+        "polish": {"members": 6, "min_time_starts": 2, "ends": False, "max_iter": 60, "segments_factor": 2},
         "trajectory": {"segments": 8, "weights": (1.0,)},
         "seeds": True,
     },
