@@ -8,9 +8,9 @@ For each task (the paper's PUMA 560 task and the work cell, examples/) and seed:
   certified feasible at every instant) and ``default polished`` (merged with every
   accepted refinement);
 - ``old default``: the default profile as it was before issue 22 -- the paper's NURBS
-  weights {1, 2, 2, 1}, no seeds at the front's ends, no end refinements -- to show what
-  the representation, the seeds and the end refinements buy (same algorithms, budgets,
-  member polishing and minimum-time refinements);
+  weights {1, 2, 2, 1}, no seeds at the front's ends, the refinements on the search's own
+  8 spans -- to show what the representation, the seeds and the finer refinement buy
+  (same algorithms, budgets, member polishing and minimum-time refinements);
 - ``paper``: the same with ``--profile paper`` (the paper's operators and budgets; the
   picks refined, nothing polished), its EA front;
 - ``pymoo``: pymoo's NSGA-II with its default operators (SBX p 0.9 eta 15, PM eta 20) and
@@ -118,8 +118,8 @@ def hypervolumes(fronts: dict) -> dict:
 
 
 def old_default(path):
-    """The default profile as it was before issue 22: the paper's weights, no seeds, no
-    end refinements."""
+    """The default profile as it was before issue 22: the paper's weights, no seeds, the
+    refinements on the search's own spans."""
     if path is None:
         from importlib import resources
         data = parse_toml(resources.files("motplan").joinpath("data/puma560_paper.toml").read_bytes(),
@@ -129,6 +129,7 @@ def old_default(path):
     data.setdefault("trajectory", {})["weights"] = [1.0, 2.0, 2.0, 1.0]
     data.setdefault("algorithms", {})["seeds"] = False
     data.setdefault("refine", {})["ends"] = False
+    data["refine"]["segments"] = data.get("trajectory", {}).get("segments", 8)  # the search's
     return scenario_from_dict(data, BUILTIN if path is None else str(path), "default")
 
 

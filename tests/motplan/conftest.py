@@ -43,8 +43,9 @@ SMALL = {
     "algorithms": {"nsga2": {"pop_size": 20, "n_gen": 5}, "mode": {"pop_size": 20, "n_gen": 5}},
     # the default profile's polishing made small: 3 members and 1 minimum-time start, on
     # 16 spans (the refinements' finer space: every run folder of the CLI tests holds
-    # motions of two sizes, the search's 8 spans and the refinements' 16)
-    "refine": {"max_iter": 30, "polish": 3, "min_time_starts": 1, "segments": 16},
+    # motions of two sizes, the search's 8 spans and the refinements' 16), and the end
+    # refinements (off by default) so that a real run exercises them
+    "refine": {"max_iter": 30, "polish": 3, "min_time_starts": 1, "segments": 16, "ends": True},
 }
 
 

@@ -68,7 +68,7 @@ def test_hypervolumes_on_the_run_normalisation(cli_run, pol):
 def test_what_each_refinement_promises(cli_run, pol):
     kinds = [s["kind"] for s in pol["solutions"]]
     assert kinds.count("min_time") == 1 and 1 <= kinds.count("member") <= 3
-    assert kinds.count("end") == 4  # z2, z4, z5, z6 (the default profile's ends)
+    assert kinds.count("end") == 4  # z2, z4, z5, z6 (the test scenario asks for the ends)
     order = {"member": 0, "min_time": 1, "end": 2}  # members, minimum-time starts, ends
     assert kinds == sorted(kinds, key=order.get)
     fastest = min(f[0] for f in pol["evolutionary"]["f"])
