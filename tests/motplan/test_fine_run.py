@@ -34,7 +34,7 @@ def two_sizes(tmp_path_factory):
     folder = make_run(tmp_path_factory.mktemp("fine") / "run", problem=coarse,
                       durations=DURATIONS)
     result = json.loads((folder / "result.json").read_text())
-    samples = dict(np.load(folder / "samples.npz"))
+    samples = dict(np.load(folder / "samples.npz", allow_pickle=False))
     rng = np.random.default_rng(5)
     for alg, e in result["algorithms"].items():
         x = lift(coarse.param, fine.param, np.asarray(e["pick"]["x"]))
