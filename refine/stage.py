@@ -272,10 +272,11 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     # the control points' bounds (the joint ranges, by the convex hull) tightened like every
     # other bound: a motion resting on a range bound is certified with the interpolation
     # allowance on top, +5e-7 beyond it (measured: a z6 end refinement, q2 at t = 7.46 s)
+    n = len(problem.xl)
     room = MARGIN * (problem.xu[1:] - problem.xl[1:]) / 2
-    lbx[1:problem.n_var] += room
-    ubx[1:problem.n_var] -= room
-    xs = np.append(np.clip(x0, lbx[:problem.n_var], ubx[:problem.n_var]), s0 if cheb else 0.0)
+    lbx[1:n] += room
+    ubx[1:n] -= room
+    xs = np.append(np.clip(x0, lbx[:n], ubx[:n]), s0 if cheb else 0.0)
     if not cheb:
         lbg[nlp.cheb_rows] = -np.inf
     else:  # an objective of weight 0 is left out of the maximum (refine.scalarize)
