@@ -174,6 +174,7 @@ def variant_raw(raw: dict, variant: Variant, refine: bool) -> dict:
         raw["trajectory"]["segments"] = P["trajectory"]["segments"]
         raw["trajectory"]["weights"] = list(P["trajectory"]["weights"])
         raw["refine"]["max_iter"] = P["polish"]["max_iter"]
+        raw["refine"]["pick_max_iter"] = P["polish"]["pick_max_iter"]
     raw["algorithms"][variant.algorithm].update(variant.params)
     raw["refine"]["enabled"] = bool(refine)
     return raw

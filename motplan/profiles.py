@@ -41,6 +41,10 @@ certified feasible at every instant):
   (ruckig) and slower time-synchronised ones, the representation's minimum-jerk and
   minimum-acceleration motions at durations spread over T's range, in every initial
   population (10 of them beside the straight-line motions);
+- the picks' refinements may take 200 IPOPT iterations (``[refine] pick_max_iter``), the
+  polishing's 60 (``max_iter``): on 16 spans the UR5 cell's MODE pick, capped at 60, was
+  kept half-way (at T = T_max, energy 854 W^2 s: accepted because it cleared the
+  obstacles the pick touched);
 - the end refinements (``[refine] ends``: z2, z4, z5, z6 each alone, from the member best
   on it) are off: on the paper task (seed 1, with the 16-span refinement) they brought the
   smallest z4 from 8.4 % above its optimum to 2.1 % and z5 from 26.5 % to 11.2 %, but
@@ -70,7 +74,8 @@ PROFILES = {
                   "eta_m": 100.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": True},
         "stop": {"hv_stagnation": False, "window": 50, "tol": 0.002, "max_time": None},
-        "polish": {"members": 0, "min_time_starts": 0, "ends": False, "max_iter": 200, "segments_factor": None},
+        "polish": {"members": 0, "min_time_starts": 0, "ends": False, "max_iter": 200,
+                   "pick_max_iter": 200, "segments_factor": None},
         "trajectory": {"segments": 8, "weights": (1.0, 2.0, 2.0, 1.0)},
         "seeds": False,
     },
@@ -79,7 +84,8 @@ PROFILES = {
                   "eta_m": 20.0, "mutation_prob": None, "eliminate_duplicates": True},
         "mode": {"pop_size": 500, "n_gen": 400, "CR": 0.9, "F": 0.5, "stop_when_all_rank1": False},
         "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": None},
-        "polish": {"members": 6, "min_time_starts": 2, "ends": False, "max_iter": 60, "segments_factor": 2},
+        "polish": {"members": 6, "min_time_starts": 2, "ends": False, "max_iter": 60,
+                   "pick_max_iter": 200, "segments_factor": 2},
         "trajectory": {"segments": 8, "weights": (1.0,)},
         "seeds": True,
     },

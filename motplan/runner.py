@@ -11,7 +11,7 @@ import json
 import os
 import platform
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import casadi as ca
@@ -607,8 +607,11 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
     if stopped is None and signals.caught is None and refine_enabled(scenario, opts):
         from .polishing import polish_plan, polish_record
         base = refine_options(scenario.refine, opts.refine_threads)
-        jobs = {name: (*picks[name], base) for name in picks}
         cfg = scenario.refine or {}
+        # the picks' own iteration cap (a pick is the run's answer; the polishing's solves
+        # keep max_iter): on 16 spans a UR5 pick capped at 60 stopped half-way, at T_max
+        pick_opts = replace(base, max_iter=int(cfg.get("pick_max_iter") or base.max_iter))
+        jobs = {name: (*picks[name], pick_opts) for name in picks}
         plan = polish_plan(out_algs, base, int(cfg.get("polish", 0)),
                            int(cfg.get("min_time_starts", 0)), bool(cfg.get("ends", False)))
         if plan is not None:

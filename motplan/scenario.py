@@ -464,7 +464,8 @@ class _Builder:
                                              ("start", "goal")),
                                    robot, traj, obstacles, raw_coll["points"], name)
         refine, raw_ref = self.refine(top.table("refine", ("enabled", "objective", "weights", "reference",
-                                                           "max_iter", "friction_eps", "compile",
+                                                           "max_iter", "pick_max_iter",
+                                                           "friction_eps", "compile",
                                                            "expand", "polish", "min_time_starts", "ends",
                                                            "segments", "ipopt")), algorithms["profile"],
                                       traj.segments)
@@ -820,6 +821,7 @@ class _Builder:
                "weights": _floats(t.array("weights", (6,), (1.0,) * 6, ge=0.0)),
                "reference": _floats(t.array("reference", (6,), None)),
                "max_iter": t.integer("max_iter", d["max_iter"], ge=1),
+               "pick_max_iter": t.integer("pick_max_iter", d["pick_max_iter"], ge=1),
                "friction_eps": t.number("friction_eps", 0.01, gt=0.0),
                "compile": t.flag("compile", False),
                "expand": t.flag("expand", True),
