@@ -21,7 +21,7 @@ import numpy as np
 
 from symbolic.model import MAXIMIZE
 
-from .nlp import MARGIN, build_nlp, parameters, slot_parameters
+from .nlp import build_nlp, parameters, slot_parameters
 from .scalarize import METHODS, mu_avg, scalarize
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -269,14 +269,7 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     # the epigraph variable: free for a Chebyshev objective (start: its value at x0), else 0
     lbx = np.append(problem.xl, -np.inf if cheb else 0.0)
     ubx = np.append(problem.xu, np.inf if cheb else 0.0)
-    # the control points' bounds (the joint ranges, by the convex hull) tightened like every
-    # other bound: a motion resting on a range bound is certified with the interpolation
-    # allowance on top, +5e-7 beyond it (measured: a z6 end refinement, q2 at t = 7.46 s)
-    n = len(problem.xl)
-    room = MARGIN * (problem.xu[1:] - problem.xl[1:]) / 2
-    lbx[1:n] += room
-    ubx[1:n] -= room
-    xs = np.append(np.clip(x0, lbx[:n], ubx[:n]), s0 if cheb else 0.0)
+    xs = np.append(np.clip(x0, problem.xl, problem.xu), s0 if cheb else 0.0)
     if not cheb:
         lbg[nlp.cheb_rows] = -np.inf
     else:  # an objective of weight 0 is left out of the maximum (refine.scalarize)

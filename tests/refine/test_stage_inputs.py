@@ -6,9 +6,7 @@ the real ones (the paper task with 6 nodes per span, in-memory CasADi, ``build_n
 documented rules say it must be, derived here from the problem alone:
 
 - ``x = [decision vector, epigraph s]``: the decision vector keeps the problem's bounds
-  ``problem.xl``/``xu``, the control points' tightened by ``MARGIN`` of the half range
-  like every other bound (refine.stage: a motion resting on a range bound is otherwise
-  certified beyond it by the interpolation allowance); ``s`` is fixed at 0 unless the objective is Chebyshev, then free
+  ``problem.xl``/``xu``; ``s`` is fixed at 0 unless the objective is Chebyshev, then free
   and started at the pick's scalarised value (refine.nlp module docstring and
   ``build_nlp``: "the epigraph variable s (fixed at 0 unless b = 1)");
 - the start is the pick, clipped to the bounds (IPOPT needs a start inside them);
@@ -31,7 +29,7 @@ import pytest
 
 import refine.stage as stage
 import symbolic.certify as certify_module
-from refine.nlp import MARGIN, build_nlp, parameters, slot_parameters
+from refine.nlp import build_nlp, parameters, slot_parameters
 from refine.scalarize import scalarize
 from refine.stage import RefineOptions, refine_pick
 from symbolic.certify import certificate
@@ -90,12 +88,6 @@ def _re_bounds(problem, x0, margin):
     return np.array(out)
 
 
-def _x_bounds(problem):
-    """The decision vector's bounds as refine_pick hands them to IPOPT (module docstring)."""
-    room = np.concatenate([[0.0], MARGIN * (problem.xu[1:] - problem.xl[1:]) / 2])
-    return problem.xl + room, problem.xu - room
-
-
 def _expected_g_bounds(problem, nlp, x0, margin):
     lbg, ubg = nlp.lbg.copy(), nlp.ubg.copy()
     re = _re_bounds(problem, x0, margin)
@@ -112,10 +104,8 @@ def test_fuzzy_inputs(problem, nlp, monkeypatch, T):
     x0 = problem.param.straight_line(T)
     calls, _ = _run(problem, nlp, monkeypatch, x0, RefineOptions(margin=0.02))
     kw = calls[0]
-    xl, xu = _x_bounds(problem)
-    assert np.all(xl[1:] > problem.xl[1:]) and xl[0] == problem.xl[0]
-    np.testing.assert_array_equal(kw["lbx"], np.append(xl, 0.0))
-    np.testing.assert_array_equal(kw["ubx"], np.append(xu, 0.0))
+    np.testing.assert_array_equal(kw["lbx"], np.append(problem.xl, 0.0))
+    np.testing.assert_array_equal(kw["ubx"], np.append(problem.xu, 0.0))
     np.testing.assert_array_equal(kw["x0"], np.append(x0, 0.0))
     np.testing.assert_array_equal(kw["p"], np.concatenate(
         [parameters("fuzzy", ZMIN, ZMAX), slot_parameters(problem.param, [], SLOTS)]))
@@ -141,7 +131,7 @@ def test_the_start_is_clipped_to_the_bounds(problem, nlp, monkeypatch):
     x0[3] = problem.xl[3] - 0.25  # a control point below its lower bound
     calls, _ = _run(problem, nlp, monkeypatch, x0, RefineOptions())
     want = x0.copy()
-    want[0], want[3] = problem.xu[0], _x_bounds(problem)[0][3]
+    want[0], want[3] = problem.xu[0], problem.xl[3]
     np.testing.assert_array_equal(calls[0]["x0"], np.append(want, 0.0))
 
 
@@ -151,9 +141,8 @@ def test_chebyshev_inputs_and_a_zero_weight(problem, nlp, monkeypatch):
     opts = RefineOptions(objective="chebyshev", weights=w, reference=r)
     calls, _ = _run(problem, nlp, monkeypatch, x0, opts)
     kw = calls[0]
-    xl, xu = _x_bounds(problem)
-    np.testing.assert_array_equal(kw["lbx"], np.append(xl, -np.inf))
-    np.testing.assert_array_equal(kw["ubx"], np.append(xu, np.inf))
+    np.testing.assert_array_equal(kw["lbx"], np.append(problem.xl, -np.inf))
+    np.testing.assert_array_equal(kw["ubx"], np.append(problem.xu, np.inf))
     # the epigraph variable starts at the pick's Chebyshev value: its reported objectives
     # (z3 the certificate's), scalarised on the front ranges
     f0 = problem.reported_objectives(x0, certificate(problem, x0)[0].z3)
