@@ -8,9 +8,9 @@ representation (:class:`symbolic.trajectory.Parameterisation`) with the first an
 three control points pinned, as every member has them:
 
 - **time-optimal**: the time-optimal jerk-limited rest-to-rest motion under the joints'
-  velocity, acceleration and jerk limits, computed by ``ruckig`` (time-synchronised over
-  the joints), and the same generator with longer minimum durations (slower motions of
-  the same kind), fitted by least squares;
+  velocity, acceleration and jerk limits, computed by ``ruckig`` (phase-synchronised:
+  every joint follows one profile, scaled), and the same generator with longer minimum
+  durations (slower motions of the same kind), fitted by least squares;
 - **minimum jerk** and **minimum acceleration**: the motions of the representation that
   minimise ``int sum_j (q_j''')^2`` or ``int sum_j (q_j'')^2`` in normalised time (a
   linear solve: the objective is quadratic in the free control points), which are the
@@ -24,26 +24,17 @@ here: a seed is a start, and the search and the certificate judge it.
 
 Measured on the paper task (uniform weights, 8 spans): the fitted time-optimal profile
 is exact (the profile's jerk switches at T/4, T/2 and 3T/4, knots of the
-representation), 3.8854 s; with the paper's weights {1, 2, 2, 1} the best fit needs
-7.27 s (the rational basis puts jerk spikes in every span).
+representation), 3.8854 s; with the paper's weights {1, 2, 2, 1} the fit needs 9.31 s
+(the rational basis puts jerk spikes in every span).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .grid import lobatto_nodes
+from .grid import lobatto_grid, uniform_grid
 
 DENSE = 129  # points per knot span of the timing check (both knots, one-sided)
 FIT = 41  # least-squares points per knot span of the fit
-
-
-def _span_points(param, m):
-    """``(u, span)``: ``m`` evenly spaced points per non-empty knot span, both ends."""
-    k = param.knots
-    spans = np.nonzero(np.diff(k) > 0)[0]
-    loc = np.linspace(0.0, 1.0, m)
-    u = (k[spans][:, None] + np.diff(k)[spans][:, None] * loc[None, :]).ravel()
-    return np.clip(u, 0.0, 1.0), np.repeat(spans, m)
 
 
 def _free_fit(param, B, target):
@@ -59,12 +50,9 @@ def _free_fit(param, B, target):
 def _quadratic_min(param, order: int):
     """Free control points minimising ``int_0^1 sum_j (d^order q_j / du^order)^2 du``
     (Gauss-Lobatto quadrature per span, exact for the polynomial B-spline case)."""
-    x, w = lobatto_nodes(8)
-    k = param.knots
-    spans = np.nonzero(np.diff(k) > 0)[0]
-    u = (k[spans][:, None] + np.diff(k)[spans][:, None] * x[None, :]).ravel()
-    wq = (np.diff(k)[spans][:, None] * w[None, :]).ravel()
-    D = param.basis(u, np.repeat(spans, x.size), order)[order]  # (M, n_ctrl)
+    g = lobatto_grid(param.knots, 8)
+    wq = g.weights
+    D = param.basis(g.u, g.span, order)[order]  # (M, n_ctrl)
     Df = D[:, 3:-3]
     fixed = D[:, :3].sum(axis=1)[:, None] * param.start + D[:, -3:].sum(axis=1)[:, None] * param.goal
     A = Df.T @ (wq[:, None] * Df)
@@ -76,9 +64,9 @@ def shortest_duration(param, limits, free) -> float:
     """The shortest duration at which the shape with free control points ``free``
     (n_free, n) holds the velocity, acceleration and jerk limits (``limits``: the
     robot's, keys ``qd``, ``qdd``, ``jerk``) on a dense grid of every span."""
-    u, span = _span_points(param, DENSE)
+    g = uniform_grid(param.knots, DENSE)
     ctrl = np.vstack([np.tile(param.start, (3, 1)), free, np.tile(param.goal, (3, 1))])
-    P = np.einsum("dnc,cj->dnj", param.basis(u, span, 3), ctrl)
+    P = np.einsum("dnc,cj->dnj", param.basis(g.u, g.span, 3), ctrl)
     ratio = [np.max(np.abs(P[m]) / np.asarray(limits[key], float)) ** (1.0 / m)
              for m, key in ((1, "qd"), (2, "qdd"), (3, "jerk"))]
     return float(max(ratio))  # q^(m) = P^(m) / T^m <= limit  <=>  T >= (|P^(m)| / limit)^(1/m)
@@ -106,7 +94,7 @@ def time_optimal_shape(param, limits, min_duration: float | None = None):
     if result not in (Result.Working, Result.Finished):
         raise RuntimeError(f"ruckig: {result}")
     T = float(traj.duration)
-    u, _ = _span_points(param, FIT)
+    u = uniform_grid(param.knots, FIT).u
     target = np.array([traj.at_time(float(t))[0] for t in u * T])
     return _free_fit(param, param.basis(u, None, 0)[0], target), T
 

@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from symbolic.grid import uniform_grid
 from symbolic.seeds import _quadratic_min, seed_vectors, shortest_duration, time_optimal_shape
 from symbolic.task import paper_task
 from symbolic.trajectory import Parameterisation
@@ -22,11 +23,8 @@ def _param(segments=8, weights=(1.0,)):
 
 
 def _dense(param, x, m=257):
-    k = param.knots
-    spans = np.nonzero(np.diff(k) > 0)[0]
-    loc = np.linspace(0.0, 1.0, m)
-    u = (k[spans][:, None] + np.diff(k)[spans][:, None] * loc[None, :]).ravel()
-    return param.motion(x, u, np.repeat(spans, m))
+    g = uniform_grid(param.knots, m)
+    return param.motion(x, g.u, g.span)
 
 
 @pytest.mark.parametrize("segments", [4, 8, 16])
@@ -78,15 +76,12 @@ def test_quadratic_minimisers_are_optimal_and_above_the_continuous_optimum(order
         param, _ = _param(segments)
         free = _quadratic_min(param, order)
 
+        grid = uniform_grid(param.knots, 129)  # composite Simpson per span
+
         def integral(fr):
             x = np.concatenate([[1.0], fr.ravel()])
-            mot = _dense(param, x, 129)
-            y = mot["jerk" if order == 3 else "qdd"]
-            h = np.diff(param.knots[param.knots > -1])[3:-3][0] / 128
-            w = np.full(129, 2 * h / 3)
-            w[1::2] = 4 * h / 3
-            w[[0, -1]] = h / 3
-            return float(np.sum(np.tile(w, segments)[:, None] * y ** 2))
+            y = param.motion(x, grid.u, grid.span)["jerk" if order == 3 else "qdd"]
+            return float(np.sum(grid.weights[:, None] * y ** 2))
 
         best = integral(free)
         for _ in range(3):
