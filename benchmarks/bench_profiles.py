@@ -46,8 +46,8 @@ sys.path.insert(0, str(ROOT))
 
 import evolution as ev  # noqa: E402
 from motplan.runner import RunOptions, initial_population, run_scenario  # noqa: E402
-from motplan.errors import parse_toml, read_toml  # noqa: E402
-from motplan.scenario import BUILTIN, load_scenario, scenario_from_dict  # noqa: E402
+from motplan.errors import read_toml  # noqa: E402
+from motplan.scenario import load_scenario, scenario_from_dict  # noqa: E402
 from refine.polish import nondominated  # noqa: E402
 from symbolic.model import MAXIMIZE  # noqa: E402
 
@@ -120,17 +120,13 @@ def hypervolumes(fronts: dict) -> dict:
 def old_default(path):
     """The default profile as it was before issue 22: the paper's weights, no seeds, the
     refinements on the search's own spans."""
-    if path is None:
-        from importlib import resources
-        data = parse_toml(resources.files("motplan").joinpath("data/puma560_paper.toml").read_bytes(),
-                          BUILTIN)
-    else:
-        data = read_toml(path, "scenario file")
+    path = path or ROOT / "examples" / "puma560_paper.toml"  # the built-in task's file
+    data = read_toml(path, "scenario file")
     data.setdefault("trajectory", {})["weights"] = [1.0, 2.0, 2.0, 1.0]
     data.setdefault("algorithms", {})["seeds"] = False
     data.setdefault("refine", {})["ends"] = False
     data["refine"]["segments"] = data.get("trajectory", {}).get("segments", 8)  # the search's
-    return scenario_from_dict(data, BUILTIN if path is None else str(path), "default")
+    return scenario_from_dict(data, str(path), "default")
 
 
 def main(argv=None) -> int:
