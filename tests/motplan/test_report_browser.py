@@ -138,7 +138,11 @@ def test_parallel_coordinates_hold_every_front_member(page):
 def test_a_brush_on_z1_filters_the_table_to_the_members_inside_it(page):
     d = page.driver
     z1 = np.array([f[0] for _, f in expected_members(page.result)])
-    lo, hi = (float(v) for v in np.quantile(z1, [0.2, 0.6]))
+    # the brush's ends halfway between distinct values: members share durations (the
+    # seeds', the bounds'), and one lying on an end is in or out by plotly's float32
+    u = np.unique(z1)
+    i, j = max(1, int(0.2 * len(u))), min(len(u) - 2, int(0.6 * len(u)))
+    lo, hi = float((u[i - 1] + u[i]) / 2), float((u[j] + u[j + 1]) / 2)
     inside = int(np.sum((z1 >= lo) & (z1 <= hi)))
     assert 0 < inside < len(z1)  # the brush must change the count
     k = d.execute_script("return document.getElementById('parcoords').data[0].dimensions"
