@@ -1,0 +1,71 @@
+"""The one serialisation of a :class:`~symbolic.task.Task`: as stored in ``result.json``
+(``task``) and compared by :func:`motplan.scenario.tasks_equal`."""
+from __future__ import annotations
+
+import numpy as np
+
+from symbolic.robot import Robot
+from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
+
+GRIPPER_KEYS = ("mu", "psi", "r_ab", "f_min", "f_max", "planar")
+TRAJECTORY_KEYS = ("segments", "degree", "weight_pattern", "nodes", "check_nodes", "t_bounds")
+
+
+def _plain(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (tuple, list)):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def task_to_json(task: Task, n_samples: bool = True) -> dict:
+    """Everything in ``task`` as JSON values (robot, motion, payload, gripper,
+    obstacles, trajectory settings) and, with ``n_samples``, the search grid's size."""
+    out = {
+        "name": task.name, "robot": task.robot.to_dict(), "start": task.start.tolist(),
+        "goal": task.goal.tolist(), "payload_mass": float(task.payload_mass),
+        "payload_com": task.payload_com.tolist(),
+        "payload_in_dynamics": bool(task.payload_in_dynamics),
+        "tool_offset": task.tool_offset.tolist(),
+        "gripper": {k: _plain(getattr(task.gripper, k)) for k in GRIPPER_KEYS},
+        "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
+                       "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
+        "trajectory": {k: _plain(getattr(task.trajectory, k)) for k in TRAJECTORY_KEYS},
+        "collision_points": task.collision_points,
+    }
+    if n_samples:
+        out["n_samples"] = int(task.trajectory.n_samples)
+    return out
+
+
+def task_from_json(d: dict, where: str, payload_in_dynamics: bool = True) -> Task:
+    """The inverse of :func:`task_to_json` (``n_samples`` follows from the settings);
+    ``payload_in_dynamics``: the value when the record has none (format 2 runs of
+    earlier versions kept it in the scenario echo). ``ValueError`` naming ``where`` and
+    the key."""
+    try:
+        robot = Robot.from_dict(d["robot"])  # also a record of the DH-only code
+        g = d.get("gripper", {})
+        gripper = Gripper(**{k: tuple(v) if isinstance(v, list) else v for k, v in g.items()
+                             if k in GRIPPER_KEYS})
+        obs = tuple(Obstacle(o["name"], o["center"], o["semi_axes"], o.get("velocity", (0, 0, 0)),
+                             o.get("spin", 0.0)) for o in d.get("obstacles", []))
+        pid = d.get("payload_in_dynamics", payload_in_dynamics)
+        tr = d["trajectory"]
+        spec = TrajectorySpec(segments=int(tr["segments"]),
+                              weight_pattern=tuple(tr["weight_pattern"]),
+                              t_bounds=tuple(tr["t_bounds"]), nodes=int(tr["nodes"]),
+                              check_nodes=int(tr["check_nodes"]))
+        return Task(robot=robot, start=d["start"], goal=d["goal"],
+                    payload_mass=float(d.get("payload_mass", 1.0)),
+                    payload_com=d.get("payload_com", (0.0, 0.0, 0.1)),
+                    payload_in_dynamics=bool(pid), tool_offset=d.get("tool_offset", (0.0, 0.0, 0.1)),
+                    gripper=gripper, obstacles=obs, trajectory=spec,
+                    collision_points=d.get("collision_points", "tool"), name=d.get("name", "task"))
+    except KeyError as exc:
+        raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: key 'task': {exc}") from None
