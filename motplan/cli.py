@@ -91,8 +91,8 @@ def _default_out(name: str, seed: int) -> Path:
 
 
 def cmd_run(args) -> int:
-    from .runner import (CheckpointUnreadable, Interrupted, RunOptions, execute_run,
-                         has_checkpoint, read_checkpoint)
+    from .checkpoints import CheckpointUnreadable, Interrupted, has_checkpoint, read_checkpoint
+    from .runner import RunOptions, execute_run
     from .scenario import load_scenario, scenario_from_dict
     ck = {}
     if args.resume:
@@ -162,16 +162,16 @@ def cmd_run(args) -> int:
     if t_report is not None:
         rest += f"; report.html in {t_report:.1f} s"
     print(f"run folder: {out}  ({time.perf_counter() - t0:.1f} s in all: the run "
-          f"{result['time_total']:.1f} s, then {rest})")
+          f"{result.time_total:.1f} s, then {rest})")
     return 0
 
 
-def _load_result(run_dir) -> dict:
-    """``result.json`` of a run folder (:func:`motplan.runfolder.load_result`), or a
-    UserError saying what is wrong with it."""
-    from .runfolder import RunFolderError, load_result
+def _load_result(run_dir):
+    """The :class:`~motplan.record.RunRecord` of a run folder
+    (:func:`motplan.record.load_run`), or a UserError saying what is wrong with it."""
+    from .record import RunFolderError, load_run
     try:
-        return load_result(run_dir)
+        return load_run(run_dir)
     except RunFolderError as exc:
         raise UserError(exc.file, exc.key, exc.reason) from None
 
@@ -206,7 +206,7 @@ def cmd_plot(args) -> int:
         from .animate import solution_names
         names = solution_names(data)
         if args.solution not in names:
-            raise UserError(data["_path"], "--solution", f"{args.solution!r} is not in this run "
+            raise UserError(data.where, "--solution", f"{args.solution!r} is not in this run "
                             f"(it has: {', '.join(names)})")
     from .plots import make_figures
     for p in make_figures(Path(args.run_dir), animate=args.animate, solution=args.solution):
@@ -222,10 +222,9 @@ def cmd_export(args) -> int:
             raise UserError(None, "--member", "give either --member or --algorithm")
         from .members import load_member
         load_member(args.run_dir, args.member)  # a bad ALG:K: exit 2, nothing written
-    if args.algorithm and args.algorithm not in data["algorithms"]:
-        raise UserError(str(Path(args.run_dir) / "result.json"), "--algorithm",
-                        f"{args.algorithm!r} is not in this run "
-                        f"({', '.join(data['algorithms'])})")
+    if args.algorithm and args.algorithm not in data.algorithms:
+        raise UserError(data.where, "--algorithm", f"{args.algorithm!r} is not in this run "
+                        f"({', '.join(data.algorithms)})")
     try:
         _refuse_unverified(data, args)
         ex = export_trajectory(Path(args.run_dir), args.out, args.algorithm, args.which, args.rate,
@@ -242,14 +241,13 @@ class NotVerified(Exception):
     """The motion to export fails the dense verification (exit code 1)."""
 
 
-def _refuse_unverified(data: dict, args) -> None:
+def _refuse_unverified(data, args) -> None:
     """Export only a motion that passes ``motplan verify``'s dense check, unless --force."""
     from .export import select_member, select_solution
-    from .runfolder import task_from_result
     from .verify import check_solution
     sel = select_member(data, args.member, args.which) if args.member is not None else \
         select_solution(data, args.algorithm, args.which)
-    rep = check_solution(task_from_result(data), sel.solution)
+    rep = check_solution(data.task, sel.trajectory, sel.f, sel.g_cert)
     if rep["violations"] and not args.force:
         v = max(rep["violations"], key=lambda v: v["value"])
         more = f" (and {len(rep['violations']) - 1} more)" if len(rep["violations"]) > 1 else ""
@@ -271,16 +269,15 @@ def cmd_report(args) -> int:
 def cmd_refine(args) -> int:
     from .members import load_member, refine_member
     load_member(args.run_dir, args.member)  # a bad run folder or ALG:K: exit 2 before any work
-    e = refine_member(Path(args.run_dir), args.member, args.scalarisation,
-                      args.refine_threads or 1)
-    f = ", ".join(f"{v:.5g}" for v in e["f"])
-    print(f"{e['member']}: {e['reason']} ({e['status']}, {e['iterations']} iterations, "
-          f"{e['time']:.1f} s)")
-    print(f"  {e['objective']} scalarisation {e['objective_before']:.6g} -> "
-          f"{e['objective_after']:.6g}; recorded as member_refinements[{e['index']}]")
-    if e["accepted"]:
-        print(f"  refined objectives z1..z6: {f}")
-        print(f"  export it: motplan export {args.run_dir} --member {e['member']}")
+    j, e = refine_member(Path(args.run_dir), args.member, args.scalarisation,
+                         args.refine_threads or 1)
+    r = e.refinement
+    print(f"{e.member}: {r.reason} ({r.status}, {r.iterations} iterations, {r.time:.1f} s)")
+    print(f"  {e.objective} scalarisation {r.objective_before:.6g} -> "
+          f"{r.objective_after:.6g}; recorded as member_refinements[{j}]")
+    if r.accepted:
+        print(f"  refined objectives z1..z6: {', '.join(f'{v:.5g}' for v in r.f)}")
+        print(f"  export it: motplan export {args.run_dir} --member {e.member}")
     if (Path(args.run_dir) / "report.html").exists():
         from .report import write_report
         write_report(Path(args.run_dir))

@@ -25,15 +25,14 @@ from __future__ import annotations
 import io
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from symbolic.trajectory import motion_from_record
 
-from .runfolder import (RESULT_FILE, check_record, load_result, member, task_from_result,
-                        write_bytes_atomic)
+from .record import AlgorithmRecord, RunRecord, Solution, Trajectory, load_run, write_bytes_atomic
 
 WHICH = ("refined", "pick", "best")
 REST_EPS = 1e-12  # rad/s, rad/s^2: smaller velocities/accelerations are written as 0
@@ -52,58 +51,64 @@ class ExportNote(UserWarning):
 # ---------------------------------------------------------------------- selection
 @dataclass(frozen=True)
 class Selection:
-    """The solution chosen for export: ``which`` is what is actually used."""
+    """The motion chosen for export: ``which`` is what is actually used (``pick``,
+    ``refined`` or ``member``); its trajectory, reported objectives ``f``, largest
+    normalised constraint, ``mu_avg`` (None for a front member) and certified bounds
+    ``g_cert`` (None: a front member, certified by its front's dense check only)."""
 
     algorithm: str
     which: str
-    solution: dict
+    trajectory: Trajectory
+    f: np.ndarray
+    max_constraint: float
+    mu_avg: float | None = None
+    g_cert: np.ndarray | None = None
     note: str = ""
 
+    @classmethod
+    def of(cls, alg: str, which: str, sol: Solution, note: str = "") -> "Selection":
+        return cls(alg, which, sol.trajectory, sol.f, float(sol.max_constraint), sol.mu_avg,
+                   sol.certificate.g, note)
 
-def _max_constraint(sol: dict) -> float:
-    v = sol.get("max_constraint")
-    if v is None and sol.get("g"):
-        v = max(sol["g"])
-    return float(v) if v is not None else math.inf
+    def with_note(self, note: str) -> "Selection":
+        return replace(self, note=note)
 
 
-def _rank_key(sol: dict) -> tuple:
+def _rank_key(sel: Selection) -> tuple:
     """Feasible solutions first, then the larger average membership (eq. 29)."""
-    mu = sol.get("mu_avg")
+    mu = sel.mu_avg
     mu = float(mu) if mu is not None and math.isfinite(float(mu)) else -math.inf
-    return (_max_constraint(sol) <= 1e-9, mu)
+    return (sel.max_constraint <= 1e-9, mu)
 
 
-def _choose_in(alg: str, entry: dict, which: str) -> Selection | None:
-    pick, ref = entry.get("pick"), entry.get("refined")
-    if not (isinstance(pick, dict) and isinstance(pick.get("trajectory"), dict)):
-        return None
-    ref_ok = isinstance(ref, dict) and bool(ref.get("accepted")) and isinstance(ref.get("trajectory"), dict)
+def _choose_in(alg: str, rec: AlgorithmRecord, which: str) -> Selection:
+    ref = rec.refined
+    ref_ok = ref is not None and ref.accepted and ref.solution is not None
+    pick = Selection.of(alg, "pick", rec.pick)
     if which == "pick":
-        return Selection(alg, "pick", pick)
+        return pick
     if which == "refined":
         if ref_ok:
-            return Selection(alg, "refined", ref)
+            return Selection.of(alg, "refined", ref.solution)
         if ref is None:
             why = "the run has no refinement"
-        elif not isinstance(ref, dict) or not isinstance(ref.get("trajectory"), dict):
+        elif ref.solution is None:
             why = "the refinement has no trajectory"
         else:
-            reason = ref.get("reason") or ref.get("status") or "no reason given"
-            why = f"the refinement was not accepted ({reason})"
-        return Selection(alg, "pick", pick, f"{alg}: {why}; exporting the fuzzy pick instead")
-    cands = [("pick", pick)] + ([("refined", ref)] if ref_ok else [])
-    w, sol = max(cands, key=lambda c: _rank_key(c[1]))
-    return Selection(alg, w, sol)
+            why = f"the refinement was not accepted ({ref.reason or ref.status or 'no reason given'})"
+        return pick.with_note(f"{alg}: {why}; exporting the fuzzy pick instead")
+    cands = [pick] + ([Selection.of(alg, "refined", ref.solution)] if ref_ok else [])
+    return max(cands, key=_rank_key)
 
 
-def select_solution(result: dict, algorithm: str | None = None, which: str = "refined") -> Selection:
+def select_solution(record: RunRecord, algorithm: str | None = None,
+                    which: str = "refined") -> Selection:
     """Choose the solution to export.
 
     Parameters
     ----------
-    result : dict
-        From :func:`load_result`.
+    record : RunRecord
+        From :func:`motplan.record.load_run`.
     algorithm : str, optional
         ``"nsga2"``, ``"mode"``...; default: the algorithm whose chosen solution ranks
         best (feasible first, then the highest ``mu_avg``), or the only one.
@@ -112,78 +117,65 @@ def select_solution(result: dict, algorithm: str | None = None, which: str = "re
         accepted (``Selection.note`` says so); ``"best"`` takes the better of the pick
         and an accepted refinement by the same ranking.
     """
-    where = result.get("_path", RESULT_FILE)
+    where = record.where
     if which not in WHICH:
         raise ValueError(f"which: expected one of {', '.join(WHICH)}, got {which!r}")
-    algs = result["algorithms"]
+    algs = record.algorithms
     if algorithm is not None:
         if algorithm not in algs:
             raise ValueError(f"{where}: key 'algorithms.{algorithm}': unknown algorithm "
                              f"(the run has: {', '.join(algs)})")
         sel = _choose_in(algorithm, algs[algorithm], which)
-        if sel is None:
-            raise ValueError(f"{where}: key 'algorithms.{algorithm}.pick': no pick with a trajectory")
     else:
-        chosen = [s for s in (_choose_in(a, e, which) for a, e in algs.items()) if s is not None]
-        if not chosen:
-            raise ValueError(f"{where}: key 'algorithms': no algorithm has a pick with a trajectory")
-        sel = max(chosen, key=lambda s: _rank_key(s.solution))  # first on ties
-    check_record(sel.solution["trajectory"], where,
-                 key=f"algorithms.{sel.algorithm}.{sel.which}.trajectory")
+        sel = max((_choose_in(a, e, which) for a, e in algs.items()), key=_rank_key)  # first on ties
+    sel.trajectory.check(where, f"algorithms.{sel.algorithm}.{sel.which}.trajectory",
+                         record.task.robot.n_joints)
     notes = [sel.note] if sel.note else []
-    mc = _max_constraint(sel.solution)
-    if mc > 1e-9:
+    if sel.max_constraint > 1e-9:
         notes.append(f"{sel.algorithm} {sel.which} violates its constraints "
-                     f"(largest normalised constraint {mc:+.3g})")
-    if result.get("complete") is False:
+                     f"(largest normalised constraint {sel.max_constraint:+.3g})")
+    if not record.complete:
         notes.append("the run is marked incomplete")
-    return Selection(sel.algorithm, sel.which, sel.solution, "; ".join(notes))
+    return sel.with_note("; ".join(notes))
 
 
-def select_member(result: dict, key: str, which: str = "refined") -> Selection:
+def select_member(record: RunRecord, key: str, which: str = "refined") -> Selection:
     """Choose front member ``key`` (``ALG:K`` or ``polish:J``,
-    :func:`motplan.runfolder.member`) for export: with ``which="refined"`` its last
+    :meth:`motplan.record.RunRecord.member`) for export: with ``which="refined"`` its last
     accepted refinement (``motplan refine --member``; ``Selection.which`` "refined"), else
     (or with ``which="pick"``) the member as its front holds it (``Selection.which``
     "member"; a note says why when a refinement was asked for). ValueError for a key
     that is not a member of the run."""
-    where = result.get("_path", RESULT_FILE)
+    where = record.where
     if which not in ("refined", "pick"):
         raise ValueError(f"which: expected refined or pick with --member, got {which!r}")
     try:
-        m = member(result, key)
+        m = record.member(key)
     except ValueError as exc:
         raise ValueError(f"{where}: --member: {exc}") from None
+    note = ""
     if which == "refined":
-        recs = result.get("member_refinements")
-        done = [(j, r) for j, r in enumerate(recs if isinstance(recs, list) else [])
-                if isinstance(r, dict) and r.get("member") == m.key
-                and isinstance(r.get("trajectory"), dict)]
-        ok = [(j, r) for j, r in done if r.get("accepted")]
+        done = [r for r in record.member_refinements
+                if r.member == m.key and r.refinement.solution is not None]
+        ok = [r for r in done if r.refinement.accepted]
         if ok:
-            j, r = ok[-1]
-            check_record(r["trajectory"], where, key=f"member_refinements[{j}].trajectory")
-            return Selection(m.key, "refined", r)
-        why = (f"its refinement was not accepted ({done[-1][1].get('reason')})" if done else
+            return Selection.of(m.key, "refined", ok[-1].refinement.solution)
+        why = (f"its refinement was not accepted ({done[-1].refinement.reason})" if done else
                f"it has not been refined (motplan refine RUN --member {m.key})")
         # a polished motion is a refinement already: exported as it is, without a note
         note = "" if m.algorithm == "polish" and not done else \
             f"{m.key}: {why}; exporting the front member"
+    if m.solution is not None:  # a polished motion: its own record (possibly finer knots)
+        traj = m.solution.trajectory
     else:
-        note = ""
-    from symbolic.trajectory import Parameterisation
-    if m.trajectory is not None:  # a polished motion: its own record (possibly finer knots)
-        check_record(m.trajectory, where, key=f"polish.solutions[{m.index}].trajectory")
-        rec = m.trajectory
-    else:
-        rec = Parameterisation.from_task(task_from_result(result)).to_record(m.x)
-    sol = {"trajectory": rec, "f": m.f.tolist(), "g": m.g.tolist(),
-           "max_constraint": float(np.max(m.g)) if m.g.size else 0.0}
-    mc = sol["max_constraint"]
+        from symbolic.trajectory import Parameterisation
+        rec = Parameterisation.from_task(record.task).to_record(m.x)
+        traj = Trajectory.from_json(rec, where, f"algorithms.{m.algorithm}.front")
+    mc = float(np.max(m.g)) if m.g.size else 0.0
     if mc > 1e-9:
         note = "; ".join(n for n in (note, f"{m.key} violates its constraints (largest "
                                      f"normalised constraint {mc:+.3g})") if n)
-    return Selection(m.key, "member", sol, note)
+    return Selection(m.key, "member", traj, m.f, mc, None, None, note)
 
 
 # ---------------------------------------------------------------------- CSV
@@ -233,13 +225,12 @@ def export_trajectory(run_dir, out_path=None, algorithm: str | None = None,
     rate = float(rate)
     if not (math.isfinite(rate) and rate > 0):
         raise ValueError(f"rate: must be a positive number of Hz, got {rate}")
-    data = load_result(run_dir)
-    sel = select_member(data, member, which) if member is not None else \
-        select_solution(data, algorithm, which)
-    rec = sel.solution["trajectory"]
-    T = float(rec["duration"])
+    record = load_run(run_dir)
+    sel = select_member(record, member, which) if member is not None else \
+        select_solution(record, algorithm, which)
+    T = sel.trajectory.duration
     t = controller_times(T, rate)
-    m = motion_from_record(rec, t)
+    m = motion_from_record(sel.trajectory.to_json(), t)
     n = m["q"].shape[1]
     data = np.column_stack([t, m["q"], m["qd"], m["qdd"]])
     # rest at both ends is exact by construction (DESIGN 3); drop the 1e-16 rounding noise

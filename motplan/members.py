@@ -27,51 +27,45 @@ folder or the new one.
 """
 from __future__ import annotations
 
-import io
 import time
 from pathlib import Path
 
-import numpy as np
 
 from refine.polish import member_options
 
 from .errors import UserError
-from .records import solution
-from .runfolder import (RESULT_FILE, SAMPLES_FILE, RunFolderError, load_result, load_samples,
-                        member, write_bytes_atomic, write_json_atomic)
+from .record import (SAMPLES_FILE, MemberRefinement, Refinement, RunFolderError, load_run,
+                     load_samples, write_samples)
 
 SCALARISATIONS = ("member", "pick")
 
 
-def _scenario(data: dict):
+def _scenario(record):
     from .scenario import scenario_from_dict
-    raw = data.get("scenario")
-    if not isinstance(raw, dict):
-        raise UserError(data["_path"], "scenario", "missing: the run cannot be refined again")
-    return scenario_from_dict(raw, str(data.get("scenario_source") or data["_path"]),
-                              data.get("profile"))
+    if not isinstance(record.scenario, dict):
+        raise UserError(record.where, "scenario", "missing: the run cannot be refined again")
+    return scenario_from_dict(record.scenario, str(record.scenario_source or record.where),
+                              record.profile)
 
 
 def load_member(run_dir, key: str):
-    """``(result, member)`` of a run folder, or a :class:`UserError` naming the file and
+    """``(record, member)`` of a run folder, or a :class:`UserError` naming the file and
     ``--member`` (exit code 2)."""
     try:
-        data = load_result(run_dir)
+        record = load_run(run_dir)
     except RunFolderError as exc:
         raise UserError(exc.file, exc.key, exc.reason) from None
     try:
-        return data, member(data, key)
+        return record, record.member(key)
     except ValueError as exc:
-        raise UserError(data["_path"], "--member", str(exc)) from None
-    except (KeyError, TypeError, IndexError) as exc:
-        raise UserError(data["_path"], "--member", f"malformed front record "
-                        f"({type(exc).__name__}: {exc})") from None
+        raise UserError(record.where, "--member", str(exc)) from None
 
 
 def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int = 1,
                   problem=None) -> dict:
     """Refine front member ``key`` of the run folder ``run_dir`` (module docstring) and
-    record it; returns the ``member_refinements`` entry (with ``"index"``: its j).
+    record it; returns ``(j, entry)``: the :class:`~motplan.record.MemberRefinement`
+    and its index in ``member_refinements``.
 
     Raises
     ------
@@ -79,13 +73,13 @@ def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int
         The folder is not a readable run, ``key`` is not a member of it, or
         ``scalarisation`` is not one of :data:`SCALARISATIONS`.
     """
-    from .runner import refine_all, refine_options, refine_problem
+    from .refining import refine_all, refine_options, refine_problem
     if scalarisation not in SCALARISATIONS:
         raise UserError(None, "--scalarisation", f"{scalarisation!r} is not one of "
                         f"{', '.join(SCALARISATIONS)}")
     run_dir = Path(run_dir)
-    data, m = load_member(run_dir, key)
-    sc = _scenario(data)
+    record, m = load_member(run_dir, key)
+    sc = _scenario(record)
     if problem is None:
         problem = sc.problem()
     # the refinements' space ([refine] segments): a front member (the search's space) is
@@ -98,39 +92,29 @@ def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int
         x = m.x
     else:
         sizes = sorted({problem.n_var, fine.n_var})
-        raise UserError(data["_path"], "--member", f"{key}: {m.x.size} decision variables, "
+        raise UserError(record.where, "--member", f"{key}: {m.x.size} decision variables, "
                         f"the run's problems have {' or '.join(map(str, sizes))}")
     problem = fine
     base = refine_options(sc.refine, threads)
     opts = member_options(base, m.f) if scalarisation == "member" else base
     t0 = time.perf_counter()
     ref = refine_all(problem, {key: (x, m.zmin, m.zmax, opts)}, parallel=False)[key]
-    entry = {
-        "member": m.key, "scalarisation": scalarisation, "objective": opts.objective,
-        "weights": None if opts.weights is None else list(opts.weights),
-        "reference": None if opts.reference is None else list(opts.reference),
-        "zmin": m.zmin.tolist(), "zmax": m.zmax.tolist(), "start_f": m.f.tolist(),
-        "status": ref.status, "accepted": bool(ref.accepted),
-        "reason": ref.reason.replace("the pick is kept", "the member is kept")
-        .replace("the pick touched", "the member touched").replace("infeasible pick", "infeasible member"),
-        **solution(problem, ref.x, ref.f, ref.g, m.zmin, m.zmax, ref.certificate),
-        "iterations": ref.iterations, "time": ref.time, "method": ref.method,
-        "threads": int(threads), "exchange": ref.exchange,
-        "objective_before": ref.objective_before, "objective_after": ref.objective_after,
-        "wall_time": time.perf_counter() - t0}
-    recs = data.get("member_refinements")
-    recs = list(recs) if isinstance(recs, list) else []
-    j = next((i for i, r in enumerate(recs) if isinstance(r, dict) and r.get("member") == m.key
-              and r.get("scalarisation") == scalarisation), len(recs))
+    reason = (ref.reason.replace("the pick is kept", "the member is kept")
+              .replace("the pick touched", "the member touched")
+              .replace("infeasible pick", "infeasible member"))
+    entry = MemberRefinement(
+        m.key, scalarisation, opts.objective, None if opts.weights is None else list(opts.weights),
+        None if opts.reference is None else list(opts.reference), m.zmin, m.zmax, m.f,
+        Refinement.of(problem, ref, m.zmin, m.zmax, threads=threads, reason=reason),
+        time.perf_counter() - t0)
+    recs = record.member_refinements
+    j = next((i for i, r in enumerate(recs) if r.member == m.key
+              and r.scalarisation == scalarisation), len(recs))
     recs[j:j + 1] = [entry]
     samples = load_samples(run_dir) or {}
     samples = {k: v for k, v in samples.items() if not k.startswith(f"member_{j}_")}
     if ref.accepted:
         samples.update({f"member_{j}_{q}": v for q, v in problem.sample(ref.x).items()})
-    buf = io.BytesIO()
-    np.savez(buf, **samples)
-    write_bytes_atomic(run_dir / SAMPLES_FILE, buf.getvalue())
-    out = {k: v for k, v in data.items() if k != "_path"}
-    out["member_refinements"] = recs
-    write_json_atomic(run_dir / RESULT_FILE, out)
-    return {**entry, "index": j}
+    write_samples(run_dir / SAMPLES_FILE, samples)
+    record.write(run_dir)
+    return j, entry

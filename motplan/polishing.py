@@ -17,7 +17,8 @@ from refine.polish import (END_OBJECTIVES, end_options, member_options, merge,
                            min_time_options, nondominated, representative)
 from symbolic.model import MAXIMIZE, OBJECTIVES
 
-from .records import hv, solution
+from .record import PolishedFront, PolishRecord, PolishSolution, Refinement
+from .search import hv
 
 
 @dataclass
@@ -43,24 +44,25 @@ class PolishPlan:
 
 def evolutionary_front(algorithms: dict) -> tuple[np.ndarray, np.ndarray, list]:
     """``(F, X, origin)``: the non-dominated union of the feasible fronts of the
-    ``result.json`` algorithm records (empty if none is feasible)."""
+    algorithms' records (:class:`~motplan.record.AlgorithmRecord`; empty if none is
+    feasible)."""
     F, X, origin = [], [], []
     for name, rec in algorithms.items():
-        if not rec.get("feasible"):
+        if not rec.feasible:
             continue
-        F += rec["front"]["f"]
-        X += rec["front"]["x"]
-        origin += [{"algorithm": name, "index": i} for i in range(len(rec["front"]["f"]))]
-    if not F:
+        F.append(rec.front.f)
+        X.append(rec.front.x)
+        origin += [{"algorithm": name, "index": i} for i in range(len(rec.front))]
+    if not origin:
         return np.zeros((0, 6)), np.zeros((0, 0)), []
-    F, X = np.asarray(F, float), np.asarray(X, float)
+    F, X = np.concatenate(F), np.concatenate(X)
     keep = nondominated(F)
     return F[keep], X[keep], [origin[i] for i in keep]
 
 
 def polish_plan(algorithms: dict, base, members: int, min_time_starts: int,
                 ends: bool = False) -> PolishPlan | None:
-    """The polishing jobs for the run's ``result.json`` algorithm records: ``members``
+    """The polishing jobs for the run's algorithm records: ``members``
     representative members of the evolutionary front (:func:`refine.polish.representative`,
     away from the fuzzy picks) polished in place, minimum-time refinements from the
     ``min_time_starts`` fastest members and, with ``ends``, one end refinement per
@@ -71,7 +73,7 @@ def polish_plan(algorithms: dict, base, members: int, min_time_starts: int,
     F, X, origin = evolutionary_front(algorithms)
     if len(F) == 0:
         return None
-    picks = np.array([rec["pick"]["f"] for rec in algorithms.values() if rec.get("feasible")])
+    picks = np.array([rec.pick.f for rec in algorithms.values() if rec.feasible])
     plan = PolishPlan(F, X, origin, F.min(axis=0), F.max(axis=0), int(members),
                       int(min_time_starts), ends=bool(ends))
     rows = [("member", k, None) for k in representative(F, members, avoid=picks)]
@@ -91,52 +93,43 @@ def polish_plan(algorithms: dict, base, members: int, min_time_starts: int,
 
 
 def polish_record(problem, plan: PolishPlan, refs: dict, algorithms: dict, bounds,
-                  samples: dict, wall: float) -> dict:
-    """The ``polish`` record (module docstring); the accepted refinements' per-node
+                  samples: dict, wall: float) -> PolishRecord:
+    """The polishing's record (module docstring); the accepted refinements' per-node
     arrays go into ``samples`` as ``polish_{j}_*``."""
     sols, new_f, new_origin = [], [], []
     for j, (kind, k) in enumerate(plan.kinds):
         ref = refs[f"polish:{j}"]
-        entry = {"kind": kind, "start": plan.origin[k], "start_f": plan.F[k].tolist(),
-                 **({"objective": OBJECTIVES[plan.objectives[j]]} if kind == "end" else {}),
-                 "accepted": bool(ref.accepted), "status": ref.status, "reason": ref.reason,
-                 "iterations": ref.iterations, "time": ref.time,
-                 "objective_before": ref.objective_before, "objective_after": ref.objective_after,
-                 "exchange": ref.exchange}
+        rec = Refinement.of(problem, ref, plan.zmin, plan.zmax, with_solution=bool(ref.accepted),
+                            method=False)
+        sols.append(PolishSolution(kind, plan.origin[k], plan.F[k].copy(), rec,
+                                   OBJECTIVES[plan.objectives[j]] if kind == "end" else None))
         if ref.accepted:
-            entry.update(solution(problem, ref.x, ref.f, ref.g, plan.zmin, plan.zmax,
-                                  ref.certificate))
             samples.update({f"polish_{j}_{q}": v for q, v in problem.sample(ref.x).items()})
-            new_f.append(entry["f"])
+            new_f.append(rec.f)
             new_origin.append({"polish": j})
-        sols.append(entry)
     for name, rec in algorithms.items():  # the refined picks belong to the polished front
-        r = rec.get("refined")
-        if r and r.get("accepted"):
-            new_f.append(r["f"])
+        if rec.refined is not None and rec.refined.accepted:
+            new_f.append(rec.refined.f)
             new_origin.append({"refined": name})
-    keep_front, keep_new = merge(plan.F, np.asarray(new_f, float).reshape(-1, 6))
-    F_pol = np.concatenate([plan.F[keep_front], np.asarray(new_f, float).reshape(-1, 6)[keep_new]])
+    new_f = np.asarray(new_f, float).reshape(-1, 6)
+    keep_front, keep_new = merge(plan.F, new_f)
+    F_pol = np.concatenate([plan.F[keep_front], new_f[keep_new]])
     origin = [plan.origin[i] for i in keep_front] + [new_origin[i] for i in keep_new]
     starts = [{"start": plan.origin[k], "start_duration": float(plan.F[k, 0]),
-               "duration": sols[j]["f"][0] if sols[j]["accepted"] else None,
-               "reason": sols[j]["reason"]}
+               "duration": float(sols[j].refinement.f[0]) if sols[j].accepted else None,
+               "reason": sols[j].refinement.reason}
               for j, (kind, k) in enumerate(plan.kinds) if kind == "min_time"]
     found = [s["duration"] for s in starts if s["duration"] is not None]
-    ends = [{"objective": sols[j]["objective"], "start": plan.origin[k],
+    ends = [{"objective": sols[j].objective, "start": plan.origin[k],
              "start_value": float(plan.F[k, plan.objectives[j]]),
-             "value": sols[j]["f"][plan.objectives[j]] if sols[j]["accepted"] else None,
-             "reason": sols[j]["reason"]}
+             "value": float(sols[j].refinement.f[plan.objectives[j]]) if sols[j].accepted else None,
+             "reason": sols[j].refinement.reason}
             for j, (kind, k) in enumerate(plan.kinds) if kind == "end"]
-    return {
-        "members": plan.members, "min_time_starts": plan.min_time_starts,
-        "zmin": plan.zmin.tolist(), "zmax": plan.zmax.tolist(), "time": float(wall),
-        "evolutionary": {"f": plan.F.tolist(), "origin": plan.origin,
-                         "hypervolume": hv(plan.F, bounds),
-                         "min_duration": float(plan.F[:, 0].min())},
-        "solutions": sols,
-        "front": {"f": F_pol.tolist(), "origin": origin, "hypervolume": hv(F_pol, bounds),
-                  "min_duration": float(F_pol[:, 0].min())},
-        "min_time": {"starts": starts, "best": min(found) if found else None},
-        **({"ends": ends} if plan.ends else {}),
-    }
+    return PolishRecord(
+        members=plan.members, min_time_starts=plan.min_time_starts, zmin=plan.zmin,
+        zmax=plan.zmax, time=float(wall),
+        evolutionary=PolishedFront(plan.F, plan.origin, hv(plan.F, bounds), float(plan.F[:, 0].min())),
+        solutions=sols,
+        front=PolishedFront(F_pol, origin, hv(F_pol, bounds), float(F_pol[:, 0].min())),
+        min_time={"starts": starts, "best": min(found) if found else None},
+        ends=ends if plan.ends else None)

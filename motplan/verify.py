@@ -43,8 +43,7 @@ from symbolic import reference as ref
 from symbolic.task import Task
 from symbolic.trajectory import check_nodes_on
 
-from .runfolder import (check_record, load_result, load_samples, member_refinements,
-                        polished_solutions, solutions, task_from_result)
+from .record import Trajectory, load_run, load_samples
 
 TOL = 1e-9
 CROSSCHECK_TOL = 1e-8
@@ -59,11 +58,10 @@ def _spans(knots: np.ndarray) -> np.ndarray:
     return np.nonzero(np.diff(knots) > 0)[0]
 
 
-def dense_times(rec: dict, per_span: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def dense_times(traj: Trajectory, per_span: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(t, u, span)``: ``per_span`` evenly spaced times in every knot span of the
-    trajectory record, both knots included (interior knots twice, one per side)."""
-    knots = np.asarray(rec["knots"], float)
-    T = float(rec["duration"])
+    trajectory, both knots included (interior knots twice, one per side)."""
+    knots, T = traj.knots, traj.duration
     sp = _spans(knots)
     u = np.concatenate([np.linspace(knots[s], knots[s + 1], per_span) for s in sp])
     span = np.repeat(sp, per_span)
@@ -75,11 +73,10 @@ def _scores(task: Task, ph: dict) -> np.ndarray:
     return np.concatenate([ref.constraint_values(task, ph), -ref.min_eccentricity(task, ph)], axis=1)
 
 
-def _zoom(task: Task, rec: dict, u, span, S) -> tuple[np.ndarray, np.ndarray]:
+def _zoom(task: Task, traj: Trajectory, u, span, S) -> tuple[np.ndarray, np.ndarray]:
     """Refine each column's maximum of ``S`` (M, K) on the dense grid by zooming into the
     bracket around it, within its knot span; returns (best value (K,), time (K,))."""
-    T = float(rec["duration"])
-    knots = np.asarray(rec["knots"], float)
+    T, knots, rec = traj.duration, traj.knots, traj.to_json()
     K = S.shape[1]
     k = np.argmax(S, axis=0)
     best, ubest, sp = S[k, np.arange(K)], u[k], span[k]
@@ -130,16 +127,15 @@ def _reported(v, n: int) -> np.ndarray:
     return a if a.shape == (n,) else np.full(n, np.nan)
 
 
-def _crosscheck(task: Task, rec: dict, f_rep, compiled: dict | None) -> dict:
+def _crosscheck(task: Task, traj: Trajectory, f_rep, compiled: dict | None) -> dict:
     """numpy against the compiled model: the objectives on the check grid's nodes (the
     reported integrals, :meth:`symbolic.problem.TrajectoryProblem.certify_objectives`),
     the physics at the search grid's nodes (``samples.npz``)."""
-    knots = np.asarray(rec["knots"], float)
+    knots, T, rec = traj.knots, traj.duration, traj.to_json()
     grid = lobatto_grid(knots, task.trajectory.nodes)
     # the motion's own check grid: the search's, on a finer space's spans too (symbolic.
     # trajectory.check_nodes_on: the refinements' [refine] segments)
     cgrid = uniform_grid(knots, check_nodes_on(task.trajectory, _spans(knots).size))
-    T = float(rec["duration"])
     ph = ref.physics(task, rec, T * grid.u, grid.span)
     ph_c = ref.physics(task, rec, T * cgrid.u, cgrid.span)
     re_min = ref.min_eccentricity(task, ph_c).min(axis=0) if task.obstacles else np.zeros(0)
@@ -167,33 +163,35 @@ def _crosscheck(task: Task, rec: dict, f_rep, compiled: dict | None) -> dict:
     return out
 
 
-def check_solution(task: Task, sol: dict, factor: int = 20, compiled: dict | None = None,
-                   names=None) -> dict:
-    """Dense re-check of one reported solution (see module docstring); JSON-ready dict.
+def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 20,
+                   compiled: dict | None = None, names=None) -> dict:
+    """Dense re-check of one reported motion (see module docstring); JSON-ready dict.
 
-    ``compiled``: the compiled model's per-node arrays of this solution (from the run's
+    ``traj``: its :class:`~motplan.record.Trajectory` (or the exchange record, a dict);
+    ``f``: its reported objectives; ``g_cert``: its certified constraint bounds (None:
+    no certificate, every bound counts as unbounded). ``compiled``: the compiled model's per-node arrays of this solution (from the run's
     ``samples.npz``), for the cross-check; without them only the objectives are compared.
     ``names``: the constraints' names (the run folder's; default those of the task's
     n joints, :func:`symbolic.model.constraint_names`)."""
     names = list(constraint_names(task.robot.n_joints) if names is None else names)
     n_c = len(names)
-    rec = sol["trajectory"]
-    T = float(rec["duration"])
-    f_rep = _reported(sol.get("f"), len(OBJECTIVES))
-    cross = _crosscheck(task, rec, f_rep, compiled)
+    if isinstance(traj, dict):
+        traj = Trajectory.from_json(traj, "trajectory", "trajectory", task.robot.n_joints)
+    rec, T = traj.to_json(), traj.duration
+    f_rep = _reported(f, len(OBJECTIVES))
+    cross = _crosscheck(task, traj, f_rep, compiled)
     per_span = factor * (task.trajectory.nodes - 1) + 1
     per_span += 1 - per_span % 2  # odd, for Simpson's rule
-    t, u, span = dense_times(rec, per_span)
+    t, u, span = dense_times(traj, per_span)
     ph = ref.physics(task, rec, t, span)
     S = _scores(task, ph)
-    best, tbest = _zoom(task, rec, u, span, S)
+    best, tbest = _zoom(task, traj, u, span, S)
     n_obs = len(task.obstacles)
     re_min = -best[n_c:]
-    w = np.concatenate([_simpson(per_span) * (rec["knots"][s + 1] - rec["knots"][s])
-                        for s in _spans(np.asarray(rec["knots"], float))])
+    w = np.concatenate([_simpson(per_span) * (traj.knots[s + 1] - traj.knots[s])
+                        for s in _spans(traj.knots)])
     f_d = objectives_from(task, ph, T, w, re_min)
-    cert = sol.get("certificate") if isinstance(sol.get("certificate"), dict) else {}
-    g_cert = _reported(cert.get("g"), n_c)
+    g_cert = _reported(g_cert, n_c)
     cons, viol, unbounded = [], [], []
     for c, name in enumerate(names):
         cons.append({"name": name, "worst": _f(best[c]), "time": _f(tbest[c]),
@@ -238,6 +236,22 @@ def _compiled_arrays(samples: dict | None, alg: str, which: str) -> dict | None:
     return None if any(v is None for v in out.values()) else out
 
 
+def _motions(record):
+    """``(algorithm, which, solution, refinement, member)`` of every reported motion:
+    the picks and refinements, the accepted polished motions, the accepted member
+    refinements (``refinement`` None for a pick, ``member`` its ``ALG:K`` or None)."""
+    out = []
+    for alg, rec in record.algorithms.items():
+        for which, sol in rec.solutions():
+            out.append((alg, which, sol, rec.refined if which == "refined" else None, None))
+    if record.polish is not None:
+        out += [("polish", str(j), s.refinement.solution, s.refinement, None)
+                for j, s in record.polish.accepted()]
+    out += [("member", j, m.refinement.solution, m.refinement, m.member)
+            for _, j, m in record.accepted_member_refinements()]
+    return out
+
+
 def verify_run(run_dir, factor: int = 20) -> dict:
     """Re-check every pick and refinement of a run folder densely (module docstring).
 
@@ -260,26 +274,24 @@ def verify_run(run_dir, factor: int = 20) -> dict:
     """
     if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 1:
         raise ValueError(f"factor: must be an integer >= 1, got {factor!r}")
-    result = load_result(run_dir)
-    where = result["_path"]
-    task = task_from_result(result)
+    record = load_run(run_dir)
+    task = record.task
     names = constraint_names(task.robot.n_joints)
-    if isinstance(result.get("constraints"), list) and len(result["constraints"]) == len(names):
-        names = result["constraints"]  # what the run folder says (same order)
+    if len(record.constraints) == len(names):
+        names = record.constraints  # what the run folder says (same order)
     samples = load_samples(run_dir)
     sols, problems = [], []
-    for alg, which, sol in solutions(result) + polished_solutions(result) + \
-            member_refinements(result):
+    for alg, which, sol, ref, member in _motions(record):
         key = {"polish": f"polish.solutions[{which}]",
                "member": f"member_refinements[{which}]"}.get(alg, f"algorithms.{alg}.{which}")
-        check_record(sol["trajectory"], where, task.robot.n_joints, key=f"{key}.trajectory")
-        rep = check_solution(task, sol, int(factor), _compiled_arrays(samples, alg, which), names)
-        rep = {"algorithm": alg, "which": which,
-               **({"member": sol.get("member")} if alg == "member" else {}),
-               "accepted": sol.get("accepted") if which == "refined" else None,
-               "status": sol.get("status") if which == "refined" else None, **rep}
+        sol.trajectory.check(record.where, f"{key}.trajectory", task.robot.n_joints)
+        rep = check_solution(task, sol.trajectory, sol.f, sol.certificate.g, int(factor),
+                             _compiled_arrays(samples, alg, which), names)
+        rep = {"algorithm": alg, "which": which, **({"member": member} if alg == "member" else {}),
+               "accepted": ref.accepted if which == "refined" else None,
+               "status": ref.status if which == "refined" else None, **rep}
         sols.append(rep)
-        head = f"refined member {sol.get('member')}" if alg == "member" else f"{alg} {which}"
+        head = f"refined member {member}" if alg == "member" else f"{alg} {which}"
         for v in rep["violations"]:
             problems.append(f"{head}: {v['name']} exceeds its limit by {v['value']:+.4g} "
                             f"at t = {v['time']:.4f} s")
