@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from motplan.runfolder import FORMAT_VERSION
-from motplan.runner import task_record
+from motplan.record import FORMAT_VERSION
+from motplan.record import task_to_json
 from symbolic.certify import certificate
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
@@ -37,7 +37,7 @@ def small_task(nodes: int = 6, check_nodes: int = 17, **changes) -> Task:
 
 def task_dict(task: Task) -> dict:
     """The ``task`` entry of result.json, as a run writes it."""
-    return task_record(task)
+    return task_to_json(task)
 
 
 def _mu_avg(F, zmin, zmax):

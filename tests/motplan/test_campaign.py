@@ -15,7 +15,8 @@ import pytest
 from motplan.campaign import (add_parser, campaign_from_dict, cmd_campaign, dask_client,
                               execute_campaign, load_campaign, run_state, tail_threads)
 from motplan.errors import UserError
-from motplan.runner import CHECKPOINT, Interrupted, RunOptions, execute_run
+from motplan.checkpoints import CHECKPOINT, Interrupted
+from motplan.runner import RunOptions, execute_run
 from motplan.scenario import load_scenario, scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]

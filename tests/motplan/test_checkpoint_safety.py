@@ -19,8 +19,9 @@ import pytest
 
 from evolution import checkpoint as ck
 from motplan.campaign import campaign_from_dict
-from motplan.runner import (CHECKPOINT, LEGACY_CHECKPOINT, CheckpointUnreadable, Interrupted,
-                            RunOptions, execute_run, read_checkpoint)
+from motplan.checkpoints import (CHECKPOINT, LEGACY_CHECKPOINT, CheckpointUnreadable, Interrupted,
+                                 read_checkpoint)
+from motplan.runner import RunOptions, execute_run
 from motplan.scenario import load_scenario
 
 NAMES = (CHECKPOINT, LEGACY_CHECKPOINT)  # every file name a checkpoint has had

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motplan.runfolder import FORMAT_VERSION
-from motplan.runner import CHECKPOINT
+from motplan.record import FORMAT_VERSION
+from motplan.checkpoints import CHECKPOINT
 from motplan.scenario import load_scenario
 from symbolic.grid import lobatto_grid
 from symbolic.model import CONSTRAINTS, OBJECTIVES
@@ -501,9 +501,9 @@ def test_reported_objectives_are_the_true_integrals(cli_run):
     # DESIGN 4 / issue 11: z2, z4, z5 of every reported motion within 0.1 % of a
     # 20,000-sample reference: numpy physics (symbolic.numeric) on 2,500 points per knot
     # span, each span from its own side (the jerk jumps at the knots), trapezoid rule
-    from motplan.runfolder import task_from_result
+    from motplan.record import load_run
     from symbolic.numeric import physics_np
-    task = task_from_result(cli_run.result)
+    task = load_run(cli_run.path).task
     for alg, which, sol in _solutions(cli_run.result):
         rec = sol["trajectory"]
         knots = np.array(rec["knots"])

@@ -11,7 +11,7 @@ import shutil
 
 import pytest
 
-from motplan.runner import CHECKPOINT
+from motplan.checkpoints import CHECKPOINT
 
 # ---------------------------------------------------------------------- scenario files
 # id -> (scenario: changes to the small scenario, or TOML text; fragments of the message)

@@ -16,9 +16,8 @@ import pytest
 from fake_run import _mu_avg, make_run, small_task
 
 from motplan.export import export_trajectory
-from motplan.records import solution
+from motplan.record import RunRecord, Solution, load_run
 from motplan.report import report_data
-from motplan.runfolder import load_result, member
 from motplan.verify import verify_run
 from symbolic.problem import TrajectoryProblem
 from symbolic.trajectory import fine_task, lift, motion_from_record
@@ -42,7 +41,7 @@ def two_sizes(tmp_path_factory):
         x = np.clip(x, fine.xl, fine.xu)
         f, g = fine.evaluate_one(x)
         zmin, zmax = np.asarray(e["zmin"]), np.asarray(e["zmax"])
-        rec = solution(fine, x, fine.reported_objectives(x), g, zmin, zmax)
+        rec = Solution.of(fine, x, fine.reported_objectives(x), g, zmin, zmax).to_json()
         e["refined"] = {"status": "Solve_Succeeded", "accepted": True, "reason": "refined",
                         **rec, "iterations": 3, "time": 0.1,
                         "objective_before": 0.5, "objective_after": float(1 - _mu_avg(
@@ -53,9 +52,13 @@ def two_sizes(tmp_path_factory):
     return folder, coarse, fine
 
 
+def _json(folder):
+    return json.loads((folder / "result.json").read_text())
+
+
 def test_the_folder_holds_both_sizes(two_sizes):
     folder, coarse, fine = two_sizes
-    r = load_result(folder)
+    r = _json(folder)
     for e in r["algorithms"].values():
         assert len(e["pick"]["x"]) == coarse.n_var == 31
         assert len(e["refined"]["x"]) == fine.n_var == 79
@@ -79,8 +82,8 @@ def test_verify_rechecks_each_motion_on_its_own_knots(two_sizes):
 
 def test_export_and_report_read_each_record(two_sizes, tmp_path):
     folder, _, fine = two_sizes
-    r = load_result(folder)
-    rec = r["algorithms"]["nsga2"]["refined"]["trajectory"]
+    r = load_run(folder)
+    rec = r.algorithms["nsga2"].refined.solution.trajectory.to_json()
     out = export_trajectory(folder, tmp_path / "fine.csv", "nsga2", "refined", rate=50.0)
     csv = np.loadtxt(out.path, delimiter=",", skiprows=1)
     assert csv[-1, 0] == rec["duration"]
@@ -91,8 +94,7 @@ def test_export_and_report_read_each_record(two_sizes, tmp_path):
     # the report's curves of a refined (16-span) motion are that motion's
     from motplan.report_data import member_curves, report_members
     from symbolic.trajectory import Parameterisation
-    from motplan.runfolder import task_from_result
-    task = task_from_result(r)
+    task = r.task
     rows = report_members(r, Parameterisation.from_task(task))
     curves = member_curves(task, Parameterisation.from_task(task), [w["record"] for w in rows])
     k = [w["key"] for w in rows].index("nsga2:refined")
@@ -108,15 +110,20 @@ def test_a_polished_member_keeps_its_own_record(two_sizes):
     """``polish:J`` (a refinement: the finer space) is looked up with its trajectory, so
     that ``export --member`` and ``refine --member`` use its own knots."""
     folder, _, fine = two_sizes
-    r = load_result(folder)
+    r = _json(folder)
     sol = dict(r["algorithms"]["mode"]["refined"])
-    r["polish"] = {"zmin": r["algorithms"]["mode"]["zmin"], "zmax": r["algorithms"]["mode"]["zmax"],
-                   "solutions": [{"kind": "member", "accepted": True, **sol}]}
-    m = member(r, "polish:0")
+    ev = {"f": [], "origin": [], "hypervolume": 0.0, "min_duration": 1.0}
+    r["polish"] = {"members": 1, "min_time_starts": 0, "time": 0.0, "evolutionary": ev, "front": ev,
+                   "min_time": {"starts": [], "best": None},
+                   "zmin": r["algorithms"]["mode"]["zmin"], "zmax": r["algorithms"]["mode"]["zmax"],
+                   "solutions": [{"kind": "member", "start": {"algorithm": "mode", "index": 0},
+                                  "start_f": sol["f"], "accepted": True, **sol}]}
+    r = RunRecord.from_json(r, folder / "result.json")
+    m = r.member("polish:0")
     assert m.x.shape == (fine.n_var,)
-    assert m.trajectory == sol["trajectory"]
-    front = member(r, "nsga2:1")
-    assert front.x.shape == (31,) and front.trajectory is None
+    assert m.solution.trajectory.to_json() == sol["trajectory"]
+    front = r.member("nsga2:1")
+    assert front.x.shape == (31,) and front.solution is None
 
 
 def test_a_lifted_pick_has_the_picks_certificate_and_objectives(two_sizes):
@@ -133,7 +140,7 @@ def test_a_lifted_pick_has_the_picks_certificate_and_objectives(two_sizes):
     assert fine.task.trajectory.check_nodes == 17
     np.testing.assert_array_equal(np.unique(coarse.model.check_grid.u),
                                   np.unique(fine.model.check_grid.u))
-    r = load_result(folder)
+    r = _json(folder)
     for e in r["algorithms"].values():
         x = np.asarray(e["pick"]["x"])
         xf = lift(coarse.param, fine.param, x)

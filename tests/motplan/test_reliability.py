@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from motplan import cli
-from motplan.runner import CHECKPOINT, Interrupted, RunOptions, execute_run
+from motplan.checkpoints import CHECKPOINT, Interrupted
+from motplan.runner import RunOptions, execute_run
 from motplan.scenario import load_scenario, scenario_from_dict
 from symbolic.codegen import CompilerError
 from symbolic.problem import TrajectoryProblem
@@ -85,11 +86,11 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, small_sce
 
 @pytest.fixture
 def two_cores(monkeypatch):
-    """The side process is used only with two usable cores (runner._parallel_second); on a
+    """The side process is used only with two usable cores (search._parallel_second); on a
     machine (or a taskset) with one, these tests would compare the serial path with
     itself, so they claim two."""
-    import motplan.runner as runner
-    monkeypatch.setattr(runner, "refine_workers",
+    import motplan.search as search
+    monkeypatch.setattr(search, "refine_workers",
                         lambda n_jobs, workers=None: workers or min(2, max(1, n_jobs)))
 
 

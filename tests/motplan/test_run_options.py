@@ -13,7 +13,10 @@ import re
 import numpy as np
 import pytest
 
-from motplan.runner import RunOptions, n_feasible, refine_enabled, task_record
+from motplan.record import task_to_json
+from motplan.refining import refine_enabled
+from motplan.runner import RunOptions
+from motplan.search import n_feasible
 from motplan.scenario import load_scenario, scenario_from_dict
 from motplan.summary import is_paper_task, summary_markdown
 from symbolic.model import CONSTRAINTS, OBJECTIVES
@@ -57,7 +60,7 @@ def _result(scenario) -> dict:
                        "algorithm_effort": 0.003,
                        "algorithm_effort_fixed": {"t_run": 2.0, "n_eval": 600, "effort": 0.0033}}}
     return {"scenario": scenario.raw, "scenario_source": scenario.source, "seed": 1,
-            "n_var": 31, "task": task_record(scenario.task), "time_total": 9.39,
+            "n_var": 31, "task": task_to_json(scenario.task), "time_total": 9.39,
             "time_build": 0.52, "algorithms": {"nsga2": rec}}
 
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from evolution import fuzzy_pick
-from motplan.runner import algorithm_record
+from motplan.search import algorithm_record
 from motplan.verify import verify_run
 from symbolic.model import MAXIMIZE
 from symbolic.problem import TrajectoryProblem
@@ -41,11 +41,11 @@ def test_the_recorded_pick_maximises_z6():
     res = SimpleNamespace(X=X, F=F, G=G, n_eval=60, n_gen=3, stop_reason="n_gen", time_total=1.0,
                           time_eval=0.5, n_nonfinite=0, pop_F=F, pop_G=G)
     alg = SimpleNamespace(params=lambda: {})
-    rec, (x, zmin, zmax) = algorithm_record(problem, "nsga2", alg, res, [], None, dense=(G, F))
+    rec, (x, zmin, zmax) = algorithm_record(problem, alg, res, [], None, dense=(G, F))
     assert fuzzy_pick(F).index == 0 and fuzzy_pick(F, MAXIMIZE).index == 1  # the flags matter
-    assert rec["pick"]["index"] == 1
+    assert rec.pick.index == 1
     np.testing.assert_array_equal(x, X[1])
-    assert rec["pick"]["mu_avg"] == pytest.approx(5 / 6, rel=1e-12)
+    assert rec.pick.mu_avg == pytest.approx(5 / 6, rel=1e-12)
 
 
 def _reported(result):

@@ -90,7 +90,7 @@ def test_decision_bounds_are_the_one_sided_ranges(panda_problem, panda):
     np.testing.assert_array_equal(xu[1:], np.tile(panda.q_upper, n_free))
     assert panda.q_upper[3] < 0 and panda.q_lower[5] < 0 < panda.q_upper[5]  # joints 4 and 6
     # the initial population of a run: uniform within the ranges, straight motions first
-    from motplan.runner import initial_population
+    from motplan.search import initial_population
     X = initial_population(panda_problem, 200, np.random.default_rng(5), 0.1)
     assert np.all(X >= xl) and np.all(X <= xu)
     q4 = X[:, 1:].reshape(200, n_free, 7)[:, :, 3]
