@@ -39,10 +39,11 @@ from pathlib import Path
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 
-def _deterministic(result: dict) -> dict:
-    """The evolutionary part of result.json: must not depend on where the run ran."""
-    (alg, rec), = result["algorithms"].items()
-    return {"alg": alg, "front": rec["front"], "pick": rec["pick"], "n_eval": rec["n_eval"]}
+def _deterministic(result) -> dict:
+    """The evolutionary part of a run's record: must not depend on where the run ran."""
+    (alg, rec), = result.algorithms.items()
+    return {"alg": alg, "front": rec.front.to_json(), "pick": rec.pick.to_json(),
+            "n_eval": rec.n_eval}
 
 
 def _refined_diff(a: dict, b: dict) -> float:
@@ -52,11 +53,11 @@ def _refined_diff(a: dict, b: dict) -> float:
     digits with its thread count; Dask starts workers with OMP_NUM_THREADS=1 and
     OPENBLAS_NUM_THREADS=1, this process with the default (one thread per core)."""
     import numpy as np
-    (_, ra), = a["algorithms"].items()
-    (_, rb), = b["algorithms"].items()
-    if not ra.get("refined"):
+    (_, ra), = a.algorithms.items()
+    (_, rb), = b.algorithms.items()
+    if ra.refined is None:
         return 0.0
-    fa, fb = np.asarray(ra["refined"]["f"]), np.asarray(rb["refined"]["f"])
+    fa, fb = ra.refined.f, rb.refined.f
     return float(np.max(np.abs(fa - fb) / np.maximum(np.abs(fa), 1e-300)))
 
 
@@ -135,7 +136,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from motplan.campaign import campaign_from_dict, execute_campaign
-    from motplan.runner import build_problem
+    from motplan.refining import build_problem
     import json
     import statistics
 

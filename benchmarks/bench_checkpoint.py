@@ -5,8 +5,8 @@ Run: ``python benchmarks/bench_checkpoint.py [--repeat 20] [--against OLD.py]``.
 The paper task at the paper's budgets, the evolutionary stage only: NSGA-II 100 x 100,
 then MODE 500 x 100 stopped at generation 50 — the largest checkpoint a run writes
 (NSGA-II's finished result and history, MODE's state and 51 history entries). The
-same calls as :class:`motplan.runner._Checkpointer` and
-:func:`motplan.runner.load_checkpoint`, so the script measures whatever format the
+same calls as :class:`motplan.checkpoints._Checkpointer` and
+:func:`motplan.checkpoints.load_checkpoint`, so the script measures whatever format the
 checkout writes. Prints the median and range of ``--repeat`` writes and reads and the
 file size. ``--against OLD.py`` (another version of ``evolution/checkpoint.py`` with the
 same ``dumps(payload)``/``loads(data, problem)``, e.g. ``git show
@@ -33,7 +33,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 from evolution import minimize  # noqa: E402
 from evolution.loop import history_entry  # noqa: E402
-from motplan import runner  # noqa: E402
+from motplan import checkpoints, runner, search  # noqa: E402
+from motplan.record import write_bytes_atomic  # noqa: E402
+from motplan.refining import build_problem  # noqa: E402
 from motplan.scenario import load_scenario  # noqa: E402
 
 
@@ -41,13 +43,13 @@ def payload(problem, scenario):
     """``(base, payload)`` of the checkpoint written at MODE's generation 50."""
     done = {}
     hist = []
-    alg = runner._algorithm("nsga2", scenario.algorithms.get("nsga2", {}))
-    X0 = runner.initial_population(problem, alg.pop_size, np.random.default_rng([1, 7]), 0.1)
+    alg = search._algorithm("nsga2", scenario.algorithms.get("nsga2", {}))
+    X0 = search.initial_population(problem, alg.pop_size, np.random.default_rng([1, 7]), 0.1)
     res = minimize(problem, alg, seed=1, initial_X=X0,
                    callback=lambda info: hist.append(history_entry(info.state)))
     done["nsga2"] = (res, hist)
-    alg = runner._algorithm("mode", scenario.algorithms.get("mode", {}))
-    X0 = runner.initial_population(problem, alg.pop_size, np.random.default_rng([1, 7]), 0.1)
+    alg = search._algorithm("mode", scenario.algorithms.get("mode", {}))
+    X0 = search.initial_population(problem, alg.pop_size, np.random.default_rng([1, 7]), 0.1)
     hist_m = []
 
     def stop(info):
@@ -71,7 +73,7 @@ def _module(path):
 def _time(mod, folder: Path, name: str, data: dict, problem):
     path = folder / name
     t0 = time.perf_counter()
-    runner.write_bytes_atomic(path, mod.dumps(data))
+    write_bytes_atomic(path, mod.dumps(data))
     t1 = time.perf_counter()
     back = mod.loads(path.read_bytes(), problem)
     t2 = time.perf_counter()
@@ -85,7 +87,7 @@ def _run_cost(mod, scenario, problem, every):
     the default policy)."""
     from evolution import checkpoint
     cost = [0, 0.0]
-    real_write, real_dumps = runner._Checkpointer.write, checkpoint.dumps
+    real_write, real_dumps = checkpoints._Checkpointer.write, checkpoint.dumps
 
     def write(self, **payload):
         real_write(self, **payload)
@@ -93,14 +95,14 @@ def _run_cost(mod, scenario, problem, every):
         cost[1] += self.last_cost
     try:
         checkpoint.dumps = mod.dumps
-        runner._Checkpointer.write = write
+        checkpoints._Checkpointer.write = write
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             runner.run_scenario(scenario, runner.RunOptions(refine=False, plots=False),
                                 problem, out_dir=Path(tmp), checkpoint_every=every)
             return cost[0], cost[1], time.perf_counter() - t0
     finally:
-        checkpoint.dumps, runner._Checkpointer.write = real_dumps, real_write
+        checkpoint.dumps, checkpoints._Checkpointer.write = real_dumps, real_write
 
 
 def main(argv=None):
@@ -111,10 +113,10 @@ def main(argv=None):
     args = ap.parse_args(argv)
     from evolution import checkpoint
     scenario = load_scenario(None)
-    problem = runner.build_problem(scenario)
+    problem = build_problem(scenario)
     base, pay = payload(problem, scenario)
     data = {**base, **pay}
-    mods = {"this checkout": (checkpoint, runner.CHECKPOINT)}
+    mods = {"this checkout": (checkpoint, checkpoints.CHECKPOINT)}
     if args.against:
         mods[args.against] = (_module(args.against), "other_checkpoint")
     out = {k: [] for k in mods}

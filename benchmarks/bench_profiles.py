@@ -45,7 +45,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import evolution as ev  # noqa: E402
-from motplan.runner import RunOptions, initial_population, run_scenario  # noqa: E402
+from motplan.runner import RunOptions, run_scenario  # noqa: E402
+from motplan.search import initial_population  # noqa: E402
 from motplan.errors import read_toml  # noqa: E402
 from motplan.scenario import load_scenario, scenario_from_dict  # noqa: E402
 from refine.polish import nondominated  # noqa: E402
@@ -99,12 +100,11 @@ def run_fronts(scenario, problem, seed: int):
     t0 = time.perf_counter()
     result, _ = run_scenario(scenario, RunOptions(seed=seed), problem=problem)
     wall = time.perf_counter() - t0
-    pol = result.get("polish")
+    pol = result.polish
     if pol is not None:
-        return {"EA": (np.array(pol["evolutionary"]["f"]), wall),
-                "polished": (np.array(pol["front"]["f"]), wall)}
-    F = [f for a in result["algorithms"].values() if a["feasible"] for f in a["front"]["f"]]
-    F = np.array(F, float).reshape(-1, 6)
+        return {"EA": (pol.evolutionary.f, wall), "polished": (pol.front.f, wall)}
+    F = [a.front.f for a in result.algorithms.values() if a.feasible]
+    F = np.concatenate(F) if F else np.zeros((0, 6))
     return {"EA": (F[nondominated(F)] if len(F) else F, wall)}
 
 

@@ -34,8 +34,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import refine.stage as stage  # noqa: E402
-from motplan.runner import (RunOptions, build_problem, refine_options, refine_problem,  # noqa: E402
-                            run_scenario)
+from motplan.refining import build_problem, refine_options, refine_problem  # noqa: E402
+from motplan.runner import RunOptions, run_scenario  # noqa: E402
 from motplan.scenario import load_scenario  # noqa: E402
 
 
@@ -52,8 +52,8 @@ def main():
     problem = build_problem(sc)
     result, _ = run_scenario(sc, RunOptions(algorithms=("nsga2",), refine=False, seed=1),
                              problem=problem)
-    rec = result["algorithms"]["nsga2"]
-    x0, zmin, zmax = np.array(rec["pick"]["x"]), rec["zmin"], rec["zmax"]
+    rec = result.algorithms["nsga2"]
+    x0, zmin, zmax = rec.pick.x, rec.zmin, rec.zmax
     search = problem
     if args.spans is not None:
         from symbolic.trajectory import lift

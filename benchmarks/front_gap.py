@@ -23,17 +23,20 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from motplan.record import load_run  # noqa: E402
+
 ENDS = (("z1_time", 0, min), ("z2_energy", 1, min), ("z4_jerk", 3, min),
         ("z5_accel", 4, min), ("z6_manip", 5, max))
 
 
-def reported_front(result: dict) -> np.ndarray:
-    """The run's reported front (k, 6): polished if polished, else the certified union."""
-    pol = result.get("polish")
-    if isinstance(pol, dict):
-        return np.asarray(pol["front"]["f"], float)
-    F = [f for a in result["algorithms"].values() if a.get("feasible") for f in a["front"]["f"]]
-    return np.asarray(F, float).reshape(-1, 6)
+def reported_front(result) -> np.ndarray:
+    """The run's reported front (k, 6) (a :class:`motplan.record.RunRecord`): polished if
+    polished, else the certified union."""
+    if result.polish is not None:
+        return result.polish.front.f
+    F = [a.front.f for a in result.algorithms.values() if a.feasible]
+    return np.concatenate(F) if F else np.zeros((0, 6))
 
 
 def gaps(result: dict, optima: dict) -> list:
@@ -58,8 +61,8 @@ def main(argv=None) -> int:
     print("| task (run) | objective | best on the reported front | optimum | gap |")
     print("|---|---|---|---|---|")
     for run in args.runs:
-        result = json.loads((Path(run) / "result.json").read_text())
-        name = result["scenario"]["name"]
+        result = load_run(run)
+        name = result.scenario["name"]
         if name not in limits:
             print(f"{run}: no optimum of {name!r} in {args.limits}", file=sys.stderr)
             return 2

@@ -18,6 +18,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import pathlib
+import sys
 
 import numpy as np
 import pytest
@@ -176,20 +177,24 @@ def test_front_gap_reads_the_reported_front_and_signs_each_gap(tmp_path):
     spec.loader.exec_module(fg)
     evo = [[5.0, 100.0, 1.0, 0.01, 0.1, 0.05], [6.0, 90.0, 0.0, 0.02, 0.2, 0.06]]
     pol = evo + [[4.0, 95.0, 0.0, 0.015, 0.05, 0.08]]
-    algs = {"nsga2": {"feasible": True, "front": {"f": evo}}}
+    from types import SimpleNamespace as NS
+    algs = {"nsga2": NS(feasible=True, front=NS(f=np.array(evo)))}
     opt = {"z1_time": {"value": 4.0}, "z2_energy": {"value": 60.0}, "z4_jerk": {"value": 0.005},
            "z5_accel": {"value": 0.05}, "z6_manip": {"value": 0.1}}
-    rows = {r[0]: r for r in fg.gaps({"algorithms": algs, "polish": {"front": {"f": pol}}}, opt)}
+    rows = {r[0]: r for r in fg.gaps(NS(algorithms=algs, polish=NS(front=NS(f=np.array(pol)))), opt)}
     assert rows["z1_time"][1:] == (4.0, 4.0, 0.0)
     assert rows["z2_energy"][3] == pytest.approx(50.0)  # 90 against 60
     assert rows["z4_jerk"][3] == pytest.approx(100.0)  # 0.01 against 0.005
     assert rows["z6_manip"][1] == 0.08 and rows["z6_manip"][3] == pytest.approx(20.0)
-    rows = {r[0]: r for r in fg.gaps({"algorithms": algs}, opt)}  # no polishing
+    rows = {r[0]: r for r in fg.gaps(NS(algorithms=algs, polish=None), opt)}  # no polishing
     assert rows["z1_time"][1] == 5.0 and rows["z6_manip"][1] == 0.06
     # the command line: a run whose task has no optimum in the JSON is refused
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "result.json").write_text(json.dumps({"scenario": {"name": "cell"}, "algorithms": algs}))
+    sys.path.insert(0, str(pathlib.Path(__file__).parent / "motplan"))
+    from fake_run import make_run
+    run = make_run(tmp_path / "run", refined=False, durations=(8.0,))
+    data = json.loads((run / "result.json").read_text())
+    data["scenario"] = {"name": "cell"}
+    (run / "result.json").write_text(json.dumps(data))
     lim = tmp_path / "limits.json"
     lim.write_text(json.dumps({"other": opt}))
     assert fg.main([str(run), "--limits", str(lim)]) == 2

@@ -119,7 +119,7 @@ def make_run(folder, task: Task | None = None, algorithms=("nsga2", "mode"), ref
                 arrays[f"{alg}_{which}_{k}"] = v
         n_eval = 100 * (a + 1) * 10
         algs[alg] = {
-            "params": {"pop_size": 100, "n_gen": 10}, "n_eval": n_eval, "n_gen": 10,
+            "params": {"pop_size": 100, "n_gen": 10}, "n_eval": n_eval, "n_gen": 10, "stop_reason": "n_gen",
             "time_total": 1.5, "time_eval": 1.0, "n_nonfinite": 0,
             "feasible": bool(np.any(G.max(axis=1) <= 0)), "n_feasible": int(np.sum(G.max(axis=1) <= 0)),
             "front": {"x": X.tolist(), "f": F.tolist(), "g": G.tolist()},
