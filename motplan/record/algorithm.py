@@ -144,6 +144,9 @@ class AlgorithmRecord:
     def from_json(cls, d, where: str, key: str, names=None) -> "AlgorithmRecord":
         if not isinstance(d, dict):
             raise ValueError(f"{where}: key '{key}': expected an object")
+        for k in ("front", "metrics", "pick", "zmin", "zmax"):
+            if k not in d:
+                raise ValueError(f"{where}: key '{key}.{k}': missing")
         at = key
         try:
             at = f"{key}.front"
