@@ -4,7 +4,7 @@ The run reports every motion with a certificate (:mod:`symbolic.certify`): bound
 every constraint over the whole motion, from the compiled model. :func:`verify_run`
 re-evaluates every reported pick and refinement from its DESIGN section-3 record with
 an independent numpy implementation (:mod:`symbolic.reference`: NURBS, kinematics,
-Newton-Euler, grasp, obstacles, written from the paper and DESIGN.md and sharing no
+Newton-Euler, grasp, obstacles, written from the paper and docs/design.md and sharing no
 physics function with the model) and by another method -- dense sampling and zooming instead of interpolation bounds:
 
 - Dense grid, span by span: each knot span gets ``factor * (nodes - 1) + 1`` evenly

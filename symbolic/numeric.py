@@ -339,7 +339,7 @@ def physics_np(task: Task, rec: dict, t, span=None) -> dict:
 def constraint_values(task: Task, ph: dict) -> np.ndarray:
     """Normalised constraint values at every sample, (M, 5 n + 2) (DESIGN section 4):
     ``|y_j| / y_j^max - 1`` for qd, qdd, jerk, tau, ``|q_j - q_mid_j| / q_half_j - 1`` for
-    the joint range (notes/CHAIN_SPEC.md; ``|q_j| / q_max_j - 1`` for a symmetric range),
+    the joint range (DESIGN section 2; ``|q_j| / q_max_j - 1`` for a symmetric range),
     then ``|F_k - c| / h - 1``."""
     lim, mid = task.robot.limits, {"q": task.robot.q_mid}  # the range's centre (0 if symmetric)
     grip = task.gripper

@@ -1,6 +1,6 @@
 """An independent numpy reference of a task's physics, for ``motplan verify``.
 
-Written from the paper and DESIGN.md alone; it calls no physics function of the model
+Written from the paper and docs/design.md alone; it calls no physics function of the model
 (neither the CasADi model nor its numpy twin :mod:`symbolic.numeric`, nor
 :mod:`symbolic.grasp`, :mod:`symbolic.obstacles`, :mod:`symbolic.nurbs`,
 :meth:`symbolic.robot.Robot.with_payload`). What it reads from the model's data

@@ -1,4 +1,4 @@
-"""Robot description: a serial chain of n revolute joints (``notes/CHAIN_SPEC.md``).
+"""Robot description: a serial chain of n revolute joints (DESIGN section 2).
 
 The description is plain data (numpy arrays), validated on construction. Joint ``i``
 sits in the frame ``parent @ origins[i]`` (the parent is link ``i-1``'s frame, or the
