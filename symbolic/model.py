@@ -381,7 +381,8 @@ class TrajectoryModel:
     def certify(self) -> ca.Function:
         """``x -> (g, re_min, f)``: the constraint bounds (plus :data:`CERT_ALLOWANCE`),
         each obstacle's certified smallest eccentricity and the six objectives on the
-        dense check grid (composite trapezoid integrals over 64 intervals per span). The
+        dense check grid (composite Simpson integrals for an odd node count such as the
+        default 65 per span, trapezoid for an even one: :func:`symbolic.grid.uniform_grid`). The
         run reports these objectives: the search grid's Gauss-Lobatto quadrature is exact
         for polynomials but not across the kink Coulomb friction puts in the power where
         a joint reverses (a polished UR5 motion's z2 was 0.16 % off the dense integral),
