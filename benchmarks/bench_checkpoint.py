@@ -41,12 +41,12 @@ def payload(problem, scenario):
     """``(base, payload)`` of the checkpoint written at MODE's generation 50."""
     done = {}
     hist = []
-    alg = runner._algorithm("nsga2", scenario.algorithms.get("nsga2", {}))
+    alg = runner._algorithm("nsga2", scenario.algorithms.nsga2)
     X0 = runner.initial_population(problem, alg.pop_size, np.random.default_rng([1, 7]), 0.1)
     res = minimize(problem, alg, seed=1, initial_X=X0,
                    callback=lambda info: hist.append(history_entry(info.state)))
     done["nsga2"] = (res, hist)
-    alg = runner._algorithm("mode", scenario.algorithms.get("mode", {}))
+    alg = runner._algorithm("mode", scenario.algorithms.mode)
     X0 = runner.initial_population(problem, alg.pop_size, np.random.default_rng([1, 7]), 0.1)
     hist_m = []
 

@@ -34,8 +34,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import refine.stage as stage  # noqa: E402
-from motplan.runner import (RunOptions, build_problem, refine_options, refine_problem,  # noqa: E402
-                            run_scenario)
+from motplan.runner import RunOptions, build_problem, refine_problem, run_scenario  # noqa: E402
 from motplan.scenario import load_scenario  # noqa: E402
 
 
@@ -57,7 +56,7 @@ def main():
     search = problem
     if args.spans is not None:
         from symbolic.trajectory import lift
-        sc = replace(sc, refine={**sc.refine, "segments": int(args.spans)})
+        sc = replace(sc, refine=replace(sc.refine, segments=int(args.spans)))
         t0 = time.perf_counter()
         fine = refine_problem(sc, problem)
         t_model = time.perf_counter() - t0
@@ -70,7 +69,7 @@ def main():
           "one process")
     print(f"{'NLP':<12} {'build [s]':>9} {'refine [s]':>10} {'10k evals [s]':>13} {'ratio':>6} "
           f"{'iter':>5} {'rounds':>6}  accepted / objective before -> after")
-    base = refine_options(sc.refine)  # the profile's iteration cap
+    base = sc.refine.options()  # the profile's iteration cap
     variants = [("expanded", base)]
     if not args.no_baseline:
         variants.append(("casadi", replace(base, hessian="casadi")))

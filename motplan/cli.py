@@ -121,7 +121,7 @@ def cmd_run(args) -> int:
     else:
         sc = load_scenario(args.scenario, profile=args.profile)
         sc.preflight()  # what no motion can fix: one line and exit 2 before any search
-        algs = tuple(sc.algorithms.get("run", ("nsga2", "mode")))
+        algs = sc.algorithms.run
         if args.algorithm:
             algs = ("nsga2", "mode") if args.algorithm == "both" else (args.algorithm,)
         seed = sc.seed if args.seed is None else args.seed
@@ -131,11 +131,11 @@ def cmd_run(args) -> int:
         if out.exists() and any(out.iterdir()):
             raise UserError(str(out), "--out", "folder exists and is not empty (choose another, "
                             "or --resume it)")
-        do_refine = sc.refine.get("enabled", True) if args.refine is None else args.refine
-    budgets = {a: sc.algorithms.get(a, {}).get("n_gen") or 100 for a in algs}
+        do_refine = sc.refine.enabled if args.refine is None else args.refine
+    budgets = {a: sc.algorithms.params(a).n_gen for a in algs}
     prog = Progress(sys.stderr.isatty() and not args.quiet, budgets)
     opts = RunOptions(algorithms=algs, refine=do_refine, seed=seed, progress=prog,
-                      straight_fraction=sc.algorithms.get("straight_fraction", 0.1),
+                      straight_fraction=sc.algorithms.straight_fraction,
                       plots=not args.no_plots, refine_threads=args.refine_threads or 1)
     t0 = time.perf_counter()
     try:

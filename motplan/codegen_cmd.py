@@ -256,10 +256,10 @@ def write_codegen(scenario, out: Path, force: bool = False) -> list[Path]:
     if out.exists() and any(out.iterdir()) and not force:
         raise UserError(str(out), "--out", "folder exists and is not empty (choose another, "
                         "or --force to replace the files of the same names in it)")
-    cc = find_compiler(scenario.codegen.get("compiler"))
+    cc = find_compiler(scenario.codegen.compiler)
     if cc is None:
         raise CompilerError("no C compiler found: motplan codegen needs one (set $CC)")
-    flags = tuple(scenario.codegen.get("flags") or ("-O3", "-fPIC", "-shared"))
+    flags = scenario.codegen.flags
     problem = TrajectoryProblem(scenario.task, compiled=False)
     m = problem.model
     p = c_prefix(scenario.name)

@@ -79,7 +79,7 @@ def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int
         The folder is not a readable run, ``key`` is not a member of it, or
         ``scalarisation`` is not one of :data:`SCALARISATIONS`.
     """
-    from .runner import refine_all, refine_options, refine_problem
+    from .runner import refine_all, refine_problem
     if scalarisation not in SCALARISATIONS:
         raise UserError(None, "--scalarisation", f"{scalarisation!r} is not one of "
                         f"{', '.join(SCALARISATIONS)}")
@@ -101,7 +101,7 @@ def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int
         raise UserError(data["_path"], "--member", f"{key}: {m.x.size} decision variables, "
                         f"the run's problems have {' or '.join(map(str, sizes))}")
     problem = fine
-    base = refine_options(sc.refine, threads)
+    base = sc.refine.options(threads)
     opts = member_options(base, m.f) if scalarisation == "member" else base
     t0 = time.perf_counter()
     ref = refine_all(problem, {key: (x, m.zmin, m.zmax, opts)}, parallel=False)[key]

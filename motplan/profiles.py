@@ -92,12 +92,3 @@ PROFILES = {
 }
 DEFAULT = "default"
 
-
-def stop_rule(stop: dict, seed: int = 0):
-    """The :class:`evolution.HVStagnation` of a resolved ``[algorithms.stop]`` table, or
-    None (the generation budget alone)."""
-    if not stop.get("hv_stagnation"):
-        return None
-    from evolution import HVStagnation
-    return HVStagnation(window=int(stop["window"]), tol=float(stop["tol"]), samples=4000,
-                        min_gen=int(stop["window"]), seed=seed)

@@ -20,12 +20,11 @@ import numpy as np
 import evolution
 from evolution import MODE, NSGA2, fuzzy_pick, minimize
 from evolution.loop import history_entry
-from refine.stage import RefineOptions, prepare, refine_pick
+from refine.stage import prepare, refine_pick
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.problem import TrajectoryProblem
 
 from . import __version__
-from .profiles import stop_rule
 from .records import HV_MARGIN, hv as _hv, hv_bounds as _hv_bounds, solution as _solution
 from .runfolder import FORMAT_VERSION, write_bytes_atomic, write_json_atomic
 
@@ -74,9 +73,9 @@ def initial_population(problem, n: int, rng: np.random.Generator, straight_fract
     return X
 
 
-def _algorithm(name: str, params: dict):
-    params = {k: v for k, v in (params or {}).items() if v is not None}
-    return ALGORITHMS[name](**params)
+def _algorithm(name: str, params):
+    """Algorithm ``name`` with ``params`` (``scenario.algorithms.params(name)``)."""
+    return ALGORITHMS[name](**params.kwargs())
 
 
 def n_feasible(F, G) -> int:
@@ -164,7 +163,7 @@ class _SolverBuild:
     def __init__(self, problem, scenario, opts):
         import threading
         self.error = None
-        base = refine_options(scenario.refine, opts.refine_threads)
+        base = scenario.refine.options(opts.refine_threads)
         self.thread = threading.Thread(target=self._build, args=(problem, scenario, base),
                                        name="motplan-refine-build", daemon=True)
         self.thread.start()
@@ -189,7 +188,7 @@ def refine_problem(scenario, problem) -> TrajectoryProblem:
     segments`` finer than the search's the same task on the finer knot vector
     (:func:`symbolic.trajectory.fine_task`: every curve of the search exactly, more
     freedom), built once and kept on ``problem`` (compiled into the same cache)."""
-    seg = (scenario.refine or {}).get("segments")
+    seg = scenario.refine.segments
     if seg is None or int(seg) == int(problem.task.trajectory.segments):
         return problem
     from symbolic.trajectory import fine_task
@@ -199,7 +198,7 @@ def refine_problem(scenario, problem) -> TrajectoryProblem:
         cache_dir = lib.path.parent if lib.compiled and lib.path is not None else None
         cache[int(seg)] = TrajectoryProblem(
             fine_task(problem.task, int(seg)), chunk=problem.chunk, compiled=problem.compiled,
-            cache_dir=cache_dir, flags=scenario.codegen["flags"], cc=scenario.codegen["compiler"])
+            cache_dir=cache_dir, flags=scenario.codegen.flags, cc=scenario.codegen.compiler)
     return cache[int(seg)]
 
 
@@ -394,16 +393,16 @@ class _SideRun:
 def _search(problem, scenario, opts, name, state, hist, callback):
     """One algorithm's search (fresh, or continued from ``state``); ``callback(info,
     hist)`` per generation. Returns ``(result, history)``."""
-    alg = _algorithm(name, (scenario.algorithms or {}).get(name, {}))
+    alg = _algorithm(name, scenario.algorithms.params(name))
     X0 = None
     if state is None:
         rng = np.random.default_rng([opts.seed, 7])  # the initial population's own stream
         X0 = initial_population(problem, alg.pop_size, rng, opts.straight_fraction,
-                                bool(scenario.algorithms.get("seeds", False)))
-    stop = scenario.algorithms.get("stop") or {}
+                                scenario.algorithms.seeds)
+    stop = scenario.algorithms.stop
     res = minimize(problem, alg, n_gen=alg.default_n_gen, seed=opts.seed,
                    callback=lambda info: callback(info, hist), initial_X=X0, state=state,
-                   stop=stop_rule(stop, opts.seed), max_time=stop.get("max_time"))
+                   stop=stop.rule(opts.seed), max_time=stop.max_time)
     return res, hist
 
 
@@ -420,7 +419,7 @@ def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals, start_threa
         start_threads()
     try:
         for name in opts.algorithms:
-            alg = _algorithm(name, (scenario.algorithms or {}).get(name, {}))
+            alg = _algorithm(name, scenario.algorithms.params(name))
             if name in done:
                 res, hist = done[name]
                 out[name] = (alg, res, hist)
@@ -543,7 +542,7 @@ def _result_header(scenario, opts, problem, t_build, t_start, bounds) -> dict:
         "versions": {"python": platform.python_version(), "casadi": ca.__version__,
                      "numpy": np.__version__},
         "scenario": scenario.raw, "scenario_source": scenario.source, "seed": opts.seed,
-        "profile": scenario.algorithms.get("profile"),
+        "profile": scenario.algorithms.profile,
         "task": task_record(scenario.task),
         "objectives": list(OBJECTIVES), "objective_units": list(OBJECTIVE_UNITS),
         "maximize": list(MAXIMIZE), "constraints": list(problem.constraint_names),
@@ -580,7 +579,7 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
                 "options": {"algorithms": list(opts.algorithms), "refine": opts.refine,
                             "seed": opts.seed, "straight_fraction": opts.straight_fraction,
                             "plots": opts.plots, "refine_threads": opts.refine_threads,
-                            "profile": scenario.algorithms.get("profile")}}
+                            "profile": scenario.algorithms.profile}}
         ckpt = _Checkpointer(out_dir, base, checkpoint_every)
     builder = None
 
@@ -606,14 +605,13 @@ def run_scenario(scenario, options: RunOptions | None = None, problem=None, out_
     result = _result_header(scenario, opts, problem, t_build, t_start, bounds)
     if stopped is None and signals.caught is None and refine_enabled(scenario, opts):
         from .polishing import polish_plan, polish_record
-        base = refine_options(scenario.refine, opts.refine_threads)
-        cfg = scenario.refine or {}
+        cfg = scenario.refine
+        base = cfg.options(opts.refine_threads)
         # the picks' own iteration cap (a pick is the run's answer; the polishing's solves
         # keep max_iter): on 16 spans a UR5 pick capped at 60 stopped half-way, at T_max
-        pick_opts = replace(base, max_iter=int(cfg.get("pick_max_iter") or base.max_iter))
+        pick_opts = replace(base, max_iter=cfg.pick_max_iter)
         jobs = {name: (*picks[name], pick_opts) for name in picks}
-        plan = polish_plan(out_algs, base, int(cfg.get("polish", 0)),
-                           int(cfg.get("min_time_starts", 0)), bool(cfg.get("ends", False)))
+        plan = polish_plan(out_algs, base, cfg.polish, cfg.min_time_starts, cfg.ends)
         if plan is not None:
             jobs.update(plan.jobs)
         if hasattr(opts.progress, "stage"):
@@ -663,7 +661,7 @@ def refine_enabled(scenario, opts: RunOptions) -> bool:
     ``[refine] enabled`` (default true)."""
     if opts.refine is not None:
         return bool(opts.refine)
-    return bool((scenario.refine or {}).get("enabled", True))
+    return scenario.refine.enabled
 
 
 def execute_run(scenario, out_dir, options: RunOptions | None = None, resume: bool = False,
@@ -774,19 +772,6 @@ def _check_run_payload(p: dict) -> None:
     if not isinstance(hist, list) or not all(isinstance(h, HistoryEntry) for h in hist) or \
             not all(isinstance(h, HistoryEntry) for _, hs in res.values() for h in hs):
         bad("history", "a list of history entries")
-
-
-def refine_options(cfg: dict | None, threads: int = 1) -> RefineOptions:
-    """The :class:`RefineOptions` of a scenario's ``refine`` table, on ``threads``."""
-    cfg = dict(cfg or {})
-    keep = {k: cfg[k] for k in ("objective", "weights", "reference", "max_iter",
-                                "friction_eps", "margin", "compile", "expand", "ipopt",
-                                "segments")
-            if cfg.get(k) is not None}
-    for k in ("weights", "reference"):
-        if k in keep:
-            keep[k] = tuple(keep[k])
-    return RefineOptions(**keep, threads=threads)
 
 
 def task_record(task) -> dict:

@@ -95,7 +95,7 @@ def test_result_json_is_complete(cli_run):
     assert n_var == param.n_var == 31
     # the refinements' space ([refine] segments = 16 in the test scenario): the search's
     # curves exactly, on a finer knot vector (symbolic.trajectory.fine_task)
-    fine = Parameterisation.from_task(fine_task(sc.task, sc.refine["segments"]))
+    fine = Parameterisation.from_task(fine_task(sc.task, sc.refine.segments))
     assert fine.n_var == 79
     assert list(res["algorithms"]) == list(ALGS)
     for alg in ALGS:

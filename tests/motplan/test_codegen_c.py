@@ -98,7 +98,7 @@ def codegen_dir(cli, cli_small_toml, tmp_path_factory):
 @pytest.fixture(scope="module")
 def python_problem(cli_small_toml):
     sc = load_scenario(cli_small_toml)
-    return TrajectoryProblem(sc.task, flags=sc.codegen["flags"], cc=sc.codegen["compiler"])
+    return TrajectoryProblem(sc.task, flags=sc.codegen.flags, cc=sc.codegen.compiler)
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,6 @@
 """``examples/README.md`` lists every key the scenario and campaign loaders accept.
 
-The keys come from the code, read with ``ast``: in ``motplan/scenario.py`` every
+The keys come from the code, read with ``ast``: in the ``motplan/scenario`` package every
 ``_Table(data, key, file, allowed, angles)`` and ``table.table(name, allowed, angles)``
 call (the lists a table checks its keys against: any other key is an error), in
 ``motplan/campaign_spec.py`` every ``_keys(data, prefix, allowed, source)`` call; names
@@ -18,7 +18,9 @@ from pathlib import Path
 
 import pytest
 
-import motplan.scenario as scenario_module  # constants computed from others (_ROBOT_KEYS)
+import importlib
+
+import motplan.scenario  # noqa: F401  (its modules: constants computed from others, _ROBOT_KEYS)
 
 REPO = Path(__file__).resolve().parents[2]
 README = REPO / "examples" / "README.md"
@@ -37,16 +39,16 @@ def _constants(tree) -> dict:
     return out
 
 
-def _strings(node, consts) -> set:
-    """The key names an ``allowed`` argument holds."""
+def _strings(node, consts, module=None) -> set:
+    """The key names an ``allowed`` argument holds (names: ``consts``, else ``module``'s)."""
     if isinstance(node, ast.Constant) and isinstance(node.value, str):
         return {node.value}
     if isinstance(node, (ast.Tuple, ast.List)):
-        return set().union(*(_strings(e, consts) for e in node.elts)) if node.elts else set()
+        return set().union(*(_strings(e, consts, module) for e in node.elts)) if node.elts else set()
     if isinstance(node, ast.Starred):
-        return _strings(node.value, consts)
+        return _strings(node.value, consts, module)
     if isinstance(node, ast.Name):
-        v = consts[node.id] if node.id in consts else getattr(scenario_module, node.id)
+        v = consts[node.id] if node.id in consts else getattr(module, node.id)
         return set(v.values()) if isinstance(v, dict) and all(isinstance(x, str) for x in v.values()) \
             else set().union(*map(set, v.values())) if isinstance(v, dict) else set(v)
     if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
@@ -58,8 +60,16 @@ def _strings(node, consts) -> set:
 
 
 def scenario_tables() -> dict:
-    """``{table: (keys, angle keys)}`` of motplan/scenario.py; ``""`` is the top level."""
-    tree = ast.parse((REPO / "motplan" / "scenario.py").read_text())
+    """``{table: (keys, angle keys)}`` of the motplan/scenario package; ``""`` is the top level."""
+    out = {}
+    for path in sorted((REPO / "motplan" / "scenario").glob("*.py")):
+        name = "" if path.stem == "__init__" else "." + path.stem
+        module = importlib.import_module("motplan.scenario" + name)
+        out.update(_module_tables(ast.parse(path.read_text()), module))
+    return out
+
+
+def _module_tables(tree, module) -> dict:
     consts = _constants(tree)
     out = {}
     for node in ast.walk(tree):
@@ -79,7 +89,8 @@ def scenario_tables() -> dict:
             allowed, angles = node.args[1], node.args[2] if len(node.args) > 2 else None
         else:
             continue
-        out[name] = (_strings(allowed, consts), _strings(angles, consts) if angles else set())
+        out[name] = (_strings(allowed, consts, module),
+                     _strings(angles, consts, module) if angles else set())
     return out
 
 

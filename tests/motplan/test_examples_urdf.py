@@ -59,7 +59,7 @@ def test_example_is_a_urdf_robot_checked_whole_arm(example):
     assert sc.task.robot.n_joints == n and p.n_constr == 5 * n + 2
     assert sc.raw["robot"]["urdf_source"]["path"].endswith(".urdf")
     assert sc.task.collision_points == "arm" and len(p.model.points) > 1
-    assert preflight(sc.task, sc.collision["margin"], sc.collision["allow_ends_inside"]) == []
+    assert preflight(sc.task, sc.collision.margin, sc.collision.allow_ends_inside) == []
     assert np.any(sc.task.robot.q_lower != -sc.task.robot.q_upper)  # a one-sided range
 
 
@@ -85,7 +85,7 @@ def test_example_avoiding_motion_exists(example):
     assert Z3[0] == 0.0 and G.max() < -0.1
     E, ph = _dense_re(p, x)
     assert E.min() > 1.7  # every point of the arm clear of both
-    assert ph["clearance"].min() > sc.collision["margin"]
+    assert ph["clearance"].min() > sc.collision.margin
 
 
 # ---------------------------------------------------------------------- a 7-joint run folder

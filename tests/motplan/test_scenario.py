@@ -7,7 +7,7 @@ import copy
 import json
 import math
 import os
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -83,49 +83,48 @@ def test_builtin_algorithm_settings_follow_the_profiles(builtin):
     # motplan/profiles.py: the built-in task runs the default profile; --profile paper
     # (scenario_from_dict's profile) gives the paper's section-5 parameters exactly
     from motplan.profiles import PROFILES
-    assert builtin.algorithms["run"] == ("nsga2", "mode")
-    assert builtin.algorithms["profile"] == "default"
+    assert builtin.algorithms.run == ("nsga2", "mode")
+    assert builtin.algorithms.profile == "default"
     for k in ("nsga2", "mode", "stop"):
-        assert builtin.algorithms[k] == PROFILES["default"][k], k
+        assert asdict(getattr(builtin.algorithms, k)) == PROFILES["default"][k], k
     paper = load_scenario(None, profile="paper")
-    assert paper.algorithms["nsga2"] == {"pop_size": 100, "n_gen": 100, "crossover_prob": 0.6,
-                                         "eta_c": 10.0, "eta_m": 100.0, "mutation_prob": None,
-                                         "eliminate_duplicates": True}
-    assert paper.algorithms["mode"] == {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5,
-                                        "stop_when_all_rank1": True}
-    assert paper.algorithms["stop"]["hv_stagnation"] is False
-    assert paper.refine["polish"] == 0 and paper.refine["min_time_starts"] == 0
+    assert asdict(paper.algorithms.nsga2) == {"pop_size": 100, "n_gen": 100, "crossover_prob": 0.6,
+                                              "eta_c": 10.0, "eta_m": 100.0, "mutation_prob": None,
+                                              "eliminate_duplicates": True}
+    assert asdict(paper.algorithms.mode) == {"pop_size": 500, "n_gen": 100, "CR": 0.9, "F": 0.5,
+                                             "stop_when_all_rank1": True}
+    assert paper.algorithms.stop.hv_stagnation is False
+    assert paper.refine.polish == 0 and paper.refine.min_time_starts == 0
     assert paper.raw["algorithms"]["profile"] == "paper"
     assert scenario_from_dict(paper.raw, "echo") == paper  # the echo keeps the profile
     assert builtin.seed == 1
-    assert builtin.refine["objective"] == "fuzzy" and builtin.refine["margin"] == 0.01
-    assert builtin.refine["reference"] is None and builtin.refine["ipopt"] == {}
-    assert {"-fPIC", "-shared", "-fno-semantic-interposition"} <= set(builtin.codegen["flags"])
+    assert builtin.refine.objective == "fuzzy" and builtin.refine.margin == 0.01
+    assert builtin.refine.reference is None and builtin.refine.ipopt == ()
+    assert {"-fPIC", "-shared", "-fno-semantic-interposition"} <= set(builtin.codegen.flags)
 
 
 def test_explicit_keys_override_the_profile():
     sc = scenario_from_dict({"task": {"start": [0.1] * 6, "goal": [0.2] * 6},
                              "algorithms": {"profile": "paper", "nsga2": {"pop_size": 60}}})
-    assert sc.algorithms["nsga2"]["pop_size"] == 60
-    assert sc.algorithms["nsga2"]["crossover_prob"] == 0.6  # the rest: the paper's
+    assert sc.algorithms.nsga2.pop_size == 60
+    assert sc.algorithms.nsga2.crossover_prob == 0.6  # the rest: the paper's
     with pytest.raises(UserError, match='--profile: unknown profile "papr"'):
         scenario_from_dict({"task": {"start": [0.1] * 6, "goal": [0.2] * 6}}, profile="papr")
 
 
 def test_refine_settings_fit_the_refine_stage(builtin):
-    from motplan.runner import refine_options
     from refine import stage
     from motplan.profiles import PROFILES
-    opts = refine_options(builtin.refine)
+    opts = builtin.refine.options()
     default = stage.RefineOptions()
     for k in ("enabled", "objective", "friction_eps", "margin", "expand", "ipopt"):
         assert getattr(opts, k) == getattr(default, k), k
     # the iteration cap is the profile's: the default profile's shorter solves, the
     # paper profile the stage's own default
     assert opts.max_iter == PROFILES["default"]["polish"]["max_iter"] == 60
-    paper = refine_options(load_scenario(None, profile="paper").refine)
+    paper = load_scenario(None, profile="paper").refine.options()
     assert paper.max_iter == default.max_iter == PROFILES["paper"]["polish"]["max_iter"]
-    assert (paper.max_iter, builtin.refine["polish"], builtin.refine["min_time_starts"]) == (200, 6, 2)
+    assert (paper.max_iter, builtin.refine.polish, builtin.refine.min_time_starts) == (200, 6, 2)
 
 
 def test_refine_segments_default_explicit_and_echo():
@@ -134,31 +133,30 @@ def test_refine_segments_default_explicit_and_echo():
     is checked against the search's spans (also after a change of trajectory.segments);
     the resolved value round-trips through the echo."""
     from motplan.profiles import PROFILES
-    from motplan.runner import refine_options
     start = {"task": {"start": [0.1] * 6, "goal": [0.2] * 6}}
     paper = scenario_from_dict(start, profile="paper")
-    assert paper.refine["segments"] is None and refine_options(paper.refine).segments is None
+    assert paper.refine.segments is None and paper.refine.options().segments is None
     default = scenario_from_dict(start)
     factor = PROFILES["default"]["polish"]["segments_factor"]
-    assert default.refine["segments"] == factor * default.task.trajectory.segments
-    assert refine_options(default.refine).segments == default.refine["segments"]
+    assert default.refine.segments == factor * default.task.trajectory.segments
+    assert default.refine.options().segments == default.refine.segments
     twelve = scenario_from_dict({**start, "trajectory": {"segments": 12}})
-    assert twelve.refine["segments"] == factor * 12
+    assert twelve.refine.segments == factor * 12
     own = scenario_from_dict({**start, "refine": {"segments": 8}})
-    assert own.refine["segments"] == 8
+    assert own.refine.segments == 8
     for sc in (paper, default, own):
         again = scenario_from_dict(json.loads(json.dumps(sc.raw)), profile=None)
-        assert again.refine["segments"] == sc.refine["segments"] and again == sc
+        assert again.refine.segments == sc.refine.segments and again == sc
     # the profile's choice is echoed as such: the echo with other spans still reads
     assert default.raw["refine"]["segments"] is None and own.raw["refine"]["segments"] == 8
     raw = json.loads(json.dumps(default.raw))
     raw["trajectory"]["segments"] = 6
-    assert scenario_from_dict(raw).refine["segments"] == factor * 6
+    assert scenario_from_dict(raw).refine.segments == factor * 6
     with pytest.raises(UserError, match="refine.segments: must be a multiple of "
                                         r"trajectory.segments \(12 knot spans\)"):
         scenario_from_dict({**start, "trajectory": {"segments": 12}, "refine": {"segments": 32}})
     with pytest.raises(ValueError, match="refine field 'segments'"):
-        refine_options({"segments": 3})
+        replace(own.refine, segments=3).options()
 
 
 def test_example_file_equals_builtin_and_package_copy(builtin):

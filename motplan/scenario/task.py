@@ -1,0 +1,98 @@
+"""``[task]`` (start, goal, payload, tool, gripper) and the whole motion task it makes with
+the robot, the trajectory and the obstacles, a :class:`symbolic.task.Task`; and the
+task's record for comparisons (:func:`task_record`, :func:`tasks_equal`)."""
+from __future__ import annotations
+
+from dataclasses import MISSING, fields
+
+import numpy as np
+
+from symbolic import grasp
+from symbolic.task import Gripper, Task
+
+from ..errors import UserError
+from .tables import _build, _floats, _plain, _Table
+
+
+def read_task(top: _Table, robot, traj, obstacles, points, name):
+    """``(task, raw)`` of the file's ``[task]`` (``top``: the file's table) with the robot,
+    trajectory, obstacles, collision points and name read from the rest of the file."""
+    t = top.table("task", ("start", "goal", "payload_mass", "payload_com", "payload_in_dynamics",
+                           "tool_offset", "gripper"), ("start", "goal"))
+    n = robot.n_joints  # start and goal: one angle per joint of the robot
+    start = t.array("start", (n,))
+    goal = t.array("goal", (n,))
+    lo, hi = robot.q_lower, robot.q_upper
+    for k, q in (("start", start), ("goal", goal)):
+        bad = (q < lo) | (q > hi)
+        if np.any(bad):
+            j = int(np.argmax(bad))
+            deg = t.used[k].endswith("_deg")
+            f, u = (np.degrees, "deg") if deg else ((lambda v: v), "rad")
+            raise UserError(t.file, f"{t.used[k]}[{j}]",
+                            f"{f(q[j]):.6g} {u} is outside joint {j + 1}'s range "
+                            f"[{f(lo[j]):.6g}, {f(hi[j]):.6g}] {u} (robot.limits q_lower, "
+                            f"q_upper or q_max)")
+    g = t.table("gripper", ("mu", "psi", "r_ab", "f_min", "f_max", "planar"), ("psi",))
+    d = Gripper()  # defaults live in symbolic.task
+    graw = {"mu": _floats(g.array("mu", (2,), d.mu, gt=0.0)),
+            "psi": _floats(g.array("psi", (2,), d.psi)),
+            "r_ab": _floats(g.array("r_ab", (2,), d.r_ab)),
+            "f_min": g.number("f_min", float(d.f_min), ge=0.0),
+            "f_max": g.number("f_max", float(d.f_max), gt=0.0),
+            "planar": g.flag("planar", bool(d.planar))}
+    if graw["f_max"] <= graw["f_min"]:
+        raise g.error("f_max", f"must exceed f_min ({graw['f_min']:g} N), got {graw['f_max']:g} N")
+    gkeys = {k: g.used.get(k, g.sub(k)) for k in graw}
+    gripper = _build(Gripper, t.file, gkeys, g.key,
+                     **{k: tuple(v) if isinstance(v, list) else v for k, v in graw.items()})
+    _build(grasp.grasp_matrix, t.file, {"mu": gkeys["psi"]}, g.key, gripper)  # singular grasp
+    d = _task_defaults()
+    raw = {"start": start.tolist(), "goal": goal.tolist(),
+           "payload_mass": t.number("payload_mass", float(d["payload_mass"]), gt=0.0),
+           "payload_com": t.array("payload_com", (3,), d["payload_com"]).tolist(),
+           "payload_in_dynamics": t.flag("payload_in_dynamics", bool(d["payload_in_dynamics"])),
+           "tool_offset": t.array("tool_offset", (3,), d["tool_offset"]).tolist(),
+           "gripper": graw}
+    keys = {k: t.used.get(k, t.sub(k)) for k in raw}
+    keys.update({"collision_points": "collision.points"})
+    task = _build(Task, t.file, keys, "task", robot=robot, start=start, goal=goal,
+                  payload_mass=raw["payload_mass"], payload_com=raw["payload_com"],
+                  payload_in_dynamics=raw["payload_in_dynamics"], tool_offset=raw["tool_offset"],
+                  gripper=gripper, obstacles=obstacles, trajectory=traj,
+                  collision_points=points, name=name)
+    return task, raw
+
+
+def task_record(task: Task) -> dict:
+    """A JSON-serialisable description of everything in ``task`` (for comparisons)."""
+    r = task.robot.to_dict()
+    return {
+        "name": task.name, "robot": r, "start": task.start.tolist(), "goal": task.goal.tolist(),
+        "payload_mass": float(task.payload_mass), "payload_com": task.payload_com.tolist(),
+        "payload_in_dynamics": bool(task.payload_in_dynamics),
+        "tool_offset": task.tool_offset.tolist(),
+        "gripper": {k: _plain(getattr(task.gripper, k))
+                    for k in ("mu", "psi", "r_ab", "f_min", "f_max", "planar")},
+        "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
+                       "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
+        "trajectory": {k: _plain(getattr(task.trajectory, k)) for k in
+                       ("segments", "degree", "weight_pattern", "nodes", "check_nodes", "t_bounds")},
+        "collision_points": task.collision_points,
+    }
+
+
+def tasks_equal(a: Task, b: Task) -> bool:
+    """Whether two tasks hold exactly the same numbers."""
+    return task_record(a) == task_record(b)
+
+
+def _task_defaults() -> dict:
+    """Default values of :class:`symbolic.task.Task`'s optional fields."""
+    out = {}
+    for f in fields(Task):
+        if f.default is not MISSING:
+            out[f.name] = f.default
+        elif f.default_factory is not MISSING:
+            out[f.name] = f.default_factory()
+    return out
