@@ -81,7 +81,7 @@ from .errors import UserError
 
 
 from .campaign_spec import (ALGORITHM_PARAMS, RUNS, Campaign, RunSpec,  # noqa: F401
-                            campaign_from_dict, load_campaign, variant_raw)
+                            campaign_from_dict, load_campaign, variant_raw, variant_scenario)
 
 
 # ---------------------------------------------------------------------- one run (a Dask task)
@@ -503,8 +503,8 @@ def _intro(c: Campaign, n_runs: int) -> str:
               "| variant | algorithm | parameters (scenario's unless given) |", "|---|---|---|"]
     for v in c.variants:
         sc = next(iter(c.scenarios.values()))
-        p = variant_raw(sc.raw, v, c.refine)["algorithms"][v.algorithm]
-        shown = ", ".join(f"{k}={p[k]}" for k in ALGORITHM_PARAMS[v.algorithm] if p.get(k) is not None)
+        p = variant_scenario(sc, v, c.refine).algorithms.params(v.algorithm)
+        shown = ", ".join(f"{k}={x}" for k, x in p.kwargs().items())
         lines.append(f"| {v.name} | {v.algorithm} | {shown} |")
     return "\n".join(lines)
 

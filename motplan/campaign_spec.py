@@ -16,6 +16,8 @@ PAPER = "paper"
 DEFAULT_N_SEEDS = 11
 SPEC_KEYS = ("name", "description", "scenarios", "seeds", "n_seeds", "variants", "refine",
              "dask", "statistics")
+# the fields of motplan.scenario's NSGA2Params and MODEParams (a test checks): written out
+# here, so that the CLI's argument parser does not import the scenario reader (and CasADi)
 ALGORITHM_PARAMS = {
     "nsga2": ("pop_size", "n_gen", "crossover_prob", "eta_c", "eta_m", "mutation_prob",
               "eliminate_duplicates"),
@@ -80,8 +82,8 @@ class Campaign:
         for sname, sc in self.scenarios.items():
             for v in self.variants:
                 base = variant_raw(sc.raw, v, self.refine)
-                params = base["algorithms"][v.algorithm]
-                cost = float(params["pop_size"]) * float(params["n_gen"])
+                params = variant_scenario(sc, v, self.refine).algorithms.params(v.algorithm)
+                cost = float(params.pop_size) * float(params.n_gen)
                 for seed in self.seeds:
                     raw = copy.deepcopy(base)
                     raw["algorithms"]["seed"] = int(seed)
@@ -178,6 +180,13 @@ def variant_raw(raw: dict, variant: Variant, refine: bool) -> dict:
     raw["algorithms"][variant.algorithm].update(variant.params)
     raw["refine"]["enabled"] = bool(refine)
     return raw
+
+
+def variant_scenario(sc, variant: Variant, refine: bool):
+    """The :class:`motplan.scenario.Scenario` of one variant of the scenario ``sc`` (its
+    :func:`variant_raw`, read and checked)."""
+    from .scenario import scenario_from_dict
+    return scenario_from_dict(variant_raw(sc.raw, variant, refine), sc.source)
 
 
 def _keys(data, prefix, allowed, source):
@@ -303,9 +312,8 @@ def _attainment(st, source) -> tuple:
 
 
 def _check_variant(sc, v: Variant, i: int, refine: bool, source):
-    from .scenario import scenario_from_dict
     try:
-        scenario_from_dict(variant_raw(sc.raw, v, refine), sc.source)
+        variant_scenario(sc, v, refine)
     except UserError as exc:
         prefix = f"algorithms.{v.algorithm}."
         if exc.key and exc.key.startswith(prefix) and exc.key[len(prefix):] in v.params:
