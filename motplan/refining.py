@@ -8,7 +8,7 @@ import os
 import time
 from dataclasses import replace
 
-from refine.stage import RefineOptions, prepare, refine_pick
+from refine.stage import prepare, refine_pick
 from symbolic.problem import TrajectoryProblem
 
 from .record import Refinement
@@ -69,7 +69,7 @@ class _SolverBuild:
     def __init__(self, problem, scenario, opts):
         import threading
         self.error = None
-        base = refine_options(scenario.refine, opts.refine_threads)
+        base = scenario.refine.options(opts.refine_threads)
         self.thread = threading.Thread(target=self._build, args=(problem, scenario, base),
                                        name="motplan-refine-build", daemon=True)
         self.thread.start()
@@ -94,7 +94,7 @@ def refine_problem(scenario, problem) -> TrajectoryProblem:
     segments`` finer than the search's the same task on the finer knot vector
     (:func:`symbolic.trajectory.fine_task`: every curve of the search exactly, more
     freedom), built once and kept on ``problem`` (compiled into the same cache)."""
-    seg = (scenario.refine or {}).get("segments")
+    seg = scenario.refine.segments
     if seg is None or int(seg) == int(problem.task.trajectory.segments):
         return problem
     from symbolic.trajectory import fine_task
@@ -104,7 +104,7 @@ def refine_problem(scenario, problem) -> TrajectoryProblem:
         cache_dir = lib.path.parent if lib.compiled and lib.path is not None else None
         cache[int(seg)] = TrajectoryProblem(
             fine_task(problem.task, int(seg)), chunk=problem.chunk, compiled=problem.compiled,
-            cache_dir=cache_dir, flags=scenario.codegen["flags"], cc=scenario.codegen["compiler"])
+            cache_dir=cache_dir, flags=scenario.codegen.flags, cc=scenario.codegen.compiler)
     return cache[int(seg)]
 
 
@@ -117,25 +117,12 @@ def lift_jobs(problem, fine, jobs: dict) -> dict:
     return {k: (lift(problem.param, fine.param, x), *rest) for k, (x, *rest) in jobs.items()}
 
 
-def refine_options(cfg: dict | None, threads: int = 1) -> RefineOptions:
-    """The :class:`RefineOptions` of a scenario's ``refine`` table, on ``threads``."""
-    cfg = dict(cfg or {})
-    keep = {k: cfg[k] for k in ("objective", "weights", "reference", "max_iter",
-                                "friction_eps", "margin", "compile", "expand", "ipopt",
-                                "segments")
-            if cfg.get(k) is not None}
-    for k in ("weights", "reference"):
-        if k in keep:
-            keep[k] = tuple(keep[k])
-    return RefineOptions(**keep, threads=threads)
-
-
 def refine_enabled(scenario, opts) -> bool:
     """Whether the picks are refined: ``opts.refine`` if given, else the scenario's
     ``[refine] enabled`` (default true)."""
     if opts.refine is not None:
         return bool(opts.refine)
-    return bool((scenario.refine or {}).get("enabled", True))
+    return scenario.refine.enabled
 
 
 def refine_stage(scenario, opts, problem, records: dict, picks: dict, bounds, samples: dict):
@@ -144,14 +131,13 @@ def refine_stage(scenario, opts, problem, records: dict, picks: dict, bounds, sa
     one). The refined motions' per-node arrays go into ``samples``
     (``{alg}_refined_*``, ``polish_{j}_*``)."""
     from .polishing import polish_plan, polish_record
-    base = refine_options(scenario.refine, opts.refine_threads)
-    cfg = scenario.refine or {}
+    cfg = scenario.refine
+    base = cfg.options(opts.refine_threads)
     # the picks' own iteration cap (a pick is the run's answer; the polishing's solves
     # keep max_iter): on 16 spans a UR5 pick capped at 60 stopped half-way, at T_max
-    pick_opts = replace(base, max_iter=int(cfg.get("pick_max_iter") or base.max_iter))
+    pick_opts = replace(base, max_iter=cfg.pick_max_iter)
     jobs = {name: (*picks[name], pick_opts) for name in picks}
-    plan = polish_plan(records, base, int(cfg.get("polish", 0)),
-                       int(cfg.get("min_time_starts", 0)), bool(cfg.get("ends", False)))
+    plan = polish_plan(records, base, cfg.polish, cfg.min_time_starts, cfg.ends)
     if plan is not None:
         jobs.update(plan.jobs)
     if hasattr(opts.progress, "stage"):

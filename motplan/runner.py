@@ -85,7 +85,7 @@ def _checkpointer(scenario, opts, out_dir, every) -> _Checkpointer:
             "options": {"algorithms": list(opts.algorithms), "refine": opts.refine,
                         "seed": opts.seed, "straight_fraction": opts.straight_fraction,
                         "plots": opts.plots, "refine_threads": opts.refine_threads,
-                        "profile": scenario.algorithms.get("profile")}}
+                        "profile": scenario.algorithms.profile}}
     return _Checkpointer(out_dir, base, every)
 
 
@@ -122,7 +122,7 @@ def _certify_and_pick(problem, finished: dict):
 def _header(scenario, opts, problem, t_build, bounds) -> RunRecord:
     return RunRecord(
         scenario=scenario.raw, scenario_source=scenario.source, seed=opts.seed,
-        profile=scenario.algorithms.get("profile"), task=scenario.task,
+        profile=scenario.algorithms.profile, task=scenario.task,
         objectives=list(OBJECTIVES), objective_units=list(OBJECTIVE_UNITS),
         maximize=list(MAXIMIZE), constraints=list(problem.constraint_names),
         n_var=int(problem.n_var), compiled=bool(problem.compiled),

@@ -17,7 +17,6 @@ from evolution import MODE, NSGA2, fuzzy_pick, minimize
 from evolution.loop import history_entry
 from symbolic.model import MAXIMIZE
 
-from .profiles import stop_rule
 from .refining import refine_workers
 from .record import AlgorithmRecord, Front, Metrics, Rejected, Solution
 
@@ -66,9 +65,9 @@ def initial_population(problem, n: int, rng: np.random.Generator, straight_fract
     return X
 
 
-def _algorithm(name: str, params: dict):
-    params = {k: v for k, v in (params or {}).items() if v is not None}
-    return ALGORITHMS[name](**params)
+def _algorithm(name: str, params):
+    """Algorithm ``name`` with ``params`` (``scenario.algorithms.params(name)``)."""
+    return ALGORITHMS[name](**params.kwargs())
 
 
 def n_feasible(F, G) -> int:
@@ -208,16 +207,16 @@ class _SideRun:
 def _search(problem, scenario, opts, name, state, hist, callback):
     """One algorithm's search (fresh, or continued from ``state``); ``callback(info,
     hist)`` per generation. Returns ``(result, history)``."""
-    alg = _algorithm(name, (scenario.algorithms or {}).get(name, {}))
+    alg = _algorithm(name, scenario.algorithms.params(name))
     X0 = None
     if state is None:
         rng = np.random.default_rng([opts.seed, 7])  # the initial population's own stream
         X0 = initial_population(problem, alg.pop_size, rng, opts.straight_fraction,
-                                bool(scenario.algorithms.get("seeds", False)))
-    stop = scenario.algorithms.get("stop") or {}
+                                scenario.algorithms.seeds)
+    stop = scenario.algorithms.stop
     res = minimize(problem, alg, n_gen=alg.default_n_gen, seed=opts.seed,
                    callback=lambda info: callback(info, hist), initial_X=X0, state=state,
-                   stop=stop_rule(stop, opts.seed), max_time=stop.get("max_time"))
+                   stop=stop.rule(opts.seed), max_time=stop.max_time)
     return res, hist
 
 
@@ -234,7 +233,7 @@ def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals, start_threa
         start_threads()
     try:
         for name in opts.algorithms:
-            alg = _algorithm(name, (scenario.algorithms or {}).get(name, {}))
+            alg = _algorithm(name, scenario.algorithms.params(name))
             if name in done:
                 res, hist = done[name]
                 out[name] = (alg, res, hist)
