@@ -12,8 +12,11 @@ Rules (``examples/README.md`` and the example files show the schema):
   suffix ``_deg`` (``start_deg``, ``alpha_deg``, ``q_max_deg``, ``q_lower_deg``, ``jerk_max_deg`` [deg/s^3],
   ``psi_deg``, ``spin_deg`` [deg/s]); exactly one of the two forms.
 - Every key is optional except ``task.start`` and ``task.goal`` (no motion has a
-  sensible default; the built-in paper task states its own). Defaults are the paper's
-  (DESIGN sections 2 and 6, :mod:`symbolic.task`).
+  sensible default; the built-in paper task states its own). The task's defaults are
+  the paper's (DESIGN section 2, :mod:`symbolic.task`); the representation's, the
+  algorithms' and the refinement's are the profile's (``[algorithms] profile``,
+  :mod:`motplan.profiles`: ``default`` chosen by measurement, ``paper`` the paper's
+  section-5 setup; DESIGN sections 3, 6 and 7).
 - ``[robot]``, one of three forms (n joints, every per-joint array of length n):
 
   - a URDF: ``urdf = "path"`` (relative to the scenario file's folder), ``base_link``
