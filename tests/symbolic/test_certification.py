@@ -90,7 +90,7 @@ def test_jerk_peak_between_nodes_is_caught(jerk_case):
     assert not cert.feasible and name in [v["name"] for v in cert.violations]
     assert true - 1e-9 <= cert.g[c] <= true + 1e-3
     assert points  # where the refinement has to add constraint points
-    rep = check_solution(p.task, {"trajectory": p.param.to_record(x), "f": p.evaluate_one(x)[0]})
+    rep = check_solution(p.task, p.param.to_record(x), p.evaluate_one(x)[0])  # no certificate
     (v,) = [v for v in rep["violations"] if v["name"] == name]
     assert v["value"] == pytest.approx(true, abs=1e-4)
 
@@ -107,8 +107,8 @@ def test_refinement_of_a_motion_breaking_its_jerk_between_nodes_is_feasible(jerk
     assert len(ref.exchange) >= 2 and ref.exchange[-1]["points"] > 0  # the exchange worked
     assert not ref.exchange[0]["feasible"] and ref.exchange[-1]["feasible"]
     assert ref.f[0] < x[0]
-    rep = check_solution(p.task, {"trajectory": p.param.to_record(ref.x), "f": ref.f,
-                                  "certificate": ref.certificate})
+    rep = check_solution(p.task, p.param.to_record(ref.x), ref.f,
+                         ref.certificate["g"] if isinstance(ref.certificate, dict) else None)
     assert not rep["violations"] and rep["certificate_ok"]
 
 
@@ -145,7 +145,7 @@ def test_finger_force_peak_between_nodes_is_caught(force_case):
     assert G[0, c] >= true
     cert, _ = certificate(p, x)
     assert not cert.feasible and "F1" in [v["name"] for v in cert.violations]
-    rep = check_solution(p.task, {"trajectory": p.param.to_record(x), "f": p.evaluate_one(x)[0]})
+    rep = check_solution(p.task, p.param.to_record(x), p.evaluate_one(x)[0])  # no certificate
     assert "F1" in [v["name"] for v in rep["violations"]]
 
 
@@ -160,8 +160,8 @@ def test_refinement_of_a_motion_breaking_a_finger_force_is_feasible(force_case):
     ref = refine_pick(p, x, 0.5 * f0, 2.0 * f0)
     assert ref.accepted, ref.reason
     assert "made feasible" in ref.reason
-    rep = check_solution(p.task, {"trajectory": p.param.to_record(ref.x), "f": ref.f,
-                                  "certificate": ref.certificate})
+    rep = check_solution(p.task, p.param.to_record(ref.x), ref.f,
+                         ref.certificate["g"] if isinstance(ref.certificate, dict) else None)
     assert not rep["violations"] and rep["certificate_ok"]
 
 
