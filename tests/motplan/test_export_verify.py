@@ -17,7 +17,7 @@ import pytest
 from fake_run import make_run, small_task
 
 from motplan.export import ExportNote, csv_columns, export_csv, export_trajectory, select_solution
-from motplan.runfolder import load_result
+from motplan.record import RunRecord, load_run, load_samples
 from motplan.verify import format_report, verify_run
 from symbolic.grid import lobatto_grid
 from symbolic.model import CONSTRAINTS
@@ -38,14 +38,14 @@ def _read_csv(path):
 @pytest.mark.filterwarnings("ignore::motplan.export.ExportNote")  # the fake solutions are infeasible
 def test_csv_grid_and_agreement_with_samples(run, tmp_path):
     from symbolic.trajectory import motion_from_record
-    res = load_result(run)
+    record = load_run(run)
     for alg in ("nsga2", "mode"):
         for which in ("pick", "refined"):
             out = export_csv(run, tmp_path / f"{alg}_{which}.csv", algorithm=alg, which=which)
             header, data = _read_csv(out)
             assert header == ",".join(csv_columns(6))
             assert header.startswith("t,q1,q2,q3,q4,q5,q6,qd1,") and header.endswith(",qdd6")
-            rec = res["algorithms"][alg][which]["trajectory"]
+            rec = dict(record.algorithms[alg].solutions())[which].trajectory.to_json()
             T = rec["duration"]
             assert data.shape[1] == 19
             assert data[0, 0] == 0.0 and data[-1, 0] == T
@@ -56,7 +56,7 @@ def test_csv_grid_and_agreement_with_samples(run, tmp_path):
             assert np.max(np.abs(data[:, 1:7] - m["q"])) < 1e-15
             with np.load(run / "samples.npz", allow_pickle=False) as z:
                 ts = z[f"{alg}_{which}_t"]
-                grid = lobatto_grid(np.array(rec["knots"]), res["task"]["trajectory"]["nodes"])
+                grid = lobatto_grid(np.array(rec["knots"]), record.task.trajectory.nodes)
                 np.testing.assert_allclose(ts, T * grid.u, rtol=0, atol=1e-12)
                 mn = motion_from_record(rec, ts, grid.span)
                 for k in ("q", "qd", "qdd", "jerk"):
@@ -73,7 +73,7 @@ def test_csv_full_precision_and_odd_rate(run, tmp_path):
     np.testing.assert_allclose(np.diff(data[:-1, 0]), 1 / 7.0, rtol=1e-12)
     assert 0 < data[-1, 0] - data[-2, 0] <= 1 / 7.0 + 1e-12
     # 17 significant digits: the text round-trips to the same float64
-    rec = load_result(run)["algorithms"]["mode"]["pick"]["trajectory"]
+    rec = load_run(run).algorithms["mode"].pick.trajectory.to_json()
     from symbolic.trajectory import motion_from_record
     m = motion_from_record(rec, data[:, 0])
     assert np.array_equal(data[1:-1, 1:7], m["q"][1:-1])
@@ -88,19 +88,21 @@ def test_default_choice_and_fallbacks(tmp_path):
     # a rejected refinement also falls back to the pick
     path = folder / "result.json"
     res = json.loads(path.read_text())
-    ref = dict(res["algorithms"]["nsga2"]["pick"], accepted=False, reason="worse mu_avg", status="x")
+    ref = dict(res["algorithms"]["nsga2"]["pick"], accepted=False, reason="worse mu_avg", status="x",
+               iterations=3, time=0.5)  # a complete refinement record (the typed reader's)
     res["algorithms"]["nsga2"]["refined"] = ref
     path.write_text(json.dumps(res))
     ex = export_trajectory(folder, algorithm="nsga2", which="refined")
     assert ex.which == "pick" and "not accepted (worse mu_avg)" in ex.note
     # default algorithm: feasible first, then the highest mu_avg
-    res = load_result(folder)
+    res = json.loads(path.read_text())
     for alg, mu, mc in (("nsga2", 0.2, -0.1), ("mode", 0.9, -0.1)):
         res["algorithms"][alg]["pick"].update(mu_avg=mu, max_constraint=mc)
-    assert select_solution(res, which="pick").algorithm == "mode"
+    assert select_solution(RunRecord.from_json(res, path), which="pick").algorithm == "mode"
     res["algorithms"]["mode"]["pick"]["max_constraint"] = 0.5
-    assert select_solution(res, which="pick").algorithm == "nsga2"
-    assert select_solution(res, which="best").algorithm == "nsga2"
+    record = RunRecord.from_json(res, path)
+    assert select_solution(record, which="pick").algorithm == "nsga2"
+    assert select_solution(record, which="best").algorithm == "nsga2"
 
 
 def test_bad_input_is_a_clear_value_error(run, tmp_path):
@@ -169,8 +171,8 @@ def test_too_short_motion_is_reported_with_times(tmp_path):
     names = {v["name"] for v in rep["violations"]}
     assert {"qdd1", "jerk1", "jerk2"} <= names
     assert not rep["ok"]
-    cert = load_result(folder)["algorithms"]["nsga2"]["pick"]["certificate"]
-    g = dict(zip(CONSTRAINTS, cert["g"]))
+    cert = load_run(folder).algorithms["nsga2"].pick.certificate
+    g = dict(zip(CONSTRAINTS, cert.g))
     for v in rep["violations"]:
         assert v["value"] > 0 and 0.0 <= v["time"] <= 1.5
         assert v["value"] <= g[v["name"]] + 1e-9  # the certificate bounds it (and says so)
@@ -212,7 +214,6 @@ def test_a_damaged_samples_file_reads_as_absent(tmp_path, content):
     """samples.npz is an optional cache of the record's arrays (DESIGN 3): a damaged one
     (the zip module's BadZipFile, numpy's EOF on a cut header) reads as missing, so the
     readers recompute from the record instead of failing with a traceback."""
-    from motplan.runfolder import load_samples
     (tmp_path / "samples.npz").write_bytes(content)
     assert load_samples(tmp_path) is None
     good = tmp_path / "good"
