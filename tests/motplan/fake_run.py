@@ -142,3 +142,57 @@ def make_run(folder, task: Task | None = None, algorithms=("nsga2", "mode"), ref
     (folder / "result.json").write_text(json.dumps(result, indent=1))
     np.savez(folder / "samples.npz", **arrays)
     return folder
+
+
+# ---------------------------------------------------------------------- hand-made records
+# Complete records of what a run adds to result.json besides its algorithms' own (the
+# typed reader, motplan.record, refuses an incomplete one), for the tests that plant one
+# in a fake run's result.json. Their numbers are placeholders, the motions are given.
+
+# the keys of a motion in a refinement record (motplan.record.Solution.to_json): without
+# them a refinement records no motion (a rejected polishing job)
+MOTION_KEYS = ("index", "x", "f", "g", "mu_avg", "max_constraint", "certificate", "trajectory")
+
+
+def refinement_record(sol: dict, **changes) -> dict:
+    """A refinement's record (motplan.record.Refinement) holding the motion of the
+    solution record ``sol`` (a pick's, say): accepted, Solve_Succeeded, unless ``sol`` or
+    ``changes`` say otherwise."""
+    out = {"status": "Solve_Succeeded", "accepted": True, "reason": "improved", "iterations": 1,
+           "time": 0.1, "exchange": [], "objective_before": 0.5, "objective_after": 0.25}
+    out.update({k: v for k, v in sol.items() if k != "index"})
+    out.update(changes)
+    return out
+
+
+def member_refinement_record(result: dict, member: str, sol: dict, **changes) -> dict:
+    """A ``member_refinements`` entry (motplan.record.MemberRefinement) of front member
+    ``member`` (``ALG:K``, or ``polish:J`` once ``result`` has a ``polish`` section),
+    holding the motion of ``sol`` (:func:`refinement_record` with ``changes``)."""
+    front = result["polish"] if member.startswith("polish:") else \
+        result["algorithms"][member.split(":")[0]]
+    return {"member": member, "scalarisation": "member", "objective": "chebyshev",
+            "weights": [1.0] * 6, "reference": sol["f"], "zmin": front["zmin"],
+            "zmax": front["zmax"], "start_f": sol["f"], **refinement_record(sol, **changes),
+            "wall_time": 1.0}
+
+
+def polish_record(result: dict, solutions: list, algorithm: str = "nsga2") -> dict:
+    """A ``polish`` section (motplan.record.PolishRecord) whose jobs are the refinement
+    records ``solutions`` (:func:`refinement_record`), each a ``member`` job started from
+    ``algorithm``'s pick, on that algorithm's front ranges."""
+    e = result["algorithms"][algorithm]
+    pick = e["pick"]
+    start = {"algorithm": algorithm, "index": pick.get("index", 0)}
+    T = pick["trajectory"]["duration"]
+    ok = [j for j, s in enumerate(solutions) if s.get("accepted") and "trajectory" in s]
+    return {"members": len(solutions), "min_time_starts": 0, "zmin": e["zmin"], "zmax": e["zmax"],
+            "time": 1.0,
+            "evolutionary": {"f": [pick["f"]], "origin": [start], "hypervolume": 0.5,
+                             "min_duration": T},
+            "solutions": [{"kind": "member", "start": start, "start_f": pick["f"], **s}
+                          for s in solutions],
+            "front": {"f": [pick["f"]] + [solutions[j]["f"] for j in ok],
+                      "origin": [start] + [{"polish": j} for j in ok], "hypervolume": 0.5,
+                      "min_duration": T},
+            "min_time": {"starts": [], "best": None}}

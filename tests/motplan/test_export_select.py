@@ -12,7 +12,8 @@ import json
 
 import numpy as np
 import pytest
-from fake_run import make_run
+from fake_run import (MOTION_KEYS, make_run, member_refinement_record, polish_record,
+                      refinement_record)
 
 from motplan.export import (REST_EPS, ExportNote, controller_times, export_csv, export_trajectory,
                             select_member, select_solution)
@@ -41,29 +42,6 @@ def parse(run):
 
 def _feasible(sol, mu):
     sol.update(max_constraint=-0.1, mu_avg=mu)
-
-
-# the keys of a motion's record in a refinement (Solution.to_json): without them a
-# refinement records no motion (a rejected polishing job, or "no trajectory")
-MOTION_KEYS = ("index", "x", "f", "g", "mu_avg", "max_constraint", "certificate", "trajectory")
-
-
-def _refinement(sol, **changes):
-    """A complete refinement record (Refinement.to_json) of motion ``sol`` with ``changes``."""
-    out = {"status": "Solve_Succeeded", "accepted": True, "reason": "improved", "iterations": 1,
-           "time": 0.1, "exchange": [], "objective_before": 0.5, "objective_after": 0.25}
-    out.update({k: v for k, v in sol.items() if k != "index"})
-    out.update(changes)
-    return out
-
-
-def _member_refinement(res, member, sol, **changes):
-    """A complete ``member_refinements`` entry (MemberRefinement.to_json) of front member
-    ``member`` holding motion ``sol``."""
-    e = res["algorithms"][member.split(":")[0]] if not member.startswith("polish") else res["polish"]
-    return {"member": member, "scalarisation": "member", "objective": "chebyshev",
-            "weights": [1.0] * 6, "reference": sol["f"], "zmin": e["zmin"], "zmax": e["zmax"],
-            "start_f": sol["f"], "wall_time": 1.0, **_refinement(sol, **changes)}
 
 
 # ---------------------------------------------------------------------- time grid
@@ -256,12 +234,12 @@ def test_member_selection_and_notes(run, res, parse):
     assert select_member(record, "nsga2:1", "pick").note == viol
     # refinements of the member: the last accepted one, else the last one's reason
     pick = res["algorithms"]["nsga2"]["pick"]
-    res["member_refinements"] = [_member_refinement(res, "nsga2:1", pick, accepted=False,
+    res["member_refinements"] = [member_refinement_record(res, "nsga2:1", pick, accepted=False,
                                                     reason="worse")]
     assert select_member(parse(res), "nsga2:1").note.startswith(
         "nsga2:1: its refinement was not accepted (worse); exporting the front member")
-    ok = _member_refinement(res, "nsga2:1", pick)
-    other = _member_refinement(res, "nsga2:0", pick)
+    ok = member_refinement_record(res, "nsga2:1", pick)
+    other = member_refinement_record(res, "nsga2:0", pick)
     res["member_refinements"] += [ok, other]
     record = parse(res)
     sel = select_member(record, "nsga2:1")
@@ -343,18 +321,8 @@ def test_a_malformed_chosen_record_names_file_key_and_field(res, parse):
 def _polished(res, g):
     """A ``polish`` section (DESIGN 9) holding the nsga2 pick as its accepted solution 0
     (with constraint values ``g``: its largest is its ``max_constraint``)."""
-    e = res["algorithms"]["nsga2"]
-    pick = e["pick"]
-    i, T = pick["index"], pick["trajectory"]["duration"]
-    sol = dict(pick, g=g, max_constraint=max(g) if g else 0.0)
-
-    def front(origin):
-        return {"f": [pick["f"]], "origin": [origin], "hypervolume": 0.5, "min_duration": T}
-    res["polish"] = {"members": 1, "min_time_starts": 0, "zmin": e["zmin"], "zmax": e["zmax"],
-                     "time": 1.0, "evolutionary": front({"algorithm": "nsga2", "index": i}),
-                     "solutions": [{"kind": "member", "start": {"algorithm": "nsga2", "index": i},
-                                    "start_f": pick["f"], **_refinement(sol)}],
-                     "front": front({"polish": 0}), "min_time": {"starts": [], "best": None}}
+    pick = res["algorithms"]["nsga2"]["pick"]
+    res["polish"] = polish_record(res, [refinement_record(pick, g=g, max_constraint=max(g, default=0.0))])
     return pick
 
 
@@ -373,7 +341,7 @@ def test_a_polished_member_is_exported_as_it_is_without_a_note(res, parse):
     assert select_member(record, f"nsga2:{pick['index']}").trajectory.to_json() == pick["trajectory"]
     assert select_member(record, "polish:0", "pick").note == ""
     # a refinement of the polished member that was not accepted is said, as for any member
-    res["member_refinements"] = [_member_refinement(res, "polish:0", pick, accepted=False,
+    res["member_refinements"] = [member_refinement_record(res, "polish:0", pick, accepted=False,
                                                     reason="worse")]
     assert select_member(parse(res), "polish:0").note == \
         "polish:0: its refinement was not accepted (worse); exporting the front member"
@@ -405,8 +373,8 @@ def test_member_errors_name_the_default_file(res, parse):
     cp = copy.deepcopy(pick["trajectory"]["control_points"])
     cp[1][0] = float("nan")
     bad = dict(pick, trajectory=dict(pick["trajectory"], control_points=cp))
-    res["member_refinements"] = [_member_refinement(res, "nsga2:0", pick, accepted=False),
-                                 _member_refinement(res, "nsga2:1", bad)]
+    res["member_refinements"] = [member_refinement_record(res, "nsga2:0", pick, accepted=False),
+                                 member_refinement_record(res, "nsga2:1", bad)]
     # refused when the record is read (when nsga2:1 was selected before), with the same text
     with pytest.raises(ValueError) as exc:
         parse(res, "result.json")
@@ -418,7 +386,7 @@ def test_member_errors_name_the_default_file(res, parse):
 
 def test_a_refined_member_selection_names_the_member(res, parse):
     pick = res["algorithms"]["nsga2"]["pick"]
-    res["member_refinements"] = [_member_refinement(res, "nsga2:2", pick)]
+    res["member_refinements"] = [member_refinement_record(res, "nsga2:2", pick)]
     record = parse(res)
     sel = select_member(record, "nsga2:2")
     assert (sel.algorithm, sel.which, sel.note) == ("nsga2:2", "refined", "")
@@ -427,7 +395,7 @@ def test_a_refined_member_selection_names_the_member(res, parse):
 
 def test_member_export_passes_which_and_writes_nested_folders(run, res, tmp_path):
     pick = res["algorithms"]["nsga2"]["pick"]
-    res["member_refinements"] = [_member_refinement(res, "nsga2:1", pick)]
+    res["member_refinements"] = [member_refinement_record(res, "nsga2:1", pick)]
     folder = tmp_path / "r"
     folder.mkdir()
     (folder / "result.json").write_text(json.dumps(res))
