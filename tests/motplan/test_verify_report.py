@@ -13,7 +13,7 @@ import json
 
 import numpy as np
 import pytest
-from fake_run import make_run, small_task
+from fake_run import make_run, member_refinement_record, polish_record, refinement_record, small_task
 
 from motplan.verify import format_report, verify_run
 from symbolic.trajectory import Parameterisation
@@ -214,12 +214,12 @@ def test_a_bound_equal_to_the_dense_worst_value_holds(feasible, tmp_path):
 def test_clearance_is_reported_where_and_at_which_point_it_is_smallest(tmp_path):
     from dataclasses import replace
     from symbolic import reference as ref
-    from motplan.runfolder import load_result, task_from_result
+    from motplan.record import load_run
     task = replace(small_task(), collision_points="arm")
     x = Parameterisation.from_task(task).straight_line(14.0)
     folder = make_run(tmp_path / "arm", task, algorithms=("nsga2",), refined=False, xs={"nsga2": x[None]})
-    res = load_result(folder)
-    task, rec = task_from_result(res), res["algorithms"]["nsga2"]["pick"]["trajectory"]
+    record = load_run(folder)
+    task, rec = record.task, record.algorithms["nsga2"].pick.trajectory.to_json()
     s = verify_run(folder, factor=2)["solutions"][0]
     n_obs = len(task.obstacles)
     points = set()
@@ -320,13 +320,13 @@ def test_the_zoom_finds_the_peak_between_dense_samples(feasible):
     value closes the gap left by the dense grid to 1 %, and is never below either."""
     from motplan.verify import dense_times
     from symbolic import reference as ref
-    from motplan.runfolder import load_result, task_from_result
-    res = load_result(feasible)
-    task, sol = task_from_result(res), res["algorithms"]["nsga2"]["pick"]
-    rec, T = sol["trajectory"], sol["trajectory"]["duration"]
+    from motplan.record import load_run
+    record = load_run(feasible)
+    task, traj = record.task, record.algorithms["nsga2"].pick.trajectory
+    rec, T = traj.to_json(), traj.duration
     rep = verify_run(feasible, factor=1)
     s = rep["solutions"][0]
-    t, u, span = dense_times(rec, s["per_span"])
+    t, u, span = dense_times(traj, s["per_span"])
     ph = ref.physics(task, rec, t, span)
     S = np.concatenate([ref.constraint_values(task, ph), -ref.min_eccentricity(task, ph)], axis=1)
     knots = np.asarray(rec["knots"], float)
@@ -364,18 +364,37 @@ def test_a_cell_without_obstacles_verifies_with_z3_zero(tmp_path):
 def test_malformed_reported_numbers_are_problems_not_crashes(feasible, tmp_path, bad):
     """A run folder edited by hand or from an older format: a missing or malformed ``f``
     reads as "not reported" (every judged objective a problem), a missing certificate as
-    no bound (every constraint unbounded)."""
+    no bound (every constraint unbounded). A malformed certificate in a run folder is
+    refused when the typed record reads it (naming the solution's key), so the dense
+    check is given the bad numbers directly, as verify_run gives it a solution's."""
+    from motplan.record import load_run, load_samples
+    from motplan.verify import COMPARED, check_solution
+
     def edit(sol, _):
         sol["f"] = bad
         sol["certificate"] = bad
-    rep = verify_run(_tamper(feasible, tmp_path, edit), factor=1)
-    s = rep["solutions"][0]
+    with pytest.raises(ValueError) as exc:
+        verify_run(_tamper(feasible, tmp_path, edit), factor=1)
+    assert str(exc.value).startswith(f"{tmp_path / 'result.json'}: key 'algorithms.nsga2.pick': "
+                                     "malformed ("), str(exc.value)
+    record = load_run(feasible)
+    pick, samples = record.algorithms["nsga2"].pick, load_samples(feasible)
+    s = check_solution(record.task, pick.trajectory, bad, bad, 1,
+                       {k: samples[f"nsga2_pick_{k}"] for k in COMPARED}, record.constraints)
     assert [o["reported"] for o in s["objectives"]] == [None] * 6
     assert [o["ok"] for o in s["objectives"]] == [False] * 5 + [True]
     assert s["unbounded"] == [c["name"] for c in s["constraints"]] and not s["certificate_ok"]
     assert all(c["certified"] is None for c in s["constraints"])
     assert s["crosscheck"]["max_rel_f_diff"] is None and s["crosscheck"]["objective"] is None
     assert not s["crosscheck"]["ok"]
+    if bad == "abc":  # text for f is refused when the record is read, too
+        return
+    # in a run folder (certificate intact): the verdict names the objective not reported
+
+    def edit_f(sol, _):
+        sol["f"] = bad
+    rep = verify_run(_tamper(feasible, tmp_path, edit_f), factor=1)
+    assert [o["reported"] for o in rep["solutions"][0]["objectives"]] == [None] * 6
     assert not rep["ok"] and "objective z1_time reported None against" in format_report(rep)
 
 
@@ -430,16 +449,17 @@ def test_stale_or_absent_samples(feasible, tmp_path):
 
 
 def test_dense_grid_size_and_check_solution_defaults(feasible):
-    from motplan.runfolder import load_result, task_from_result
+    from motplan.record import load_run
     from motplan.verify import check_solution
     # 1 x 5 intervals + 1 = 6 is even: made odd upwards (7), never coarser than the 6 nodes
     s = verify_run(feasible, factor=1)["solutions"][0]
     assert s["per_span"] == 7 and s["n_dense"] == 8 * 7
     # check_solution's defaults: factor 20 (101 per span), the task's constraint names
-    res = load_result(feasible)
-    one = check_solution(task_from_result(res), res["algorithms"]["nsga2"]["pick"])
+    record = load_run(feasible)
+    pick = record.algorithms["nsga2"].pick
+    one = check_solution(record.task, pick.trajectory, pick.f, pick.certificate.g)
     assert one["per_span"] == 101 and one["crosscheck"]["max_rel_physics_diff"] is None
-    assert [c["name"] for c in one["constraints"]] == res["constraints"]
+    assert [c["name"] for c in one["constraints"]] == record.constraints
     twenty = verify_run(feasible)["solutions"][0]
     assert [c["worst"] for c in one["constraints"]] == [c["worst"] for c in twenty["constraints"]]
 
@@ -456,17 +476,16 @@ def test_a_malformed_record_names_its_key(feasible, tmp_path, where):
     the error names the key of result.json where it sits."""
     res = json.loads((feasible / "result.json").read_text())
     pick = res["algorithms"]["nsga2"]["pick"]
-    bad = dict(pick, accepted=True, member="nsga2:0",
-               trajectory=dict(pick["trajectory"],
-                               control_points=[row[:-1] for row in pick["trajectory"]["control_points"]]))
+    bad = dict(pick, trajectory=dict(
+        pick["trajectory"], control_points=[row[:-1] for row in pick["trajectory"]["control_points"]]))
     key = {"pick": "algorithms.nsga2.pick", "polish": "polish.solutions[1]",
            "member": "member_refinements[0]"}[where]
     if where == "pick":
         res["algorithms"]["nsga2"]["pick"] = bad
     elif where == "polish":
-        res["polish"] = {"solutions": [dict(pick, accepted=True), bad]}
+        res["polish"] = polish_record(res, [refinement_record(pick), refinement_record(bad)])
     else:
-        res["member_refinements"] = [bad]
+        res["member_refinements"] = [member_refinement_record(res, "nsga2:0", bad)]
     (tmp_path / "r").mkdir()
     (tmp_path / "r" / "result.json").write_text(json.dumps(res))
     with pytest.raises(ValueError) as exc:
@@ -479,10 +498,11 @@ def test_a_malformed_record_names_its_key(feasible, tmp_path, where):
 def test_member_and_polished_refinements_are_checked_and_named(feasible, tmp_path):
     def edit(sol, dst):
         res = json.loads((dst / "result.json").read_text())
-        ref_ = dict(sol, accepted=True, status="Solve_Succeeded", member="nsga2:0")
+        ref_ = member_refinement_record(res, "nsga2:0", sol, accepted=True, status="Solve_Succeeded")
         ref_["f"] = [v * 1.01 for v in sol["f"]]
-        res["member_refinements"] = [dict(sol, accepted=False, member="nsga2:0"), ref_]
-        res["polish"] = {"solutions": [dict(sol, accepted=True)]}
+        res["member_refinements"] = [member_refinement_record(res, "nsga2:0", sol, accepted=False),
+                                     ref_]
+        res["polish"] = polish_record(res, [refinement_record(sol, accepted=True)])
         (dst / "result.json").write_text(json.dumps(res))
     dst = _tamper(feasible, tmp_path, lambda sol, dst: None)
     edit(json.loads((dst / "result.json").read_text())["algorithms"]["nsga2"]["pick"], dst)
