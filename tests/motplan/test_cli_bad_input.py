@@ -206,12 +206,13 @@ def _make_folder(kind, base, cli_run):
     if kind == "result-is-a-folder":
         res.mkdir()
         return d, [f"{res}: unreadable:"]
-    if kind in ("format-version-2", "format-version-missing", "format-version-string"):
+    if kind in ("format-version-1", "format-version-missing", "format-version-string"):
         shutil.copy(cli_run.path / "samples.npz", d / "samples.npz")
         data = json.loads((cli_run.path / "result.json").read_text())
-        if kind == "format-version-2":
-            data["format_version"] = 1  # an earlier motplan's run folder
-            frag = "format_version: 1 is not supported (this motplan reads version 2)"
+        if kind == "format-version-1":
+            data["format_version"] = 1  # an earlier motplan's run folder (format 2 is read)
+            frag = ("format_version: 1 is not supported (this motplan reads versions 2, 3; "
+                    "rerun the scenario)")
         elif kind == "format-version-string":
             data["format_version"] = "2"
             frag = "format_version: '2' is not supported"
@@ -225,7 +226,7 @@ def _make_folder(kind, base, cli_run):
 
 # every command with the three main cases; the other cases (all read by the same
 # cli._load_result) once each, spread over the commands
-FOLDER_CASES = [(c, k) for k in ("nonexistent", "truncated-json", "format-version-2")
+FOLDER_CASES = [(c, k) for k in ("nonexistent", "truncated-json", "format-version-1")
                 for c in COMMANDS] + [
     ("plot", "a-file"), ("export", "empty-folder"), ("verify", "not-utf8"),
     ("compare", "result-is-a-folder"), ("verify", "format-version-missing"),
@@ -243,16 +244,53 @@ def test_bad_run_folder(cli, cli_run, tmp_path, command, kind):
     assert not (tmp_path / "x.csv").exists()
 
 
-@pytest.mark.parametrize("kind", ["nonexistent", "empty-folder", "format-version-2"])
+@pytest.mark.parametrize("kind", ["nonexistent", "empty-folder", "format-version-1"])
 def test_bad_folder_to_resume(cli, cli_run, tmp_path, kind):
     run_dir, fragments = _make_folder(kind, tmp_path, cli_run)
     before = cli.tree(tmp_path)
     proc = cli.run("run", "--resume", run_dir, "--no-plots")
-    if kind == "format-version-2":
+    if kind == "format-version-1":
         cli.assert_user_error(proc, *fragments)
     else:
         cli.assert_user_error(proc, f"{run_dir}: no checkpoint to resume from")
     assert cli.tree(tmp_path) == before
+
+
+def _without(data, key):
+    """``data`` (JSON values) without ``key`` in any object, however deep."""
+    if isinstance(data, dict):
+        return {k: _without(v, key) for k, v in data.items() if k != key}
+    if isinstance(data, list):
+        return [_without(v, key) for v in data]
+    return data
+
+
+def test_a_format_2_run_folder_is_read(cli, tmp_path):
+    """A run folder of format 2 (motplan before the typed record: the keys of format 3
+    without ``reason_code``) is read, not refused: ``motplan verify`` and ``motplan
+    export`` say and write for it what they do for the same run in format 3."""
+    from fake_run import make_run, small_task
+    from symbolic.trajectory import Parameterisation
+    task = small_task()
+    x = Parameterisation.from_task(task).straight_line(14.0)  # slow and smooth: feasible
+    new = make_run(tmp_path / "v3", task, algorithms=("nsga2",), xs={"nsga2": x[None]})
+    data = json.loads((new / "result.json").read_text())
+    assert data["format_version"] == 3
+    old = tmp_path / "v2"
+    shutil.copytree(new, old)
+    (old / "result.json").write_text(json.dumps(dict(_without(data, "reason_code"), format_version=2)))
+    assert '"reason_code"' not in (old / "result.json").read_text()
+    got = {}
+    for folder in (new, old):
+        proc = cli.run("verify", folder, "--factor", "2")
+        cli.assert_ok(proc)
+        assert "result: OK" in proc.stdout
+        out = tmp_path / f"{folder.name}.csv"
+        exp = cli.run("export", folder, "--out", out)
+        cli.assert_ok(exp)
+        got[folder.name] = [p.stdout.replace(str(folder), "RUN").replace(str(out), "OUT")
+                            for p in (proc, exp)] + [out.read_text()]
+    assert got["v2"] == got["v3"]
 
 
 def test_corrupt_checkpoint_to_resume(cli, tmp_path):

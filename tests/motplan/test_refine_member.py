@@ -39,11 +39,12 @@ def refined_run(cli_run, tmp_path_factory, cli):
 def _lifted(refined_run):
     """The refined member's decision vector lifted onto the run's refinement space
     (``[refine] segments``, 16 in the test scenario)."""
-    from motplan.runfolder import task_from_result
+    from motplan.record import load_run
     from symbolic.trajectory import Parameterisation, fine_task, lift
-    task = task_from_result(refined_run.result)
-    x = refined_run.result["algorithms"]["nsga2"]["front"]["x"][refined_run.k]
-    segments = refined_run.result["scenario"]["refine"]["segments"]
+    record = load_run(refined_run.path)
+    task = record.task
+    x = record.algorithms["nsga2"].front.x[refined_run.k]
+    segments = record.scenario["refine"]["segments"]
     return lift(Parameterisation.from_task(task),
                 Parameterisation.from_task(fine_task(task, segments)), x)
 
