@@ -98,8 +98,8 @@ def test_infeasible_and_incomplete_notes(run, res, parse):
     sol["max_constraint"] = -0.5
     res["complete"] = True
     assert select_solution(parse(res), "nsga2", "pick").note == ""
-    # a solution without max_constraint (the run folders before format 2 carried only g;
-    # the largest g was then used): the typed record refuses it when it is read, naming
+    # a solution without max_constraint (every motplan run writes it; for one edited by
+    # hand the largest g was used): the typed record refuses it when it is read, naming
     # the key, instead of select_solution falling back to g
     del sol["max_constraint"]
     sol["g"] = [-1.0, 0.125, -2.0]
@@ -234,8 +234,8 @@ def test_member_selection_and_notes(run, res, parse):
     assert select_member(record, "nsga2:1", "pick").note == viol
     # refinements of the member: the last accepted one, else the last one's reason
     pick = res["algorithms"]["nsga2"]["pick"]
-    res["member_refinements"] = [member_refinement_record(res, "nsga2:1", pick, accepted=False,
-                                                    reason="worse")]
+    res["member_refinements"] = [
+        member_refinement_record(res, "nsga2:1", pick, accepted=False, reason="worse")]
     assert select_member(parse(res), "nsga2:1").note.startswith(
         "nsga2:1: its refinement was not accepted (worse); exporting the front member")
     ok = member_refinement_record(res, "nsga2:1", pick)
@@ -341,8 +341,8 @@ def test_a_polished_member_is_exported_as_it_is_without_a_note(res, parse):
     assert select_member(record, f"nsga2:{pick['index']}").trajectory.to_json() == pick["trajectory"]
     assert select_member(record, "polish:0", "pick").note == ""
     # a refinement of the polished member that was not accepted is said, as for any member
-    res["member_refinements"] = [member_refinement_record(res, "polish:0", pick, accepted=False,
-                                                    reason="worse")]
+    res["member_refinements"] = [
+        member_refinement_record(res, "polish:0", pick, accepted=False, reason="worse")]
     assert select_member(parse(res), "polish:0").note == \
         "polish:0: its refinement was not accepted (worse); exporting the front member"
 
