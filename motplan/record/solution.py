@@ -15,6 +15,18 @@ def _arr(v) -> np.ndarray:
     return np.asarray(v, float)
 
 
+def _vector(v, where: str, key: str) -> np.ndarray:
+    """A 1-d array of finite-or-not floats; ValueError naming the key for anything else
+    (null, text, nested lists)."""
+    try:
+        a = np.asarray(v, float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.ndim != 1:
+        raise ValueError(f"{where}: key '{key}': expected a list of numbers")
+    return a
+
+
 def _opt_float(v):
     return None if v is None else float(v)
 
@@ -75,15 +87,25 @@ class Solution:
         the run's constraint names, given to the certificate."""
         if not isinstance(d, dict):
             raise ValueError(f"{where}: key '{key}': expected an object")
+        traj = Trajectory.from_json(d.get("trajectory"), where, f"{key}.trajectory") \
+            if "trajectory" in d else None
         try:
             cert = Certificate.from_dict(d["certificate"], names)
-            return cls(_arr(d["x"]), _arr(d["f"]), _arr(d["g"]), float(d["mu_avg"]),
-                       float(d["max_constraint"]), cert,
+            vec = {k: _vector(d[k], where, f"{key}.{k}") for k in ("x", "f", "g")}
+            if vec["f"].shape != (6,):
+                raise ValueError(f"{where}: key '{key}.f': expected 6 objectives, got "
+                                 f"{vec['f'].size}")
+            return cls(vec["x"], vec["f"], vec["g"], float(d["mu_avg"]),
+                       float(d["max_constraint"]), cert, traj if traj is not None else
                        Trajectory.from_json(d["trajectory"], where, f"{key}.trajectory"),
                        None if d.get("index") is None else int(d["index"]))
         except KeyError as exc:
             raise ValueError(f"{where}: key '{key}.{exc.args[0]}': missing") from None
         except (TypeError, AttributeError) as exc:
+            raise ValueError(f"{where}: key '{key}': malformed ({exc})") from None
+        except ValueError as exc:
+            if str(exc).startswith(f"{where}: "):
+                raise
             raise ValueError(f"{where}: key '{key}': malformed ({exc})") from None
 
 

@@ -362,11 +362,10 @@ def test_a_cell_without_obstacles_verifies_with_z3_zero(tmp_path):
 
 @pytest.mark.parametrize("bad", [None, "abc", [1.0, 2.0]], ids=["missing", "text", "short"])
 def test_malformed_reported_numbers_are_problems_not_crashes(feasible, tmp_path, bad):
-    """A run folder edited by hand or from an older format: a missing or malformed ``f``
-    reads as "not reported" (every judged objective a problem), a missing certificate as
-    no bound (every constraint unbounded). A malformed certificate in a run folder is
-    refused when the typed record reads it (naming the solution's key), so the dense
-    check is given the bad numbers directly, as verify_run gives it a solution's."""
+    """The dense check given a missing or malformed ``f`` reads it as "not reported"
+    (every judged objective a problem), a missing certificate as no bound (every
+    constraint unbounded). In a run folder both are refused when the typed record reads
+    it, naming the key, so the dense check is given the bad numbers directly."""
     from motplan.record import load_run, load_samples
     from motplan.verify import COMPARED, check_solution
 
@@ -387,15 +386,15 @@ def test_malformed_reported_numbers_are_problems_not_crashes(feasible, tmp_path,
     assert all(c["certified"] is None for c in s["constraints"])
     assert s["crosscheck"]["max_rel_f_diff"] is None and s["crosscheck"]["objective"] is None
     assert not s["crosscheck"]["ok"]
-    if bad == "abc":  # text for f is refused when the record is read, too
-        return
-    # in a run folder (certificate intact): the verdict names the objective not reported
+    # in a run folder (certificate intact) a null, text or short f is refused when the
+    # record is read, naming the key (verify used to report it as "not reported")
 
     def edit_f(sol, _):
         sol["f"] = bad
-    rep = verify_run(_tamper(feasible, tmp_path, edit_f), factor=1)
-    assert [o["reported"] for o in rep["solutions"][0]["objectives"]] == [None] * 6
-    assert not rep["ok"] and "objective z1_time reported None against" in format_report(rep)
+    with pytest.raises(ValueError) as exc:
+        verify_run(_tamper(feasible, tmp_path, edit_f), factor=1)
+    assert str(exc.value).startswith(f"{tmp_path / 'result.json'}: key 'algorithms.nsga2.pick.f': "
+                                     "expected "), str(exc.value)
 
 
 def _edit_samples(key, change):
