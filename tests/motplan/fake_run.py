@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motplan.runfolder import FORMAT_VERSION
+from motplan.record import FORMAT_VERSION
 from motplan.runner import task_record
 from symbolic.certify import certificate
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
@@ -120,7 +120,7 @@ def make_run(folder, task: Task | None = None, algorithms=("nsga2", "mode"), ref
         n_eval = 100 * (a + 1) * 10
         algs[alg] = {
             "params": {"pop_size": 100, "n_gen": 10}, "n_eval": n_eval, "n_gen": 10,
-            "time_total": 1.5, "time_eval": 1.0, "n_nonfinite": 0,
+            "stop_reason": "n_gen", "time_total": 1.5, "time_eval": 1.0, "n_nonfinite": 0,
             "feasible": bool(np.any(G.max(axis=1) <= 0)), "n_feasible": int(np.sum(G.max(axis=1) <= 0)),
             "front": {"x": X.tolist(), "f": F.tolist(), "g": G.tolist()},
             "zmin": zmin.tolist(), "zmax": zmax.tolist(), "pick": pick, "refined": entry_refined,
