@@ -3,6 +3,7 @@ certified at every instant, the fuzzy pick and its refinement, the metrics."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -65,6 +66,15 @@ class Rejected:
         return cls(int(d["count"]), _mat(d["x"]), _mat(d["f"], 6), _mat(d["g_dense"]))
 
 
+class FixedEffort(NamedTuple):
+    """The algorithm effort on a fixed run time: ``t_run`` [s], the evaluations done in
+    it and the effort [s] (``metrics.algorithm_effort_fixed``)."""
+
+    t_run: float
+    n_eval: int
+    effort: float
+
+
 @dataclass
 class Metrics:
     """The paper's four metrics (SSM, RNI, optimiser overhead, algorithm effort, also on
@@ -76,6 +86,11 @@ class Metrics:
     algorithm_effort: float
     algorithm_effort_fixed: dict  # {"t_run": s, "n_eval": int, "effort": float}
     hypervolume: float
+
+    @property
+    def fixed(self) -> FixedEffort:
+        fx = self.algorithm_effort_fixed
+        return FixedEffort(fx["t_run"], fx["n_eval"], fx["effort"])
 
     def to_json(self) -> dict:
         return {"ssm": self.ssm, "rni": self.rni, "optimizer_overhead": self.optimizer_overhead,
@@ -124,6 +139,20 @@ class AlgorithmRecord:
         if self.refined is not None and self.refined.solution is not None:
             out.append(("refined", self.refined.solution))
         return out
+
+    @property
+    def binding(self) -> list[tuple[str, float]]:
+        """``(constraint, value)`` of the least-violating solution's binding constraints
+        when no member is feasible (``infeasible.binding``); empty otherwise."""
+        return [(b["constraint"], b["value"]) for b in (self.infeasible or {}).get("binding", [])]
+
+    @property
+    def convergence_curve(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(n_eval, hypervolume)`` of the convergence history, as arrays of one length."""
+        ne = np.asarray(self.convergence.get("n_eval") or [], float)
+        hv = np.asarray(self.convergence.get("hypervolume") or [], float)
+        n = min(len(ne), len(hv))
+        return ne[:n], hv[:n]
 
     def to_json(self) -> dict:
         out = {"params": self.params, "n_eval": int(self.n_eval), "n_gen": int(self.n_gen),

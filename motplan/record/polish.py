@@ -3,10 +3,44 @@ single front members (``member_refinements``, ``motplan refine --member``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .solution import Refinement
+
+
+class Start(NamedTuple):
+    """A polishing job's start: member ``index`` of ``algorithm``'s evolutionary front
+    (the ``{"algorithm", "index"}`` of ``polish``)."""
+
+    algorithm: str
+    index: int
+
+    @classmethod
+    def from_json(cls, d) -> "Start":
+        return cls(d.get("algorithm"), d.get("index"))
+
+
+class MinTimeResult(NamedTuple):
+    """One minimum-time refinement (``polish.min_time.starts[i]``): its start, the
+    start's and the refined duration [s] (None: the start was kept) and why."""
+
+    start: Start
+    start_duration: float
+    duration: float | None
+    reason: str
+
+
+class EndResult(NamedTuple):
+    """One end refinement (``polish.ends[i]``): the ``objective`` improved alone, its
+    start, the start's and the refined value (None: the start was kept) and why."""
+
+    objective: str
+    start: Start
+    start_value: float
+    value: float | None
+    reason: str
 
 
 @dataclass
@@ -52,6 +86,10 @@ class PolishSolution:
     def accepted(self) -> bool:
         return self.refinement.accepted
 
+    @property
+    def start_member(self) -> Start:
+        return Start.from_json(self.start)
+
     def to_json(self) -> dict:
         out = {"kind": self.kind, "start": self.start, "start_f": self.start_f.tolist()}
         if self.objective is not None:
@@ -89,6 +127,16 @@ class PolishRecord:
         """``(j, solution)`` of the accepted refinements (each has a motion)."""
         return [(j, s) for j, s in enumerate(self.solutions)
                 if s.accepted and s.refinement.solution is not None]
+
+    def min_time_results(self) -> list[MinTimeResult]:
+        """The minimum-time refinements, one per start (``min_time.starts``)."""
+        return [MinTimeResult(Start.from_json(s["start"]), s["start_duration"], s["duration"],
+                              s["reason"]) for s in (self.min_time or {}).get("starts", [])]
+
+    def end_results(self) -> list[EndResult]:
+        """The end refinements (``ends``; none without them)."""
+        return [EndResult(e["objective"], Start.from_json(e["start"]), e["start_value"],
+                          e["value"], e["reason"]) for e in self.ends or []]
 
     def to_json(self) -> dict:
         out = {"members": int(self.members), "min_time_starts": int(self.min_time_starts),

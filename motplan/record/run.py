@@ -115,6 +115,31 @@ class RunRecord:
     def folder(self) -> Path | None:
         return None if self.path is None else Path(self.path).parent
 
+    def _echo(self, *keys, default=None):
+        """``scenario[k0][k1]...`` of the scenario echo, or ``default`` where absent."""
+        d = self.scenario
+        for k in keys:
+            if not isinstance(d, dict) or k not in d:
+                return default
+            d = d[k]
+        return d
+
+    @property
+    def scenario_name(self) -> str | None:
+        """The scenario's ``name`` (None: the echo has none)."""
+        return self._echo("name")
+
+    @property
+    def scenario_description(self) -> str | None:
+        return self._echo("description")
+
+    @property
+    def collision_margin(self) -> float | None:
+        """The clearance the refinements keep [m] (the scenario's ``collision.margin``)
+        as given, or None when it is not a number."""
+        m = self._echo("collision", "margin")
+        return m if isinstance(m, (int, float)) and not isinstance(m, bool) else None
+
     def solutions(self) -> list[tuple[str, str, Solution]]:
         """Every reported motion of the algorithms: ``(algorithm, "pick"|"refined", motion)``."""
         return [(alg, which, s) for alg, rec in self.algorithms.items()
@@ -250,6 +275,25 @@ def load_run(run_dir) -> RunRecord:
     reason: the CLI's one line, exit code 2) when it cannot be read."""
     data, path = read_result_json(run_dir)
     return RunRecord.from_json(data, path)
+
+
+@dataclass(frozen=True)
+class RunHeader:
+    """What ``result.json`` says of its run without its algorithms' records (also of
+    the partial file of a run interrupted before any algorithm finished): the scenario
+    echo (None if absent) and whether the run is complete."""
+
+    scenario: dict | None
+    complete: bool
+    path: str
+
+
+def load_header(run_dir) -> RunHeader:
+    """The :class:`RunHeader` of a run folder; :class:`RunFolderError` as :func:`load_run`
+    for a folder or file that cannot be read."""
+    data, path = read_result_json(run_dir)
+    sc = data.get("scenario")
+    return RunHeader(sc if isinstance(sc, dict) else None, data.get("complete") is True, str(path))
 
 
 def load_samples(run_dir) -> dict | None:
