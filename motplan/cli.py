@@ -155,8 +155,9 @@ def cmd_run(args) -> int:
         write_report(out)
         t_report = time.perf_counter() - t1
     from .summary import summary_markdown, verdict_lines
-    print(summary_markdown(result))
-    for line in verdict_lines(result):
+    record = _load_record(out)
+    print(summary_markdown(record))
+    for line in verdict_lines(record):
         print(line)
     rest = "writing the folder" + ("" if args.no_plots else " and drawing the figures")
     if t_report is not None:
@@ -176,25 +177,25 @@ def _load_result(run_dir) -> dict:
         raise UserError(exc.file, exc.key, exc.reason) from None
 
 
-def cmd_compare(args) -> int:
-    from refine.compare import compare_rows, markdown_table
-    data = _load_result(args.run_dir)
+def _load_record(run_dir):
+    """The :class:`motplan.record.RunRecord` of a run folder, after :func:`_load_result`'s
+    checks (their messages); a UserError saying what is wrong with it."""
+    from .record import RunFolderError, load_run
+    _load_result(run_dir)
     try:
-        rows = compare_rows(data["algorithms"], data.get("constraints"))
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise UserError(str(Path(args.run_dir) / "result.json"), "algorithms",
-                        f"malformed algorithm record ({type(exc).__name__}: {exc})") from None
-    print(markdown_table(rows))
-    if isinstance(data.get("polish"), dict):
-        from refine.compare import front_table
-        try:
-            text = front_table(data["polish"])
-        except (KeyError, TypeError, ValueError, IndexError) as exc:
-            raise UserError(str(Path(args.run_dir) / "result.json"), "polish",
-                            f"malformed polish record ({type(exc).__name__}: {exc})") from None
+        return load_run(run_dir)
+    except RunFolderError as exc:
+        raise UserError(exc.file, exc.key, exc.reason) from None
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare_rows, front_table, markdown_table
+    record = _load_record(args.run_dir)  # its content checked: a malformed record is refused
+    print(markdown_table(compare_rows(record.algorithms, record.constraints)))
+    if record.polish is not None:
         print("\nPure evolutionary against polished front (hypervolume on the run's "
               "normalisation):\n")
-        print(text)
+        print(front_table(record.polish))
     return 0
 
 

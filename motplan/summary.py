@@ -5,11 +5,14 @@ task (:func:`is_paper_task`); for another robot or cell they would mean nothing.
 """
 from __future__ import annotations
 
+import dataclasses
 from functools import lru_cache
 
 import numpy as np
 
 from symbolic.model import OBJECTIVES
+
+from .record import RunRecord
 
 # The paper's Tables IV-VI (seed text, section 6), for comparison only.
 PAPER_TABLE_IV = {
@@ -29,9 +32,9 @@ PAPER_TASK_KEYS = ("robot", "start", "goal", "payload_mass", "payload_com",
 
 
 @lru_cache(maxsize=1)
-def _paper_task() -> dict:
-    from .scenario import load_scenario, task_record
-    return task_record(load_scenario(None).task)
+def _paper_task():
+    from .scenario import load_scenario
+    return load_scenario(None).task
 
 
 def _same(a, b) -> bool:
@@ -50,28 +53,29 @@ def _same(a, b) -> bool:
 
 def _geometry(obstacles) -> list:
     """Obstacles without their names, in a fixed order."""
-    out = [{k: o.get(k) for k in ("center", "semi_axes", "velocity", "spin")}
-           for o in obstacles if isinstance(o, dict)]
-    return sorted(out, key=repr) if len(out) == len(obstacles) else [None]
+    return sorted(({"center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
+                    "velocity": o.velocity.tolist(), "spin": o.spin} for o in obstacles), key=repr)
 
 
-def is_paper_task(result: dict) -> bool:
-    """Whether ``result.json``'s ``task`` is the paper's section-5 task: the built-in
-    scenario's (``motplan run`` with no scenario, ``examples/puma560_paper.toml``) or any
+def _task_value(task, key: str):
+    """``task``'s ``key`` (one of :data:`PAPER_TASK_KEYS`) as plain values."""
+    v = getattr(task, key)
+    if key == "robot":
+        return v.to_dict()
+    if key == "gripper":
+        return dataclasses.asdict(v)
+    if key == "obstacles":
+        return _geometry(v)
+    return v.tolist() if isinstance(v, np.ndarray) else v
+
+
+def is_paper_task(record: RunRecord) -> bool:
+    """Whether the run's task is the paper's section-5 task: the built-in scenario's
+    (``motplan run`` with no scenario, ``examples/puma560_paper.toml``) or any
     scenario's whose robot, start, goal, payload, gripper, obstacles (names aside) and
     collision points equal it; the discretisation (:data:`PAPER_TASK_KEYS`) may differ."""
-    task, paper = result.get("task"), _paper_task()
-    if not isinstance(task, dict) or any(k not in task for k in PAPER_TASK_KEYS):
-        return False
-    for k in PAPER_TASK_KEYS:
-        a, b = task[k], paper[k]
-        if k == "obstacles":
-            if not isinstance(a, list):
-                return False
-            a, b = _geometry(a), _geometry(b)
-        if not _same(a, b):
-            return False
-    return True
+    task, paper = record.task, _paper_task()
+    return all(_same(_task_value(task, k), _task_value(paper, k)) for k in PAPER_TASK_KEYS)
 
 
 def _fmt(v) -> str:
@@ -90,43 +94,47 @@ def _table(head, rows) -> str:
     return "\n".join(out)
 
 
-def run_time_text(result: dict) -> str:
-    """``"run time 9.39 s (building the model 0.52 s)"``: ``result.json``'s top-level
-    ``time_total``, the run from building the model to the last refinement (not the
-    files and figures written after it). Each algorithm's own ``time_total`` is its
-    EA time: its evolutionary search (``T_run`` of eq. 33)."""
-    text = f"run time {result['time_total']:.2f} s"
-    if isinstance(result.get("time_build"), (int, float)):
-        text += f" (building the model {result['time_build']:.2f} s)"
-    return text
+def run_time_text(record: RunRecord) -> str:
+    """``"run time 9.39 s (building the model 0.52 s)"``: the run's ``time_total``, from
+    building the model to the last refinement (not the files and figures written after
+    it). Each algorithm's own ``time_total`` is its EA time: its evolutionary search
+    (``T_run`` of eq. 33)."""
+    return f"run time {record.time_total:.2f} s (building the model {record.time_build:.2f} s)"
 
 
-def summary_markdown(result: dict) -> str:
+def _as_record(record) -> RunRecord:
+    # the runner passes its result.json dict until it builds a RunRecord (issue 23): parsed
+    # here as the file would be; to go once the runner passes the record
+    return record if isinstance(record, RunRecord) else RunRecord.from_json(record, "result.json")
+
+
+def summary_markdown(record: RunRecord) -> str:
     """The summary (``summary.md``): objectives, algorithm effort and metrics of each
     algorithm, with the paper's rows when the task is the paper's."""
-    algs = result["algorithms"]
-    paper = is_paper_task(result)
-    parts = [f"# motplan run: {result['scenario'].get('name', '')}",
-             f"seed {result['seed']}, {result['n_var']} decision variables, "
-             f"{result['task']['n_samples']} samples; {run_time_text(result)}"]
+    record = _as_record(record)
+    algs = record.algorithms
+    paper = is_paper_task(record)
+    name = record.scenario_name
+    parts = [f"# motplan run: {'' if name is None else name}",
+             f"seed {record.seed}, {record.n_var} decision variables, "
+             f"{record.task.trajectory.n_samples} samples; {run_time_text(record)}"]
     if not paper:
         parts.append("\n(The paper's rows of Tables IV-VI are shown for the paper's task only.)")
     for name, rec in algs.items():
-        if not rec["feasible"]:
-            inf = rec.get("infeasible", {})
-            b = ", ".join(f"{d['constraint']} ({d['value']:.3g})" for d in inf.get("binding", []))
+        if not rec.feasible:
+            b = ", ".join(f"{c} ({v:.3g})" for c, v in rec.binding)
             parts.append(f"\n**{LABELS.get(name, name)}: no feasible trajectory found.** "
                          f"Least-violating solution's binding constraints: {b or '-'}")
     rows = []
     for name, rec in algs.items():
         lab = LABELS.get(name, name)
-        rows.append([f"{lab} zmax", *rec["zmax"], None])
-        rows.append([f"{lab} zmin", *rec["zmin"], None])
-        rows.append([f"{lab} pick", *rec["pick"]["f"], rec["pick"]["mu_avg"]])
-        ref = rec.get("refined")
-        if ref:
-            tag = "refined" if ref["accepted"] else "refined (kept pick)"
-            rows.append([f"{lab} {tag}", *ref["f"], ref["mu_avg"]])
+        rows.append([f"{lab} zmax", *rec.zmax, None])
+        rows.append([f"{lab} zmin", *rec.zmin, None])
+        rows.append([f"{lab} pick", *rec.pick.f, rec.pick.mu_avg])
+        ref = rec.refined
+        if ref is not None and ref.solution is not None:
+            tag = "refined" if ref.accepted else "refined (kept pick)"
+            rows.append([f"{lab} {tag}", *ref.solution.f, ref.solution.mu_avg])
     for k in ("zmax", "zmin", "nsga2", "mode") if paper else ():
         v = PAPER_TABLE_IV[k]
         rows.append([f"paper {LABELS.get(k, k)}", *v[:6], v[6] if len(v) > 6 else None])
@@ -136,10 +144,10 @@ def summary_markdown(result: dict) -> str:
                  "them). Refined rows are re-evaluated with the exact model.")
     rows = []
     for name, rec in algs.items():
-        m = rec["metrics"]
-        fx = m["algorithm_effort_fixed"]
-        rows.append([LABELS.get(name, name), rec["time_total"], rec["n_eval"], m["algorithm_effort"],
-                     fx["t_run"], fx["n_eval"], fx["effort"]])
+        m = rec.metrics
+        fx = m.fixed
+        rows.append([LABELS.get(name, name), rec.time_total, rec.n_eval, m.algorithm_effort,
+                     fx.t_run, fx.n_eval, fx.effort])
     for k, (t, n, e) in PAPER_TABLE_V.items() if paper else ():
         rows.append([f"paper {LABELS[k]}", None, None, None, t, n, e])
     parts.append("\n## Algorithm effort" + (" (Table V)\n" if paper else "\n"))
@@ -147,11 +155,11 @@ def summary_markdown(result: dict) -> str:
                          "N_eval in T_run", "effort (fixed) [s]"], rows))
     rows = []
     for name, rec in algs.items():
-        m = rec["metrics"]
-        ref = rec.get("refined") or {}
-        rows.append([LABELS.get(name, name), m["ssm"], m["rni"], m["optimizer_overhead"],
-                     m["hypervolume"], rec["n_eval"], rec["time_total"], rec["time_eval"],
-                     ref.get("time"), ref.get("iterations"), ref.get("status")])
+        m = rec.metrics
+        ref = rec.refined
+        rows.append([LABELS.get(name, name), m.ssm, m.rni, m.optimizer_overhead,
+                     m.hypervolume, rec.n_eval, rec.time_total, rec.time_eval,
+                     *((None,) * 3 if ref is None else (ref.time, ref.iterations, ref.status))])
     for k, (s, r, o) in PAPER_TABLE_VI.items() if paper else ():
         rows.append([f"paper {LABELS[k]}", s, r, o, None, None, None, None, None, None, None])
     parts.append("\n## Performance metrics" + (" (Table VI)\n" if paper else "\n"))
@@ -159,10 +167,10 @@ def summary_markdown(result: dict) -> str:
                          "eval time [s]", "refine time [s]", "IPOPT iter", "IPOPT status"], rows))
     parts.append("\nHV: hypervolume of the feasible front, objectives normalised over the "
                  "union of the algorithms' fronts (z6 negated), reference point 1.1.")
-    if isinstance(result.get("polish"), dict):
-        from refine.compare import front_table
+    if record.polish is not None:
+        from .compare import front_table
         parts.append("\n## Front polishing\n")
-        parts.append(front_table(result["polish"]))
+        parts.append(front_table(record.polish))
         parts.append("\nThe polished front: the non-dominated union of the evolutionary front "
                      "and every accepted refinement (front members polished in place, "
                      "minimum-time refinements, refined picks), each certified feasible at "
@@ -170,33 +178,26 @@ def summary_markdown(result: dict) -> str:
     return "\n".join(parts) + "\n"
 
 
-def verdict_lines(result: dict) -> list[str]:
+def verdict_lines(record: RunRecord) -> list[str]:
     """One line per reported motion: its dense certificate's verdict, worst constraint
     and where (:meth:`symbolic.certify.Certificate.line`)."""
-    from symbolic.certify import Certificate
-    names = result.get("constraints") if isinstance(result.get("constraints"), list) else None
     out = []
-    for name, rec in result["algorithms"].items():
-        for which in ("pick", "refined"):
-            sol = rec.get(which)
-            if not isinstance(sol, dict) or not isinstance(sol.get("certificate"), dict):
-                continue
+    for name, rec in record.algorithms.items():
+        for which, sol in rec.solutions():
             label = f"{LABELS.get(name, name)} {which}"
-            if which == "refined" and not sol.get("accepted"):
+            if which == "refined" and not rec.refined.accepted:
                 label += " (not accepted, the pick is kept)"
-            out.append(f"{label}: {Certificate.from_dict(sol['certificate'], names).line()}")
-    pol = result.get("polish")
-    sols = [s for s in (pol.get("solutions") or []) if s.get("accepted")] \
-        if isinstance(pol, dict) else []
+            out.append(f"{label}: {sol.certificate.line()}")
+    sols = [s for _, s in record.polish.accepted()] if record.polish is not None else []
     if sols:
-        certs = [Certificate.from_dict(s["certificate"], names) for s in sols]
+        certs = [s.refinement.solution.certificate for s in sols]
         bad = sum(1 for c in certs if not c.feasible)
         j = max(range(len(certs)), key=lambda k: certs[k].worst[1])
         name, v, t = certs[j].worst
+        start = sols[j].start_member
         head = f"polished front: {len(sols)} refined motions"
         out.append(f"{head}, {bad} NOT FEASIBLE at every instant" if bad else
                    f"{head}, each feasible at every instant (closest to a limit: {name} "
-                   f"{v:+.3g} at t = {t:.3f} s, in the {sols[j]['kind'].replace('_', '-')} "
-                   f"refinement from {sols[j]['start']['algorithm']} member "
-                   f"{sols[j]['start']['index']})")
+                   f"{v:+.3g} at t = {t:.3f} s, in the {sols[j].kind.replace('_', '-')} "
+                   f"refinement from {start.algorithm} member {start.index})")
     return out

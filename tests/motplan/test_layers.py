@@ -52,6 +52,7 @@ def test_runfolder_is_the_bottom():
 
 @pytest.mark.parametrize("module, forbidden", [
     ("plots", {"verify", "runner", "export", "cli", "campaign"}),
+    ("compare", {"runner", "plots", "export", "verify", "cli", "campaign", "summary", "report"}),
     ("export", {"runner", "plots", "verify", "cli"}),
     ("verify", {"runner", "plots", "export", "cli"}),
     ("stats", {"runner", "cli", "campaign"}),

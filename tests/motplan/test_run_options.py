@@ -13,10 +13,13 @@ import re
 import numpy as np
 import pytest
 
-from motplan.runner import RunOptions, n_feasible, refine_enabled, task_record
+from motplan.record import AlgorithmRecord, Front, Metrics, RunRecord, Solution, Trajectory
+from motplan.runner import RunOptions, n_feasible, refine_enabled
 from motplan.scenario import load_scenario, scenario_from_dict
 from motplan.summary import is_paper_task, summary_markdown
-from symbolic.model import CONSTRAINTS, OBJECTIVES
+from symbolic.certify import Certificate
+from symbolic.model import CONSTRAINTS, MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
+from symbolic.trajectory import Parameterisation
 
 PAPER_ROWS = ("paper zmax", "paper zmin", "paper NSGA-II", "paper MODE")
 
@@ -48,17 +51,27 @@ def test_the_command_line_decides_the_refinement_over_the_scenario(cli_choice, e
 
 
 # ---------------------------------------------------------------------- paper rows
-def _result(scenario) -> dict:
-    """A minimal result.json of ``scenario`` (one algorithm, made-up numbers)."""
-    rec = {"feasible": True, "zmax": [2.0] * 6, "zmin": [1.0] * 6,
-           "pick": {"f": [1.5] * 6, "mu_avg": 0.5}, "refined": None, "time_total": 0.3,
-           "time_eval": 0.1, "n_eval": 100,
-           "metrics": {"ssm": 0.1, "rni": 1.0, "optimizer_overhead": 0.5, "hypervolume": 0.2,
-                       "algorithm_effort": 0.003,
-                       "algorithm_effort_fixed": {"t_run": 2.0, "n_eval": 600, "effort": 0.0033}}}
-    return {"scenario": scenario.raw, "scenario_source": scenario.source, "seed": 1,
-            "n_var": 31, "task": task_record(scenario.task), "time_total": 9.39,
-            "time_build": 0.52, "algorithms": {"nsga2": rec}}
+def _result(scenario) -> RunRecord:
+    """A minimal run record of ``scenario`` (one algorithm, made-up numbers)."""
+    task = scenario.task
+    par = Parameterisation.from_task(task)
+    x = par.straight_line(10.0)
+    n_c, n_o = len(CONSTRAINTS), len(task.obstacles)
+    cert = Certificate(np.full(n_c, -0.5), np.zeros(n_c), np.full(n_o, 2.0), np.zeros(n_o))
+    pick = Solution(x, np.full(6, 1.5), np.full(n_c, -0.5), 0.5, -0.5, cert,
+                    Trajectory.from_json(par.to_record(x), "result.json", "pick.trajectory"), 0)
+    rec = AlgorithmRecord(
+        params={}, n_eval=100, n_gen=5, stop_reason="n_gen", time_total=0.3, time_eval=0.1,
+        n_nonfinite=0, feasible=True, n_feasible=1,
+        front=Front(x[None], pick.f[None], pick.g[None]), rejected=None, zmin=np.ones(6), zmax=np.full(6, 2.0), pick=pick,
+        metrics=Metrics(ssm=0.1, rni=1.0, optimizer_overhead=0.5, algorithm_effort=0.003,
+                        algorithm_effort_fixed={"t_run": 2.0, "n_eval": 600, "effort": 0.0033},
+                        hypervolume=0.2),
+        convergence={"n_eval": [], "hypervolume": []})
+    return RunRecord(scenario.raw, scenario.source, 1, None, task, list(OBJECTIVES),
+                     list(OBJECTIVE_UNITS), list(MAXIMIZE), list(CONSTRAINTS), 31, False, None,
+                     time_build=0.52, time_total=9.39, hv_normalisation=None,
+                     algorithms={"nsga2": rec})
 
 
 def _variant(**changes):
@@ -97,7 +110,7 @@ def test_paper_rows_for_a_scenario_whose_task_is_the_papers():
     assert is_paper_task(res)
     assert _paper_rows(summary_markdown(res)) == list(PAPER_ROWS)
     # a result.json written to disk and read back (floats round-trip)
-    assert is_paper_task(json.loads(json.dumps(res)))
+    assert is_paper_task(RunRecord.from_json(json.loads(json.dumps(res.to_json())), "result.json"))
 
 
 @pytest.mark.parametrize("changes", [

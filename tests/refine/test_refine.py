@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from evolution import NSGA2, fuzzy_pick, minimize
-from refine.compare import compare_rows, dominance, markdown_table
 from refine.scalarize import mu_avg, scalarize
 from refine.stage import RefineOptions, refine_pick
 from symbolic.model import MAXIMIZE
@@ -123,21 +122,6 @@ def test_scalarisations_hand_values():
     zmax2 = zmax.copy()
     zmax2[0] = 0.0
     assert scalarize(z, zmin, zmax2, MAXIMIZE, "fuzzy") == pytest.approx(1.5 / 6)
-
-
-def test_dominance_and_table():
-    assert dominance([1, 1, 0, 1, 1, 2], [2, 1, 0, 1, 1, 1]) == "dominates"
-    assert dominance([2, 1, 0, 1, 1, 1], [1, 1, 0, 1, 1, 2]) == "dominated"
-    assert dominance([1, 2, 0, 1, 1, 1], [2, 1, 0, 1, 1, 1]) == "non-dominated"
-    rec = {"zmin": [0] * 6, "zmax": [2] * 6, "time_total": 1.5,
-           "pick": {"f": [1, 1, 0, 1, 1, 1], "g": [-0.1] * 32},
-           "refined": {"f": [0.5, 1, 0, 1, 1, 1.5], "g": [-1e-9] * 32, "accepted": True,
-                       "status": "Solve_Succeeded", "time": 2.0}}
-    rows = compare_rows({"nsga2": rec})
-    assert [r["solution"] for r in rows] == ["pick", "refined"]
-    assert rows[1]["relation"].startswith("dominates")
-    assert rows[1]["mu_avg"] > rows[0]["mu_avg"]
-    assert "| nsga2 | refined |" in markdown_table(rows)
 
 
 def test_solvers_live_as_long_as_their_problem(paper_problem):
