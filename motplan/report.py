@@ -44,7 +44,7 @@ from symbolic.trajectory import Parameterisation
 
 from .axis_scale import axis_scale
 from .report_data import member_curves, pack_curves, report_members
-from .runfolder import load_result, task_from_result, write_bytes_atomic
+from .record import RunRecord, load_run, write_bytes_atomic
 
 REPORT_FILE = "report.html"
 INDEX_FILE = "index.html"
@@ -87,12 +87,12 @@ def _deg(v) -> str:
     return "[" + ", ".join(f"{math.degrees(float(a)):.1f}" for a in v) + "] deg"
 
 
-def scenario_lines(result: dict, task) -> list[str]:
+def scenario_lines(record: RunRecord, task) -> list[str]:
     """The scenario in a few lines."""
-    sc = result.get("scenario") if isinstance(result.get("scenario"), dict) else {}
-    lines = [f"Scenario <b>{html.escape(str(sc.get('name', '?')))}</b>"
-             + (f": {html.escape(str(sc['description']))}" if sc.get("description") else "")
-             + f" ({html.escape(str(result.get('scenario_source', '')))})",
+    name, desc = record.scenario_name, record.scenario_description
+    lines = [f"Scenario <b>{html.escape(str('?' if name is None else name))}</b>"
+             + (f": {html.escape(str(desc))}" if desc else "")
+             + f" ({html.escape(str(record.scenario_source))})",
              f"Robot {html.escape(task.robot.name)}, {task.robot.n_joints} joints; start "
              f"{_deg(task.start)}, goal {_deg(task.goal)}; payload {task.payload_mass:g} kg, "
              f"finger forces in [{task.gripper.f_min:g}, {task.gripper.f_max:g}] N"]
@@ -101,45 +101,39 @@ def scenario_lines(result: dict, task) -> list[str]:
     lines.append("Obstacles: " + (", ".join(obs) if obs else "none")
                  + f"; collision points: {html.escape(str(task.collision_points))}")
     algs = []
-    for a, e in result["algorithms"].items():
-        n = len((e.get("front") or {}).get("f") or [])
-        algs.append(f"{ALG_NAMES.get(a, a)}: {n} front members, {e.get('n_gen')} generations "
-                    f"({html.escape(str(e.get('stop_reason')))}), "
-                    f"{'feasible' if e.get('feasible') else 'NO feasible member'}")
-    lines.append(f"Seed {result.get('seed')}, profile {result.get('profile')}; " + "; ".join(algs))
+    for a, e in record.algorithms.items():
+        algs.append(f"{ALG_NAMES.get(a, a)}: {len(e.front)} front members, {e.n_gen} generations "
+                    f"({html.escape(str(e.stop_reason))}), "
+                    f"{'feasible' if e.feasible else 'NO feasible member'}")
+    lines.append(f"Seed {record.seed}, profile {record.profile}; " + "; ".join(algs))
     return lines
 
 
-def verdicts(result: dict) -> list[dict]:
+def verdicts(record: RunRecord) -> list[dict]:
     """Each reported motion's dense verdict (its certificate, DESIGN 4): label, feasible,
     the constraint closest to its limit, its value and time."""
-    from symbolic.certify import Certificate
-    names = result.get("constraints") if isinstance(result.get("constraints"), list) else None
     out = []
 
     def add(label, sol):
-        cert = sol.get("certificate")
-        if not isinstance(cert, dict):
+        if sol is None:
             return
-        c = Certificate.from_dict(cert, names)
+        c = sol.certificate
         name, v, t = c.worst
         out.append({"label": label, "feasible": bool(c.feasible), "worst": name,
-                    "value": float(v), "time": float(t), "z": sol.get("f"),
-                    "mu": sol.get("mu_avg")})
+                    "value": float(v), "time": float(t), "z": sol.f.tolist(),
+                    "mu": sol.mu_avg})
 
-    for a, e in result["algorithms"].items():
-        for which in ("pick", "refined"):
-            sol = e.get(which)
-            if isinstance(sol, dict):
-                acc = "" if which == "pick" or sol.get("accepted") else " (not accepted)"
-                add(f"{ALG_NAMES.get(a, a)} {which}{acc}", sol)
-    pol = result.get("polish")
-    for j, s in enumerate((pol.get("solutions") or []) if isinstance(pol, dict) else []):
-        if isinstance(s, dict) and s.get("accepted"):
-            add(f"polish:{j} ({str(s.get('kind')).replace('_', '-')})", s)
-    for j, s in enumerate(result.get("member_refinements") or []):
-        if isinstance(s, dict) and s.get("accepted"):
-            add(f"member:{j} ({s.get('member')} refined, {s.get('scalarisation')})", s)
+    for a, e in record.algorithms.items():
+        add(f"{ALG_NAMES.get(a, a)} pick", e.pick)
+        if e.refined is not None:
+            acc = "" if e.refined.accepted else " (not accepted)"
+            add(f"{ALG_NAMES.get(a, a)} refined{acc}", e.refined.solution)
+    for j, s in enumerate(record.polish.solutions if record.polish is not None else ()):
+        if s.accepted:
+            add(f"polish:{j} ({str(s.kind).replace('_', '-')})", s.refinement.solution)
+    for j, m in enumerate(record.member_refinements):
+        if m.refinement.accepted:
+            add(f"member:{j} ({m.member} refined, {m.scalarisation})", m.refinement.solution)
     return out
 
 
@@ -157,34 +151,34 @@ def _axes(F: np.ndarray) -> list[dict]:
     return out
 
 
-def report_data(run_dir, result: dict | None = None) -> dict:
-    """Everything the page shows, as one JSON-ready dict (module docstring)."""
+def report_data(run_dir, record: RunRecord | None = None) -> dict:
+    """Everything the page shows, as one JSON-ready dict (module docstring); ``record``:
+    the folder's :class:`~motplan.record.RunRecord` if the caller has it."""
     run_dir = Path(run_dir)
-    result = load_result(run_dir) if result is None else result
-    task = task_from_result(result)
+    record = load_run(run_dir) if record is None else record
+    task = record.task
     param = Parameterisation.from_task(task)
-    rows = report_members(result, param)
+    rows = report_members(record, param)
     curves = member_curves(task, param, [r["record"] for r in rows])
     clear_min = curves["clearance"].min(axis=1) if len(rows) else np.zeros((0, 0))
     F = np.array([r["f"] for r in rows], float).reshape(-1, 6)
     robot = task.robot
     lim = robot.limits
-    sc = result.get("scenario") if isinstance(result.get("scenario"), dict) else {}
-    margin = (sc.get("collision") or {}).get("margin") if isinstance(sc.get("collision"), dict) else None
+    name = record.scenario_name
     arm = {w: np.vstack([np.zeros(3), link_frames_np(robot, q)[:, :3, 3]]).round(5).tolist()
            for w, q in (("start", task.start), ("goal", task.goal))}
-    algs = list(result["algorithms"])
+    algs = list(record.algorithms)
     return {
-        "title": f"motplan report: {sc.get('name', run_dir.name)}",
+        "title": f"motplan report: {run_dir.name if name is None else name}",
         "run_dir": str(run_dir.resolve()), "run_arg": shlex.quote(str(run_dir.resolve())),
-        "scenario": scenario_lines(result, task), "verdicts": verdicts(result),
+        "scenario": scenario_lines(record, task), "verdicts": verdicts(record),
         "algorithms": algs, "alg_names": [ALG_NAMES.get(a, a) for a in algs],
-        "polished_label": "on the polished front" if isinstance(result.get("polish"), dict)
+        "polished_label": "on the polished front" if record.polish is not None
         else "non-dominated (all fronts)",
         "objectives": _axes(F),
         "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
                        "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
-        "margin": margin if isinstance(margin, (int, float)) and not isinstance(margin, bool) else None,
+        "margin": record.collision_margin,
         "f_range": [task.gripper.f_min, task.gripper.f_max],
         "n_joints": robot.n_joints,
         "limits": {"q": [robot.q_lower.tolist(), robot.q_upper.tolist()],
@@ -208,9 +202,9 @@ def _json_for_script(data) -> str:
     return json.dumps(data, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
 
 
-def report_html(run_dir, result: dict | None = None) -> str:
+def report_html(run_dir, record: RunRecord | None = None) -> str:
     """The page (module docstring)."""
-    data = report_data(run_dir, result)
+    data = report_data(run_dir, record)
     version, js = plotly_js_packed()
     data["plotly_version"] = version
     return (_asset("report.html")
@@ -221,11 +215,11 @@ def report_html(run_dir, result: dict | None = None) -> str:
             .replace("{{SCRIPT}}", _asset("report.js")))
 
 
-def write_report(run_dir, result: dict | None = None) -> Path:
-    """Write ``run_dir/report.html`` atomically; returns its path. ``result``: the
-    folder's loaded ``result.json`` if the caller has it."""
+def write_report(run_dir, record: RunRecord | None = None) -> Path:
+    """Write ``run_dir/report.html`` atomically; returns its path. ``record``: the
+    folder's :class:`~motplan.record.RunRecord` if the caller has it."""
     path = Path(run_dir) / REPORT_FILE
-    write_bytes_atomic(path, report_html(run_dir, result).encode("utf-8"))
+    write_bytes_atomic(path, report_html(run_dir, record).encode("utf-8"))
     return path
 
 

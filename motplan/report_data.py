@@ -4,7 +4,7 @@
   of each algorithm's evolutionary front (``ALG:K``), then every refined motion (the
   refined picks ``ALG:refined``, the accepted front-polishing motions ``polish:J``,
   the accepted member refinements ``member:J``), with their objectives, whether they
-  lie on the polished front (the non-dominated merge of ``result.json`` ``polish``),
+  lie on the polished front (the non-dominated merge of the run's polishing),
   the fuzzy picks marked, and a trajectory record each;
 - :func:`member_curves`: per member, curves on ``n_t`` evenly spaced instants of its
   motion from the numpy model (:mod:`symbolic.numeric`, the path ``motplan verify`` and
@@ -37,7 +37,7 @@ from symbolic.model import MAXIMIZE
 from symbolic.numeric import link_frames_np, link_kinematics_np, point_np
 from symbolic.trajectory import Parameterisation
 
-from .runfolder import member_refinements, polished_solutions
+from .record import RunRecord
 
 N_T = 101  # instants per member, evenly spaced on [0, T] (display only)
 
@@ -50,57 +50,55 @@ def _f6(v) -> list | None:
     return a.tolist() if a.shape == (6,) and np.all(np.isfinite(a)) else None
 
 
-def report_members(result: dict, param: Parameterisation) -> list[dict]:
+def report_members(record: RunRecord, param: Parameterisation) -> list[dict]:
     """Rows of the report's table (module docstring): ``key``, ``source`` (the front or
     ``refined``), ``kind``, ``label``, ``f`` (6,), ``mu``, ``feasible``, ``pick`` (bool),
     ``polished`` (bool), ``record`` (DESIGN section-3 trajectory)."""
     rows = []
-    for alg, e in result["algorithms"].items():
-        front = e.get("front") or {}
-        X, F = front.get("x") or [], front.get("f") or []
-        gd = front.get("g_dense") or front.get("g") or []
-        pick = (e.get("pick") or {}).get("index")
-        for k, (x, f) in enumerate(zip(X, F)):
+    for alg, e in record.algorithms.items():
+        gd = e.front.g_best
+        pick = e.pick.index
+        for k, (x, f) in enumerate(zip(e.front.x, e.front.f)):
             f = _f6(f)
             if f is None:
                 continue
             g = gd[k] if k < len(gd) else []
             rows.append({"key": f"{alg}:{k}", "source": alg, "kind": "member",
                          "label": f"{alg} front member {k}", "f": f,
-                         "mu": None, "feasible": bool(e.get("feasible")) and max(g, default=0) <= 0,
+                         "mu": None, "feasible": bool(e.feasible and max(g, default=0) <= 0),
                          "pick": k == pick, "polished": False, "index": k,
                          "record": param.to_record(np.asarray(x, float))})
     refined = []
-    for alg, e in result["algorithms"].items():
-        r = e.get("refined")
-        if isinstance(r, dict) and r.get("accepted") and isinstance(r.get("trajectory"), dict):
-            start = f"{alg}:{(e.get('pick') or {}).get('index')}"
-            refined.append((f"{alg}:refined", "refined pick", f"{alg} refined pick", start, r))
-    for _, j, s in polished_solutions(result):
+    for alg, e in record.algorithms.items():
+        r = e.refined
+        if r is not None and r.accepted and r.solution is not None:
+            refined.append((f"{alg}:refined", "refined pick", f"{alg} refined pick",
+                            f"{alg}:{e.pick.index}", r.solution))
+    for j, s in record.polish.accepted() if record.polish is not None else ():
         what = {"min_time": "minimum-time refinement",
-                "end": f"end refinement ({s.get('objective')})"}.get(s.get("kind"), "polished member")
-        st = s.get("start") or {}
-        start = f"{st.get('algorithm')}:{st.get('index')}"
-        refined.append((f"polish:{j}", what, f"{what} from {start}", start, s))
-    for _, j, s in member_refinements(result):
+                "end": f"end refinement ({s.objective})"}.get(s.kind, "polished member")
+        st = s.start_member
+        start = f"{st.algorithm}:{st.index}"
+        refined.append((f"polish:{j}", what, f"{what} from {start}", start, s.refinement.solution))
+    for _, j, m in record.accepted_member_refinements():
         refined.append((f"member:{j}", "refined member",
-                        f"{s.get('member')} refined ({s.get('scalarisation')})", s.get("member"), s))
+                        f"{m.member} refined ({m.scalarisation})", m.member, m.refinement.solution))
     for key, kind, label, start, s in refined:
-        f = _f6(s.get("f"))
+        f = _f6(s.f)
         if f is None:
             continue
         rows.append({"key": key, "source": "refined", "kind": kind, "label": label, "f": f,
-                     "mu": s.get("mu_avg"), "feasible": (s.get("max_constraint") or 0) <= 0,
+                     "mu": s.mu_avg, "feasible": s.max_constraint <= 0,
                      "pick": False, "polished": False, "index": None, "start": start,
-                     "record": s["trajectory"]})
+                     "record": s.trajectory.to_json()})
     _mark_polished(rows)
     return rows
 
 
 def _mark_polished(rows: list) -> None:
     """``polished``: the row lies on the polished front, the non-dominated set of the
-    feasible evolutionary members and every refined motion (as ``result.json``
-    ``polish.front``, with the member refinements merged in)."""
+    feasible evolutionary members and every refined motion (as the run's polished
+    front, :attr:`motplan.record.PolishRecord.front`, with the member refinements merged in)."""
     idx = [i for i, r in enumerate(rows) if r["feasible"]]
     if not idx:
         return

@@ -89,11 +89,12 @@ def test_export_and_report_read_each_record(two_sizes, tmp_path):
     keys = data["members"]["key"]
     assert "nsga2:refined" in keys and "nsga2:0" in keys
     # the report's curves of a refined (16-span) motion are that motion's
+    from motplan.record import load_run
     from motplan.report_data import member_curves, report_members
     from symbolic.trajectory import Parameterisation
-    from motplan.runfolder import task_from_result
-    task = task_from_result(r)
-    rows = report_members(r, Parameterisation.from_task(task))
+    record = load_run(folder)
+    task = record.task
+    rows = report_members(record, Parameterisation.from_task(task))
     curves = member_curves(task, Parameterisation.from_task(task), [w["record"] for w in rows])
     k = [w["key"] for w in rows].index("nsga2:refined")
     m = motion_from_record(rec, curves["t"][k])

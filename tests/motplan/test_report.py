@@ -9,7 +9,7 @@ import numpy as np
 
 from motplan.report import report_data
 from motplan.report_data import CHANNELS, unpack_curves
-from motplan.runfolder import load_result, task_from_result
+from motplan.record import load_run
 from symbolic.numeric import physics_np
 
 
@@ -26,8 +26,9 @@ def test_the_run_writes_a_self_contained_report_under_6_mb(cli_run):
 
 
 def test_report_data_holds_every_member_and_its_curves(cli_run):
-    res = load_result(cli_run.path)
-    d = report_data(cli_run.path, res)
+    res = cli_run.result
+    record = load_run(cli_run.path)
+    d = report_data(cli_run.path, record)
     keys = d["members"]["key"]
     n_front = sum(len(e["front"]["f"]) for e in res["algorithms"].values())
     n_ref = sum(bool(e["refined"] and e["refined"]["accepted"]) for e in res["algorithms"].values())
@@ -38,7 +39,7 @@ def test_report_data_holds_every_member_and_its_curves(cli_run):
     picks = [f"{a}:{e['pick']['index']}" for a, e in res["algorithms"].items()]
     assert sorted(k for k, p in zip(keys, d["members"]["pick"]) if p) == sorted(picks)
     # every member's curves: physics_np at the same instants, to the 8-bit quantisation
-    task = task_from_result(res)
+    task = record.task
     A = unpack_curves(d["curves"], len(keys))
     widths = dict(d["curves"]["layout"])
     from symbolic.trajectory import Parameterisation
