@@ -88,14 +88,15 @@ from .campaign_spec import (ALGORITHM_PARAMS, RUNS, Campaign, RunSpec,  # noqa: 
 def run_state(folder) -> str:
     """``"complete"`` (result.json complete, no checkpoint), ``"checkpoint"`` (an
     unfinished run to resume) or ``"new"``."""
+    from .record import RunFolderError, load_header
     from .runner import has_checkpoint
     folder = Path(folder)
     if has_checkpoint(folder):
         return "checkpoint"
     try:
-        if json.loads((folder / "result.json").read_text()).get("complete"):
+        if load_header(folder).complete:
             return "complete"
-    except (OSError, ValueError, AttributeError):
+    except RunFolderError:
         pass
     return "new"
 
@@ -117,6 +118,7 @@ def execute_campaign_run(run: RunSpec, refine_threads: int = 1) -> dict:
     """
     import socket
 
+    from .record import load_run
     from .runner import RunOptions, execute_run
     from .scenario import scenario_from_dict
     t0, started = time.perf_counter(), time.time()
@@ -124,17 +126,18 @@ def execute_campaign_run(run: RunSpec, refine_threads: int = 1) -> dict:
     sc = scenario_from_dict(run.raw, run.source)
     opts = RunOptions(algorithms=(run.algorithm,), refine=run.refine, seed=run.seed,
                       progress=_stop_when_abandoned(), refine_threads=refine_threads)
-    result = execute_run(sc, run.folder, opts, resume=True, plots=False)
+    execute_run(sc, run.folder, opts, resume=True, plots=False)
+    record = load_run(run.folder)
     if not (Path(run.folder) / "report.html").exists():  # the campaign's index links it
         from .report import write_report
-        write_report(run.folder)
-    rec = result["algorithms"][run.algorithm]
+        write_report(run.folder, record)
+    rec = record.algorithms[run.algorithm]
     return {"id": run.id, "state": state, "pid": os.getpid(), "host": socket.gethostname(),
             "time": time.perf_counter() - t0, "started": started, "finished": time.time(),
-            "n_eval": rec["n_eval"], "n_gen": rec["n_gen"],
-            "feasible": rec["feasible"], "front_size": len(rec["front"]["f"]),
-            "refine_threads": refine_threads, "time_build": result.get("time_build"),
-            "time_ea": rec["time_total"]}
+            "n_eval": rec.n_eval, "n_gen": rec.n_gen,
+            "feasible": rec.feasible, "front_size": len(rec.front),
+            "refine_threads": refine_threads, "time_build": record.time_build,
+            "time_ea": rec.time_total}
 
 
 class RunAbandoned(Exception):
@@ -169,6 +172,7 @@ def _canon(x):
 
 def check_run_folder(run: RunSpec) -> None:
     """Raise :class:`UserError` if ``run.folder`` holds a different run than ``run``."""
+    from .record import RunFolderError, load_header
     from .runner import CheckpointUnreadable, has_checkpoint, read_checkpoint
     folder = Path(run.folder)
     if has_checkpoint(folder):
@@ -179,11 +183,13 @@ def check_run_folder(run: RunSpec) -> None:
                 f"{exc.reason}; delete the run folder to start that run again"
             raise UserError(str(exc.path), None, reason) from None
     elif (folder / "result.json").exists():
+        again = "delete the run folder to start that run again"
         try:
-            held = json.loads((folder / "result.json").read_text())["scenario"]
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise UserError(str(folder / "result.json"), None, f"unreadable: {exc}; delete "
-                            "the run folder to start that run again") from None
+            held = load_header(folder).scenario
+        except RunFolderError as exc:
+            raise UserError(exc.file, exc.key, f"{exc.reason}; {again}") from None
+        if held is None:
+            raise UserError(str(folder / "result.json"), "scenario", f"missing; {again}")
     else:
         return
     if _canon(held) != _canon(run.raw):
@@ -448,13 +454,14 @@ def _time_parts(res: dict) -> str:
 def campaign_records(runs) -> tuple[list, dict]:
     """The :func:`motplan.stats.run_record` of every (complete) run, and the objective
     names and directions of their result files."""
+    from .record import load_run
     from .stats import run_record
     records, meta = [], {}
     for r in runs:
-        res = json.loads((Path(r.folder) / "result.json").read_text())
-        meta = {"objectives": res["objectives"], "maximize": res["maximize"],
-                "units": res.get("objective_units")}
-        records.append(run_record(res, r.scenario, r.variant, r.seed))
+        rec = load_run(r.folder)
+        meta = {"objectives": rec.objectives, "maximize": rec.maximize,
+                "units": rec.objective_units}
+        records.append(run_record(rec, r.scenario, r.variant, r.seed))
     return records, meta
 
 

@@ -8,7 +8,7 @@ Pure functions on arrays, then the campaign table:
   exact p for small samples without ties, else the normal approximation);
 - :func:`vargha_delaney_a12` — ``A12 = P(a > b) + 0.5 P(a = b)`` (Vargha & Delaney 2000),
   equal to ``U_a / (m n)``; :func:`a12_magnitude` their thresholds;
-- :func:`run_record` — what the statistics need from one ``result.json``;
+- :func:`run_record` — what the statistics need from one run's record;
 - :func:`campaign_statistics` — per scenario and variant, median and IQR of each
   measure, and every pairwise comparison;
 - :func:`statistics_markdown`, :func:`write_figures` — the report.
@@ -29,8 +29,12 @@ from __future__ import annotations
 import io
 import math
 import re
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .record import RunRecord
 
 HV_REFERENCE = 1.1  # normalised reference point, the run folders' (runner.HV_MARGIN)
 # Vargha & Delaney (2000): |A12 - 0.5| below these is negligible / small / medium.
@@ -130,37 +134,39 @@ def union_front(fronts, maximize) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- one run
-def run_record(result: dict, scenario: str, variant: str, seed: int) -> dict:
-    """What the statistics need from one run's ``result.json`` (one algorithm).
+def run_record(record: RunRecord, scenario: str, variant: str, seed: int) -> dict:
+    """What the statistics need from one run (its :class:`~motplan.record.RunRecord`,
+    one algorithm).
 
     Returns
     -------
     dict
         ``scenario, variant, seed, algorithm, feasible, front`` (the run's reported front,
         (n, 6), problem's convention: its polished front when the run polished one --
-        ``result.json`` ``polish.front``, every member certified -- else the feasible
-        final front of the search), ``polished`` (which of the two), ``pick`` (6,),
-        ``final`` (6,) (the accepted refinement, else the pick), ``rni, n_eval, n_gen,
-        time_ea, time_run`` [s].
+        :attr:`PolishRecord.front <motplan.record.PolishRecord>`, every member certified --
+        else the feasible final front of the search), ``polished`` (which of the two),
+        ``pick`` (6,), ``final`` (6,) (the accepted refinement, else the pick), ``rni,
+        n_eval, n_gen, time_ea, time_run`` [s].
     """
-    (alg, rec), = result["algorithms"].items()
-    F = np.asarray(rec["front"]["f"], float).reshape(-1, len(result["objectives"]))
-    G = np.asarray(rec["front"]["g"], float).reshape(len(F), -1)
+    (alg, rec), = record.algorithms.items()
+    m = len(record.objectives)
+    F = np.asarray(rec.front.f, float).reshape(-1, m)
+    G = np.asarray(rec.front.g, float).reshape(len(F), -1)
     ok = np.max(G, axis=1) <= 0 if G.size else np.ones(len(F), bool)
-    ref = rec.get("refined")
-    final = ref["f"] if ref and ref.get("accepted") else rec["pick"]["f"]
-    front = F[ok] if rec["feasible"] else F[:0]
-    pol = result.get("polish")
-    polished = bool(pol and pol.get("front", {}).get("f"))
+    ref = rec.refined
+    final = ref.f if ref is not None and ref.accepted else rec.pick.f
+    front = F[ok] if rec.feasible else F[:0]
+    pol = record.polish
+    polished = pol is not None and len(pol.front.f) > 0
     if polished:
-        front = np.asarray(pol["front"]["f"], float).reshape(-1, len(result["objectives"]))
+        front = np.asarray(pol.front.f, float).reshape(-1, m)
     return {"scenario": scenario, "variant": variant, "seed": int(seed), "algorithm": alg,
-            "feasible": bool(rec["feasible"]) and bool(ok.any()) or polished,
+            "feasible": bool(rec.feasible) and bool(ok.any()) or polished,
             "front": front, "polished": polished,
-            "pick": np.asarray(rec["pick"]["f"], float), "final": np.asarray(final, float),
-            "refined": bool(ref), "rni": float(rec["metrics"]["rni"]),
-            "n_eval": int(rec["n_eval"]), "n_gen": int(rec["n_gen"]),
-            "time_ea": float(rec["time_total"]), "time_run": float(result["time_total"])}
+            "pick": np.asarray(rec.pick.f, float), "final": np.asarray(final, float),
+            "refined": ref is not None, "rni": float(rec.metrics.rni),
+            "n_eval": int(rec.n_eval), "n_gen": int(rec.n_gen),
+            "time_ea": float(rec.time_total), "time_run": float(record.time_total)}
 
 
 # ---------------------------------------------------------------------- campaign table

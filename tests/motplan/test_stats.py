@@ -2,10 +2,13 @@
 import json
 import math
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from fake_run import make_run
 
+from motplan.record import Front, PolishedFront, PolishRecord, load_run
 from motplan.stats import (a12_magnitude, attainment_surfaces, campaign_statistics,
                            mann_whitney, median_iqr, run_record, statistics_markdown,
                            union_front, vargha_delaney_a12, write_figures)
@@ -101,11 +104,35 @@ def test_union_front_drops_dominated_and_duplicates():
     assert sorted(map(tuple, U)) == [(0.0, 1.0), (1.0, 0.0)]
 
 
-def test_run_record_keeps_feasible_points_only():
-    res = {"objectives": ["f1", "f2"], "time_total": 3.0, "algorithms": {"mode": {
-        "front": {"f": [[1, 2], [2, 1]], "g": [[-1, -0.5], [0.2, -1]]}, "feasible": True,
-        "pick": {"f": [1, 2]}, "refined": {"f": [0.5, 1.5], "accepted": True},
-        "metrics": {"rni": 0.25}, "n_eval": 500, "n_gen": 5, "time_total": 2.0}}}
+@pytest.fixture(scope="module")
+def fake_record(tmp_path_factory):
+    """A one-algorithm run's record (tests/motplan/fake_run.py), to be edited."""
+    return load_run(make_run(tmp_path_factory.mktemp("stats") / "run", algorithms=("mode",)))
+
+
+def _two_objective_run(fake, g, refined=None, polished=None):
+    """``fake`` made a run of two objectives: front ``[[1, 2], [2, 1]]`` with constraint
+    values ``g``, pick ``[1, 2]``, the accepted refinement ``refined`` (None: none),
+    the polished front ``polished`` (None: no polishing); RNI 0.25, 500 evaluations in 5
+    generations, EA time 2 s of a 3 s run."""
+    rec = fake.algorithms["mode"]
+    ref = None if refined is None else replace(rec.refined, accepted=True, solution=replace(
+        rec.refined.solution, f=np.asarray(refined, float)))
+    alg = replace(rec, front=Front(rec.front.x[:2], np.array([[1, 2], [2, 1]], float),
+                                   np.asarray(g, float)),
+                  feasible=True, pick=replace(rec.pick, f=np.array([1, 2], float)), refined=ref,
+                  metrics=replace(rec.metrics, rni=0.25), n_eval=500, n_gen=5, time_total=2.0)
+    polish = None
+    if polished is not None:
+        none = PolishedFront(np.zeros((0, 2)), [], 0.0, 0.0)
+        polish = PolishRecord(0, 0, np.zeros(2), np.ones(2), 0.0, none, [],
+                              PolishedFront(np.asarray(polished, float), [], 0.0, 0.0), {})
+    return replace(fake, objectives=["f1", "f2"], time_total=3.0, algorithms={"mode": alg},
+                   polish=polish)
+
+
+def test_run_record_keeps_feasible_points_only(fake_record):
+    res = _two_objective_run(fake_record, [[-1, -0.5], [0.2, -1]], refined=[0.5, 1.5])
     r = run_record(res, "s", "m", 4)
     assert r["front"].tolist() == [[1.0, 2.0]] and r["final"].tolist() == [0.5, 1.5]
     assert (r["algorithm"], r["seed"], r["n_eval"], r["time_ea"], r["time_run"]) == \
@@ -113,14 +140,10 @@ def test_run_record_keeps_feasible_points_only():
     assert r["polished"] is False
 
 
-def test_run_record_reports_the_polished_front_when_the_run_polished():
+def test_run_record_reports_the_polished_front_when_the_run_polished(fake_record):
     """A run that polished its front reports the polished front (result.json polish.front,
     certified member by member), which is what its statistics compare."""
-    res = {"objectives": ["f1", "f2"], "time_total": 3.0, "algorithms": {"mode": {
-        "front": {"f": [[1, 2], [2, 1]], "g": [[-1, -0.5], [-0.2, -1]]}, "feasible": True,
-        "pick": {"f": [1, 2]}, "refined": None,
-        "metrics": {"rni": 0.25}, "n_eval": 500, "n_gen": 5, "time_total": 2.0}},
-        "polish": {"front": {"f": [[0.5, 2], [2, 1]]}}}
+    res = _two_objective_run(fake_record, [[-1, -0.5], [-0.2, -1]], polished=[[0.5, 2], [2, 1]])
     r = run_record(res, "s", "m", 1)
     assert r["polished"] is True and r["front"].tolist() == [[0.5, 2.0], [2.0, 1.0]]
     st = campaign_statistics([r], ["f1", "f2"], [False, False])
