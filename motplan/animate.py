@@ -7,7 +7,7 @@ time), the tool's path traced up to the current time over the whole path drawn f
 start and goal marked. :data:`FPS` frames per second of motion time, played at that
 rate (real time), written by matplotlib's Pillow writer (Pillow comes with matplotlib).
 
-Drawn from ``result.json`` alone (:func:`animate_run`); ``motplan plot RUN --animate
+Drawn from the run's record alone (:func:`animate_run`); ``motplan plot RUN --animate
 [--solution NAME]`` and :func:`motplan.plots.make_figures` call it.
 """
 from __future__ import annotations
@@ -27,7 +27,7 @@ from PIL import Image  # noqa: E402
 
 from symbolic.numeric import link_frames_np, point_np  # noqa: E402
 
-from .runfolder import check_record, load_result, solutions, task_from_result  # noqa: E402
+from .record import RunRecord, load_run  # noqa: E402
 
 FPS = 20            # frames per second of motion time
 DPI = 72
@@ -35,22 +35,21 @@ SIZE = (6.4, 5.6)   # inches
 OBSTACLE_COLOURS = ["tab:red", "tab:purple", "tab:gray", "tab:brown", "tab:olive", "tab:cyan"]
 
 
-def solution_names(result: dict) -> list:
+def solution_names(record: RunRecord) -> list:
     """``"alg:which"`` of every solution with a trajectory (``nsga2:pick``, ``mode:refined``)."""
-    return [f"{alg}:{which}" for alg, which, _ in solutions(result)]
+    return [f"{alg}:{which}" for alg, which, _ in record.solutions()]
 
 
-def default_solution(result: dict) -> str:
+def default_solution(record: RunRecord) -> str:
     """The solution shown when none is named: feasible ones first, then the highest
     ``mu_avg`` (eq. 29); a refinement that was not accepted is not a candidate."""
     def key(item):
         alg, which, sol = item
-        g = sol.get("max_constraint")
-        mu = sol.get("mu_avg")
-        return (isinstance(g, (int, float)) and g <= 1e-9,
-                float(mu) if isinstance(mu, (int, float)) and math.isfinite(mu) else -math.inf)
-    cands = [s for s in solutions(result) if s[1] == "pick" or s[2].get("accepted", True)]
-    alg, which, _ = max(cands or solutions(result), key=key)
+        mu = sol.mu_avg
+        return (sol.max_constraint <= 1e-9, float(mu) if math.isfinite(mu) else -math.inf)
+    sols = record.solutions()
+    cands = [s for s in sols if s[1] == "pick" or record.algorithms[s[0]].refined.accepted]
+    alg, which, _ = max(cands or sols, key=key)
     return f"{alg}:{which}"
 
 
@@ -123,19 +122,19 @@ def animate_run(run_dir, solution: str | None = None, out: Path | None = None,
         message lists the names there are).
     """
     from symbolic.trajectory import motion_from_record
-    result = load_result(run_dir)
-    names = solution_names(result)
-    name = solution or default_solution(result)
+    record = load_run(run_dir)
+    names = solution_names(record)
+    name = solution or default_solution(record)
     if name not in names:
         raise ValueError(f"--solution: {name!r} is not in this run (it has: {', '.join(names)})")
     alg, which = name.split(":")
-    sol = result["algorithms"][alg][which]
-    task = task_from_result(result)
-    rec = check_record(sol["trajectory"], result["_path"], task.robot.n_joints,
-                       key=f"algorithms.{alg}.{which}.trajectory")
-    T = float(rec["duration"])
+    sol = dict(record.algorithms[alg].solutions())[which]
+    task = record.task
+    traj = sol.trajectory.check(record.where, f"algorithms.{alg}.{which}.trajectory",
+                                task.robot.n_joints)
+    T = float(traj.duration)
     t = frame_times(T, fps)
-    q = motion_from_record(rec, t)["q"]
+    q = motion_from_record(traj.to_json(), t)["q"]
     O = link_frames_np(task.robot, q)[:, :, :3, 3]          # (frames, n + 1, 3) frame origins
     tool = point_np(task.robot, q, task.tool_offset)          # (frames, 3)
     base = np.zeros((len(q), 1, 3))  # a URDF's first joint frame is not at the base's origin

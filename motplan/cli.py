@@ -202,12 +202,13 @@ def cmd_compare(args) -> int:
 def cmd_plot(args) -> int:
     if args.solution is not None and not args.animate:
         args.parser.error("--solution needs --animate")
-    data = _load_result(args.run_dir)
+    _load_result(args.run_dir)
     if args.animate and args.solution is not None:
         from .animate import solution_names
-        names = solution_names(data)
+        record = _load_record(args.run_dir)
+        names = solution_names(record)
         if args.solution not in names:
-            raise UserError(data["_path"], "--solution", f"{args.solution!r} is not in this run "
+            raise UserError(record.where, "--solution", f"{args.solution!r} is not in this run "
                             f"(it has: {', '.join(names)})")
     from .plots import make_figures
     for p in make_figures(Path(args.run_dir), animate=args.animate, solution=args.solution):

@@ -1,6 +1,6 @@
 """Figures of a run folder (paper Figs. 8-13), written as PNG into ``run_dir/figures/``.
 
-:func:`make_figures` draws, from ``result.json`` alone:
+:func:`make_figures` draws, from the run's record (``result.json``) alone:
 
 - ``path3d.png``: the tool centre point's path of every pick and refinement among the
   obstacles (wireframe ellipsoids; a moving one at the start, middle and end of the
@@ -44,8 +44,7 @@ from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
 from symbolic.numeric import link_frames_np, physics_np  # noqa: E402
 
 from .axis_scale import axis_scale  # noqa: E402
-from .runfolder import (check_record, load_result, solutions, task_from_result,  # noqa: E402
-                        write_bytes_atomic)
+from .record import RunRecord, Solution, load_run, write_bytes_atomic  # noqa: E402
 
 FIG_DIR = "figures"
 DPI = 120
@@ -66,12 +65,14 @@ def _unit(u: str) -> str:
 
 
 @dataclass
-class Solution:
-    """One plotted solution: dense curves and the optimisation's samples."""
+class PlottedSolution:
+    """One plotted solution: its record, dense curves and the optimisation's samples;
+    ``accepted``: False for a refinement that was not accepted (the pick is kept)."""
 
     alg: str
     which: str
-    sol: dict
+    sol: Solution
+    accepted: bool
     dense: dict
     samples: dict
     colour: str
@@ -79,7 +80,7 @@ class Solution:
     @property
     def label(self) -> str:
         lab = f"{ALG_NAMES.get(self.alg, self.alg)} {self.which}"
-        if self.which == "refined" and not self.sol.get("accepted", True):
+        if self.which == "refined" and not self.accepted:
             lab += " (rejected)"
         return lab
 
@@ -89,15 +90,12 @@ class Solution:
 
     @property
     def duration(self) -> float:
-        return float(self.sol["trajectory"]["duration"])
+        return float(self.sol.trajectory.duration)
 
     @property
     def f(self) -> np.ndarray | None:
-        """Reported objectives (6,), or None if absent or malformed."""
-        try:
-            a = np.asarray(self.sol.get("f"), float).reshape(-1)
-        except (TypeError, ValueError):
-            return None
+        """Reported objectives (6,), or None if malformed."""
+        a = np.asarray(self.sol.f, float).reshape(-1)
         return a if a.shape == (len(OBJECTIVES),) else None
 
 
@@ -114,43 +112,41 @@ def dense_times(rec: dict, n: int) -> np.ndarray:
 
 
 class _Run:
-    """What the figures need: result, task, colours, solutions with their curves."""
+    """What the figures need: the run's record, task, colours, solutions with their curves."""
 
     def __init__(self, run_dir):
         self.dir = Path(run_dir)
-        self.result = load_result(run_dir)
-        self.task = task_from_result(self.result)
-        self.algs = list(self.result["algorithms"])
+        self.record: RunRecord = load_run(run_dir)
+        self.task = self.record.task
+        self.algs = list(self.record.algorithms)
         spare = iter(_SPARE)
         self.colour = {a: ALG_COLOURS.get(a) or next(spare, "k") for a in self.algs}
         N = self.task.trajectory.n_samples
         n_dense = max(401, 5 * (N - 1) + 1)
         self.solutions = []
-        where = self.result["_path"]
-        for alg, which, sol in solutions(self.result):
-            rec = check_record(sol["trajectory"], where, self.task.robot.n_joints,
-                               key=f"algorithms.{alg}.{which}.trajectory")
+        for alg, which, sol in self.record.solutions():
+            rec = sol.trajectory.check(self.record.where, f"algorithms.{alg}.{which}.trajectory",
+                                       self.task.robot.n_joints).to_json()
             T = float(rec["duration"])
-            self.solutions.append(Solution(alg, which, sol,
-                                           physics_np(self.task, rec, dense_times(rec, n_dense)),
-                                           physics_np(self.task, rec, T * np.linspace(0, 1, N)),
-                                           self.colour[alg]))
+            accepted = which == "pick" or self.record.algorithms[alg].refined.accepted
+            self.solutions.append(PlottedSolution(
+                alg, which, sol, accepted, physics_np(self.task, rec, dense_times(rec, n_dense)),
+                physics_np(self.task, rec, T * np.linspace(0, 1, N)), self.colour[alg]))
 
     @property
     def margin(self) -> float | None:
         """The clearance the refinement keeps [m] (scenario ``collision.margin``), or None."""
-        sc = self.result.get("scenario")
-        m = (sc.get("collision") or {}).get("margin") if isinstance(sc, dict) else None
-        return float(m) if isinstance(m, (int, float)) and not isinstance(m, bool) else None
+        m = self.record.collision_margin
+        return None if m is None else float(m)
 
     def fronts(self) -> dict:
         """Finite front objective rows per algorithm, (n, 6) each."""
         out = {}
         for alg in self.algs:
             try:
-                F = np.asarray((self.result["algorithms"][alg].get("front") or {}).get("f") or [],
-                               float).reshape(-1, len(OBJECTIVES))
-            except (TypeError, ValueError):  # malformed: draw no front rather than fail
+                F = np.asarray(self.record.algorithms[alg].front.f, float)
+                F = F.reshape(-1, len(OBJECTIVES))
+            except ValueError:  # another width: draw no front rather than fail
                 F = np.zeros((0, len(OBJECTIVES)))
             out[alg] = F[np.all(np.isfinite(F), axis=1)]
         return out
@@ -158,17 +154,17 @@ class _Run:
     def polished(self) -> tuple[np.ndarray, np.ndarray, list]:
         """The accepted refinements of the front polishing: their objectives (k, 6), their
         start members' objectives (k, 6) and kinds ("member", "min_time" or "end"); empty
-        without a ``polish`` record (a malformed one draws nothing rather than fail)."""
+        without a polishing (or with rows of another width)."""
         empty = np.zeros((0, len(OBJECTIVES)))
-        pol = self.result.get("polish")
+        sols = [s for _, s in self.record.polish.accepted()] if self.record.polish else []
         try:
-            sols = [s for s in pol["solutions"] if s.get("accepted")]
-            F = np.asarray([s["f"] for s in sols], float).reshape(-1, len(OBJECTIVES))
-            F0 = np.asarray([s["start_f"] for s in sols], float).reshape(-1, len(OBJECTIVES))
-            ok = np.all(np.isfinite(F), axis=1) & np.all(np.isfinite(F0), axis=1)
-            return F[ok], F0[ok], [s["kind"] for s, k in zip(sols, ok) if k]
-        except (TypeError, KeyError, ValueError, AttributeError):
+            m = len(OBJECTIVES)
+            F = np.asarray([s.refinement.solution.f for s in sols], float).reshape(-1, m)
+            F0 = np.asarray([s.start_f for s in sols], float).reshape(-1, m)
+        except ValueError:
             return empty, empty, []
+        ok = np.all(np.isfinite(F), axis=1) & np.all(np.isfinite(F0), axis=1)
+        return F[ok], F0[ok], [s.kind for s, k in zip(sols, ok) if k]
 
     def union_range(self):
         """Column min/max over the fronts and the solutions, and a 'constant' mask."""
@@ -292,7 +288,7 @@ def motion_limits(robot, key: str) -> tuple[np.ndarray, np.ndarray]:
     return -lim, lim
 
 
-def fig_motion(run: _Run, s: Solution, path: Path) -> Path:
+def fig_motion(run: _Run, s: PlottedSolution, path: Path) -> Path:
     robot = run.task.robot
     n = robot.n_joints
     fig, axes = plt.subplots(4, n, figsize=(20 * max(n, 6) / 6, 10.5), sharex=True, squeeze=False)
@@ -358,7 +354,7 @@ def obstacle_clearance(task, ph: dict) -> np.ndarray:
     return ph["clearance"].reshape(M, n_obs, -1).min(axis=2)
 
 
-def fig_clearance(run: _Run, s: Solution, path: Path) -> Path:
+def fig_clearance(run: _Run, s: PlottedSolution, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(11, 6))
     td, ts = s.dense["t"], s.samples["t"]
     C, Cs = obstacle_clearance(run.task, s.dense), obstacle_clearance(run.task, s.samples)
@@ -406,7 +402,7 @@ def fig_front_parallel(run: _Run, path: Path) -> Path:
         alpha = float(np.clip(8.0 / len(F), 0.08, 0.6))
         for row in run.normalise(F):
             ax.plot(x, row, color=c, alpha=alpha, lw=1)
-        feas = "" if run.result["algorithms"][alg].get("feasible", True) else ", infeasible"
+        feas = "" if run.record.algorithms[alg].feasible else ", infeasible"
         count = f"{len(F)} point" + ("s" if len(F) != 1 else "")
         handles.append(Line2D([], [], color=c, lw=1.5,
                               label=f"{ALG_NAMES.get(alg, alg)} front ({count}{feas})"))
@@ -509,8 +505,7 @@ def fig_picks(run: _Run, path: Path) -> Path:
     for k, s in enumerate(sols):
         h = run.normalise(s.f)
         pos = x - 0.4 + width * (k + 0.5)
-        mu = s.sol.get("mu_avg")
-        lab = s.label + (f" ($\\mu_{{avg}}$ = {mu:.3f})" if isinstance(mu, (int, float)) else "")
+        lab = s.label + f" ($\\mu_{{avg}}$ = {s.sol.mu_avg:.3f})"
         ax.bar(pos, h, width * 0.92, color=s.colour, alpha=0.85 if s.which == "pick" else 0.5,
                edgecolor="k", linewidth=1.2, hatch=None if s.which == "pick" else "//", label=lab)
         for xp, hv, v in zip(pos, h, s.f):
@@ -558,12 +553,10 @@ def fig_convergence(run: _Run, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(9, 5.5))
     drawn = False
     for alg in run.algs:
-        conv = run.result["algorithms"][alg].get("convergence") or {}
-        ne = np.asarray(conv.get("n_eval") or [], float)
-        hv = np.asarray(conv.get("hypervolume") or [], float)
-        n = min(len(ne), len(hv))
+        ne, hv = run.record.algorithms[alg].convergence_curve
+        n = len(ne)
         if n:
-            ax.plot(ne[:n], hv[:n], "-o", ms=3, color=run.colour[alg], label=ALG_NAMES.get(alg, alg))
+            ax.plot(ne, hv, "-o", ms=3, color=run.colour[alg], label=ALG_NAMES.get(alg, alg))
             drawn = True
     if not drawn:
         ax.text(0.5, 0.5, "no convergence history in this run", ha="center", va="center",
@@ -584,7 +577,7 @@ POLISH_PAIRS = ((0, 1), (0, 3), (1, 5))  # (x, y) objectives of the polishing fi
 def fig_polish(run: _Run, path: Path) -> Path:
     """The front polishing: the evolutionary front (all algorithms, grey), each accepted
     refinement as an arrow from its start member, and both hypervolumes."""
-    pol = run.result.get("polish") if isinstance(run.result.get("polish"), dict) else {}
+    pol = run.record.polish
     P, P0, kinds = run.polished()
     fig, axes = plt.subplots(1, len(POLISH_PAIRS), figsize=(16, 5.5))
     fronts = [F for F in run.fronts().values() if len(F)]
@@ -611,12 +604,12 @@ def fig_polish(run: _Run, path: Path) -> Path:
                Line2D([], [], ls="", marker="^", color="tab:purple", markeredgecolor="k",
                       label="end refinement (one objective)")]
     axes[0].legend(handles=handles, fontsize=9)
-    try:
-        title = (f"Front polishing: hypervolume {pol['evolutionary']['hypervolume']:.4f} "
-                 f"(evolutionary) -> {pol['front']['hypervolume']:.4f} (polished); shortest "
-                 f"duration {pol['evolutionary']['min_duration']:.3f} s -> "
-                 f"{pol['front']['min_duration']:.3f} s")
-    except (KeyError, TypeError, ValueError):
+    if pol is not None:
+        title = (f"Front polishing: hypervolume {pol.evolutionary.hypervolume:.4f} "
+                 f"(evolutionary) -> {pol.front.hypervolume:.4f} (polished); shortest "
+                 f"duration {pol.evolutionary.min_duration:.3f} s -> "
+                 f"{pol.front.min_duration:.3f} s")
+    else:
         title = "Front polishing: no polishing record in this run"
     fig.suptitle(title)
     fig.tight_layout()
@@ -641,7 +634,7 @@ def _figure_jobs(run: _Run, out: Path, animate: bool = False, solution: str | No
              (fig_picks, (out / "picks.png",)),
              (fig_grasp, (out / "grasp.png",)),
              (fig_convergence, (out / "convergence.png",))]
-    if isinstance(run.result.get("polish"), dict):
+    if run.record.polish is not None:
         jobs.append((fig_polish, (out / "front_polish.png",)))
     return jobs
 
@@ -674,16 +667,16 @@ def make_figures(run_dir, workers: int | None = None, animate: bool = False,
     Raises
     ------
     ValueError
-        ``result.json`` is missing or corrupt (see :func:`motplan.runfolder.load_result`),
-        or ``solution`` is not in the run.
+        ``result.json`` is missing or corrupt (:class:`motplan.record.RunFolderError`,
+        from :func:`motplan.record.load_run`), or ``solution`` is not in the run.
     """
     global _FORK_RUN
     run = _Run(run_dir)
     if animate and solution is not None:
         from .animate import solution_names
-        if solution not in solution_names(run.result):
-            raise ValueError(f"{run.result['_path']}: --solution: {solution!r} is not in this run "
-                             f"(it has: {', '.join(solution_names(run.result))})")
+        if solution not in solution_names(run.record):
+            raise ValueError(f"{run.record.where}: --solution: {solution!r} is not in this run "
+                             f"(it has: {', '.join(solution_names(run.record))})")
     out = run.dir / FIG_DIR
     out.mkdir(parents=True, exist_ok=True)
     jobs = _figure_jobs(run, out, animate, solution)

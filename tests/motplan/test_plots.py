@@ -195,10 +195,12 @@ def test_animation_has_20_frames_per_second_of_motion(tmp_path):
     from PIL import Image
 
     from motplan.animate import FPS, animate_run, default_solution, solution_names
+    from motplan.record import load_run
     folder = make_run(tmp_path / "run", durations=(2.0, 2.5, 3.0))
     res = json.loads((folder / "result.json").read_text())
-    assert solution_names(res) == ["nsga2:pick", "nsga2:refined", "mode:pick", "mode:refined"]
-    assert default_solution(res) in solution_names(res)
+    record = load_run(folder)
+    assert solution_names(record) == ["nsga2:pick", "nsga2:refined", "mode:pick", "mode:refined"]
+    assert default_solution(record) in solution_names(record)
     path = animate_run(folder, "mode:pick")
     assert path == folder / "figures" / "animation_mode_pick.gif"
     T = res["algorithms"]["mode"]["pick"]["trajectory"]["duration"]
