@@ -22,12 +22,15 @@
 Curves are re-evaluated from each solution's DESIGN section-3 record with the numpy
 reference path (:func:`symbolic.numeric.physics_np`) on a fine time grid, so what happens
 between the optimisation's samples is visible; the samples themselves are dots.
+
+This module reads the run (:class:`_Run`) and saves the figures; they are drawn by
+:mod:`motplan.plots_motion` (each motion's) and :mod:`motplan.plots_fronts` (the
+fronts'), in the style of :mod:`motplan.plots_style`.
 """
 from __future__ import annotations
 
 import io
 import os
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,32 +39,20 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
-from symbolic.numeric import link_frames_np, physics_np  # noqa: E402
+from symbolic.model import OBJECTIVES  # noqa: E402
+from symbolic.numeric import physics_np  # noqa: E402
 
 from .axis_scale import axis_scale  # noqa: E402
+from .plots_fronts import (POLISH_PAIRS, draw_convergence, draw_front_parallel,  # noqa: E402,F401
+                           draw_front_scatter, draw_picks, draw_polish)
+from .plots_motion import (draw_clearance, draw_grasp, draw_motion, draw_path3d,  # noqa: E402,F401
+                           motion_limits, obstacle_clearance)
+from .plots_style import (ALG_COLOURS, ALG_NAMES, BEYOND_ALPHA, DPI,  # noqa: E402,F401
+                          JOINT_COLOURS, MOTION_ROWS, OBSTACLE_COLOURS, _SPARE)
 from .record import RunRecord, Solution, load_run, write_bytes_atomic  # noqa: E402
 
 FIG_DIR = "figures"
-DPI = 120
-ALG_NAMES = {"nsga2": "NSGA-II", "mode": "MODE"}
-ALG_COLOURS = {"nsga2": "tab:blue", "mode": "tab:orange"}
-_SPARE = ["tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"]
-JOINT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
-                 "tab:pink", "tab:olive", "tab:cyan", "tab:gray"]
-OBSTACLE_COLOURS = ["tab:red", "tab:purple", "tab:gray", "tab:brown", "tab:olive", "tab:cyan"]
-BEYOND_ALPHA = 0.1  # shading of the region beyond a limit
-MOTION_ROWS = (("q", "displacement", "rad"), ("qd", "velocity", "rad/s"),
-               ("qdd", "acceleration", "rad/s^2"), ("jerk", "jerk", "rad/s^3"))
-
-
-def _unit(u: str) -> str:
-    """``rad^2/s^5`` -> mathtext superscripts."""
-    return re.sub(r"\^(\d+)", r"$^{\1}$", u)
 
 
 @dataclass
@@ -192,17 +183,6 @@ class _Run:
         return np.stack([sc(F[..., k]) for k, sc in enumerate(self.scales())], axis=-1)
 
 
-def _objective_labels(const=None, scales=None) -> list:
-    labs = []
-    for k, (n, u) in enumerate(zip(OBJECTIVES, OBJECTIVE_UNITS)):
-        lab = f"{n}\n[{_unit(u)}]" + (" (max)" if MAXIMIZE[k] else "")
-        note = scales[k].note if scales is not None else ""
-        if const is not None and const[k] and not note:
-            note = "(constant)"
-        labs.append(lab + (f"\n{note}" if note else ""))
-    return labs
-
-
 def _save(fig, path: Path) -> Path:
     buf = io.BytesIO()
     try:
@@ -213,407 +193,44 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-# ---------------------------------------------------------------------- Fig. 8
-def _ellipsoid(obs, t: float, n_u: int = 24, n_v: int = 12):
-    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u), np.linspace(0, np.pi, n_v))
-    a = obs.semi_axes
-    P = np.stack([a[0] * np.cos(u) * np.sin(v), a[1] * np.sin(u) * np.sin(v), a[2] * np.cos(v)])
-    c, s = np.cos(obs.spin * t), np.sin(obs.spin * t)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # R(t) = Rz(spin t)
-    P = np.einsum("ij,jkl->ikl", R, P) + (obs.center + obs.velocity * t)[:, None, None]
-    return P
-
-
-def _moving(obs) -> bool:
-    return bool(np.any(obs.velocity != 0) or (obs.spin != 0 and not obs.is_sphere))
-
-
+# ---------------------------------------------------------------------- the figures
+# drawn by motplan.plots_motion and motplan.plots_fronts, saved here
 def fig_path3d(run: _Run, path: Path) -> Path:
-    fig = plt.figure(figsize=(12, 8.5))
-    ax = fig.add_subplot(projection="3d")
-    pts = [np.zeros((1, 3))]  # the robot base
-    for s in run.solutions:
-        P = s.dense["tool"]
-        ax.plot(*P.T, s.style, color=s.colour, lw=2.2, label=f"{s.label} (T = {s.duration:.2f} s)")
-        pts.append(P)
-    if run.solutions:
-        P = run.solutions[0].dense["tool"]
-        ax.scatter(*P[0], color="green", s=70, marker="o", depthshade=False, label="start", zorder=5)
-        ax.scatter(*P[-1], color="red", s=70, marker="X", depthshade=False, label="goal", zorder=5)
-    # the arm (frame origins) at the start and goal configurations, for scale
-    for q, ls, lab in ((run.task.start, "-", "arm at start"), (run.task.goal, ":", "arm at goal")):
-        O = np.vstack([np.zeros(3), link_frames_np(run.task.robot, q)[:, :3, 3]])  # from the base
-        ax.plot(*O.T, ls, color="0.35", lw=1.5, marker=".", label=lab)
-        pts.append(O)
-    ax.scatter(0, 0, 0, color="k", s=60, marker="^", depthshade=False, label="robot base")
-    T = max((s.duration for s in run.solutions), default=0.0)
-    for o, obs in enumerate(run.task.obstacles):
-        col = OBSTACLE_COLOURS[o % len(OBSTACLE_COLOURS)]
-        instants = [(0.0, 0.55), (T / 2, 0.3), (T, 0.14)] if _moving(obs) and T > 0 else [(0.0, 0.35)]
-        for t, alpha in instants:
-            X, Y, Z = _ellipsoid(obs, t)
-            lab = f"{obs.name} at t = {t:.2f} s" if len(instants) > 1 else f"{obs.name} (fixed)"
-            kw = {"color": col, "alpha": alpha, "linewidth": 0.6, "label": lab}
-            try:
-                ax.plot_wireframe(X, Y, Z, axlim_clip=True, **kw)
-            except (TypeError, AttributeError):  # matplotlib < 3.10: no clipping
-                ax.plot_wireframe(X, Y, Z, **kw)
-        ax.text(*obs.center, obs.name, color=col, fontsize=9)
-        pts.append(obs.center[None])
-    # equal scaling: a cube around the paths, the arm and the obstacle centres
-    # (obstacles larger than that are clipped to it)
-    allp = np.concatenate(pts)
-    mid = (allp.max(axis=0) + allp.min(axis=0)) / 2
-    half = max(float(np.max(allp.max(axis=0) - allp.min(axis=0))) / 2 * 1.15, 0.25)
-    ax.set_xlim(mid[0] - half, mid[0] + half)
-    ax.set_ylim(mid[1] - half, mid[1] + half)
-    ax.set_zlim(mid[2] - half, mid[2] + half)
-    ax.set_box_aspect((1, 1, 1))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    ax.set_title("Tool centre point path among the obstacles (base frame, equal scales)")
-    fig.subplots_adjust(left=0.0, right=0.72, bottom=0.02, top=0.95)
-    fig.legend(*ax.get_legend_handles_labels(), loc="center left", bbox_to_anchor=(0.72, 0.5), fontsize=9)
-    return _save(fig, path)
-
-
-# ---------------------------------------------------------------------- Figs. 9-10
-def motion_limits(robot, key: str) -> tuple[np.ndarray, np.ndarray]:
-    """``(lower, upper)`` bounds (n,) of quantity ``key`` ("q", "qd", "qdd", "jerk"):
-    the joint range for q (one-sided or not), ``-+limit`` for the others."""
-    if key == "q":
-        return robot.q_lower, robot.q_upper
-    lim = robot.limits[key]
-    return -lim, lim
+    return _save(draw_path3d(run), path)
 
 
 def fig_motion(run: _Run, s: PlottedSolution, path: Path) -> Path:
-    robot = run.task.robot
-    n = robot.n_joints
-    fig, axes = plt.subplots(4, n, figsize=(20 * max(n, 6) / 6, 10.5), sharex=True, squeeze=False)
-    td, ts = s.dense["t"], s.samples["t"]
-    for r, (k, name, unit) in enumerate(MOTION_ROWS):
-        lower, upper = motion_limits(robot, k)
-        for j in range(n):
-            ax = axes[r, j]
-            y, lo, hi = s.dense[k][:, j], float(lower[j]), float(upper[j])
-            mid, half = (lo + hi) / 2, (hi - lo) / 2
-            col = JOINT_COLOURS[j % len(JOINT_COLOURS)]
-            ax.plot(td, y, color=col, lw=1.4)
-            ax.plot(ts, s.samples[k][:, j], ".", color=col, ms=3)
-            for b in (lo, hi):
-                ax.axhline(b, ls="--", color="k", lw=1)
-            m = 1.12 * max(half, float(np.max(np.abs(y - mid))))
-            # the region beyond each limit, shaded whether or not the motion gets there
-            ax.axhspan(hi, mid + m, color="red", alpha=BEYOND_ALPHA, lw=0, gid="beyond")
-            ax.axhspan(mid - m, lo, color="red", alpha=BEYOND_ALPHA, lw=0, gid="beyond")
-            over = (y > hi) | (y < lo)
-            if np.any(over):
-                ax.fill_between(td, y, np.clip(y, lo, hi), where=over, color="red", alpha=0.6,
-                                gid="overshoot")
-                for sp in ax.spines.values():  # visible at a glance in the 4 x n grid
-                    sp.set_color("red")
-                    sp.set_linewidth(2.0)
-                i = int(np.argmax(np.abs(y - mid)))  # the worst point
-                up = y[i] > mid
-                ax.plot(td[i], y[i], "v" if up else "^", color="red", mec="k", ms=9,
-                        zorder=5, gid="worst")
-                ax.annotate(f"{100 * (abs(y[i] - mid) / half - 1):+.1f} %", (td[i], y[i]),
-                            xytext=(0, -14 if up else 6), textcoords="offset points",
-                            ha="center", fontsize=8, color="red", fontweight="bold")
-            ax.set_ylim(mid - m, mid + m)
-            ax.grid(alpha=0.3)
-            if r == 0:
-                ax.set_title(f"joint {j + 1}")
-            if j == 0:
-                ax.set_ylabel(f"{name} [{_unit(unit)}]")
-            if r == 3:
-                ax.set_xlabel("time [s]")
-    handles = [Line2D([], [], color="gray", lw=1.4, label="trajectory (fine grid)"),
-               Line2D([], [], color="gray", ls="", marker=".", label="optimisation samples"),
-               Line2D([], [], color="k", ls="--", label="limit (range for q, $\\pm$ otherwise)"),
-               Patch(color="red", alpha=BEYOND_ALPHA, label="beyond the limit"),
-               Patch(color="red", alpha=0.6, label="overshoot"),
-               Line2D([], [], color="red", mec="k", ls="", marker="v",
-                      label="worst point (% beyond the limit)")]
-    fig.legend(handles=handles, loc="upper right", ncol=6, fontsize=9)
-    fig.suptitle(f"{s.label}: joint motion, T = {s.duration:.3f} s", x=0.02, ha="left", fontsize=13)
-    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.06, top=0.91, wspace=0.3, hspace=0.12)
-    return _save(fig, path)
-
-
-# ---------------------------------------------------------------------- clearance
-def obstacle_clearance(task, ph: dict) -> np.ndarray:
-    """Per obstacle, the smallest signed clearance over the collision points, (M, n_obs)
-    [m] (``ph["clearance"]`` is obstacle-major, :func:`symbolic.numeric.physics_np`)."""
-    n_obs = len(task.obstacles)
-    M = len(ph["t"])
-    if n_obs == 0:
-        return np.zeros((M, 0))
-    return ph["clearance"].reshape(M, n_obs, -1).min(axis=2)
+    return _save(draw_motion(run, s), path)
 
 
 def fig_clearance(run: _Run, s: PlottedSolution, path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(11, 6))
-    td, ts = s.dense["t"], s.samples["t"]
-    C, Cs = obstacle_clearance(run.task, s.dense), obstacle_clearance(run.task, s.samples)
-    for o, obs in enumerate(run.task.obstacles):
-        col = OBSTACLE_COLOURS[o % len(OBSTACLE_COLOURS)]
-        ax.plot(td, C[:, o], color=col, lw=1.6, label=obs.name)
-        ax.plot(ts, Cs[:, o], ".", color=col, ms=4)
-        k = int(np.argmin(C[:, o]))
-        ax.plot(td[k], C[k, o], "o", color=col, mec="k", ms=7, zorder=5, gid="closest")
-        ax.annotate(f"{C[k, o]:+.3f} m at {td[k]:.2f} s", (td[k], C[k, o]), xytext=(6, -12),
-                    textcoords="offset points", fontsize=8, color=col)
-    lo = min(float(C.min()), 0.0) if C.size else 0.0
-    hi = max(float(C.max()), run.margin or 0.0) if C.size else 1.0
-    pad = 0.08 * (hi - lo if hi > lo else 1.0)
-    ax.axhspan(lo - pad, 0.0, color="red", alpha=BEYOND_ALPHA, lw=0, label="inside an obstacle",
-               gid="inside")
-    ax.axhline(0.0, color="k", lw=1.2, label="contact (0 m)")
-    if run.margin:
-        ax.axhline(run.margin, color="k", ls="--", lw=1,
-                   label=f"margin {run.margin:g} m (kept by the refinement)")
-    ax.set_ylim(lo - pad, hi + pad)
-    ax.set_xlim(0.0, s.duration)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("signed clearance [m]")
-    ax.set_title(f"{s.label}: clearance to each obstacle, the closest of the collision points "
-                 "(dots: optimisation samples)\nclearance = (sqrt(r_e) - 1) x smallest "
-                 "semi-axis: exact for spheres, a lower bound for ellipsoids; < 0 inside",
-                 fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=9)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(draw_clearance(run, s), path)
 
 
-# ---------------------------------------------------------------------- Figs. 11-12
 def fig_front_parallel(run: _Run, path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(12, 6.5))
-    scales = run.scales()
-    x = np.arange(len(OBJECTIVES))
-    handles = []
-    for alg, F in run.fronts().items():
-        if not len(F):
-            continue
-        c = run.colour[alg]
-        alpha = float(np.clip(8.0 / len(F), 0.08, 0.6))
-        for row in run.normalise(F):
-            ax.plot(x, row, color=c, alpha=alpha, lw=1)
-        feas = "" if run.record.algorithms[alg].feasible else ", infeasible"
-        count = f"{len(F)} point" + ("s" if len(F) != 1 else "")
-        handles.append(Line2D([], [], color=c, lw=1.5,
-                              label=f"{ALG_NAMES.get(alg, alg)} front ({count}{feas})"))
-    for s in run.solutions:
-        if s.f is None:
-            continue
-        mk = "o" if s.which == "pick" else "s"
-        ax.plot(x, run.normalise(s.f), s.style, color=s.colour, lw=3, marker=mk, ms=8,
-                markeredgecolor="k", zorder=4)
-        handles.append(Line2D([], [], color=s.colour, ls=s.style, lw=3, marker=mk,
-                              markeredgecolor="k", label=s.label))
-    for i, sc in zip(x, scales):
-        ax.axvline(i, color="k", lw=0.8)
-        ax.text(i, -0.05, f"{sc.bottom:.4g}", ha="center", va="top", fontsize=8)
-        top = f"{sc.top:.4g}" + (f" (max {sc.hi:.3g})" if sc.kind == "clip" else "")
-        ax.text(i, 1.05, top, ha="center", va="bottom", fontsize=8)
-        for d in sc.decades():  # tick marks at the powers of ten of a log axis
-            y = float(sc(d))
-            ax.plot([i - 0.04, i + 0.04], [y, y], color="k", lw=0.8)
-            ax.text(i + 0.06, y, f"{d:.0e}", va="center", fontsize=7)
-    ax.set_xticks(x, _objective_labels(scales=scales))
-    ax.set_xlim(-0.3, len(x) - 0.7)
-    ax.set_ylim(-0.15, 1.15)
-    ax.set_ylabel("objective, normalised per axis (its ends: the values printed)")
-    ax.set_title("Pareto fronts in parallel coordinates (axis ends: the values drawn there; "
-                 "an axis with outliers is log-scaled or clipped, as its label says)",
-                 fontsize=10)
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, fontsize=9)
-    fig.tight_layout()
-    return _save(fig, path)
-
-
-def _padded(lo, hi):
-    if hi - lo <= 1e-12 * max(1.0, abs(hi)):
-        d = 0.5 * abs(hi) if hi != 0 else 1.0
-        return lo - d, hi + d
-    d = 0.06 * (hi - lo)
-    return lo - d, hi + d
+    return _save(draw_front_parallel(run), path)
 
 
 def fig_front_scatter(run: _Run, path: Path) -> Path:
-    n = len(OBJECTIVES)
-    fig = plt.figure(figsize=(15, 15))
-    lo, hi, const = run.union_range()
-    labels = [f"{o} [{_unit(u)}]" for o, u in zip(OBJECTIVES, OBJECTIVE_UNITS)]
-    fronts = run.fronts()
-    P = run.polished()[0]
-    for i in range(n):
-        for j in range(n):
-            if j > i:
-                continue
-            ax = fig.add_subplot(n, n, i * n + j + 1)
-            for alg, F in fronts.items():
-                if not len(F):
-                    continue
-                c = run.colour[alg]
-                if i == j:
-                    ax.hist(F[:, i], bins=min(12, max(1, len(F))), range=_padded(lo[i], hi[i]),
-                            histtype="step", color=c, lw=1.5)
-                else:
-                    ax.scatter(F[:, j], F[:, i], s=10, color=c, alpha=0.6)
-            if i != j:
-                if len(P):
-                    ax.scatter(P[:, j], P[:, i], s=40, marker="^", facecolor="none",
-                               edgecolor="k", lw=1.1, zorder=3)
-                for s in run.solutions:
-                    if s.f is not None:
-                        f = s.f
-                        ax.scatter(f[j], f[i], s=110, color=s.colour, edgecolor="k", zorder=4,
-                                   marker="*" if s.which == "pick" else "D")
-                ax.set_ylim(*_padded(lo[i], hi[i]))
-            ax.set_xlim(*_padded(lo[j], hi[j]))
-            ax.xaxis.set_major_locator(MaxNLocator(4))
-            ax.yaxis.set_major_locator(MaxNLocator(5))
-            ax.tick_params(labelsize=7)
-            if i == n - 1:
-                ax.set_xlabel(labels[j], fontsize=9)
-            if j == 0:
-                ax.set_ylabel(labels[i] if i else f"count ({labels[0]})", fontsize=9)
-    handles = [Line2D([], [], ls="", marker="o", color=run.colour[a], label=f"{ALG_NAMES.get(a, a)} front")
-               for a in run.algs if len(fronts[a])]
-    handles += [Line2D([], [], ls="", marker="*" if s.which == "pick" else "D", ms=11, color=s.colour,
-                       markeredgecolor="k", label=s.label) for s in run.solutions]
-    if len(P):
-        handles.append(Line2D([], [], ls="", marker="^", ms=8, markerfacecolor="none",
-                              markeredgecolor="k", label="polished front members (IPOPT)"))
-    fig.legend(handles=handles, loc="upper right", fontsize=11, bbox_to_anchor=(0.95, 0.95))
-    fig.suptitle("Pareto fronts: pairwise scatter (diagonal: histograms)", fontsize=14)
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.95, wspace=0.35, hspace=0.3)
-    return _save(fig, path)
+    return _save(draw_front_scatter(run), path)
 
 
-# ---------------------------------------------------------------------- Fig. 13
 def fig_picks(run: _Run, path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(13, 6.5))
-    lo, hi, const = run.union_range()
-    sols = [s for s in run.solutions if s.f is not None]
-    x = np.arange(len(OBJECTIVES))
-    width = 0.8 / max(1, len(sols))
-    for k, s in enumerate(sols):
-        h = run.normalise(s.f)
-        pos = x - 0.4 + width * (k + 0.5)
-        lab = s.label + f" ($\\mu_{{avg}}$ = {s.sol.mu_avg:.3f})"
-        ax.bar(pos, h, width * 0.92, color=s.colour, alpha=0.85 if s.which == "pick" else 0.5,
-               edgecolor="k", linewidth=1.2, hatch=None if s.which == "pick" else "//", label=lab)
-        for xp, hv, v in zip(pos, h, s.f):
-            ax.annotate(f"{v:.4g}", (xp, hv), xytext=(0, 3), textcoords="offset points",
-                        rotation=90, ha="center", va="bottom", fontsize=8)
-    ax.set_xticks(x, _objective_labels(const, run.scales()))
-    ax.set_ylim(0, 1.45)
-    ax.set_ylabel("objective, normalised over fronts and picks (axis scales as labelled)")
-    ax.set_title("Best-compromise solutions (fuzzy average membership, eq. 29) and refinements; "
-                 "labels: actual values")
-    ax.grid(axis="y", alpha=0.3)
-    ax.legend(loc="upper right", fontsize=9)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(draw_picks(run), path)
 
 
-# ---------------------------------------------------------------------- grasp, convergence
 def fig_grasp(run: _Run, path: Path) -> Path:
-    fig, axes = plt.subplots(2, 1, figsize=(11, 7.5), sharex=True)
-    g = run.task.gripper
-    for k, ax in enumerate(axes):
-        flagged = False
-        ax.axhspan(g.f_min, g.f_max, color="green", alpha=0.12,
-                   label=f"allowed [{g.f_min:g}, {g.f_max:g}] N")
-        for s in run.solutions:
-            t, F = s.dense["t"], s.dense["forces"][:, k]
-            ax.plot(t, F, s.style, color=s.colour, lw=1.6, label=s.label)
-            ax.plot(s.samples["t"], s.samples["forces"][:, k], ".", color=s.colour, ms=4)
-            over = (F < g.f_min) | (F > g.f_max)
-            if np.any(over):
-                ax.fill_between(t, F, np.clip(F, g.f_min, g.f_max), where=over, color="red", alpha=0.5,
-                                label=None if flagged else "outside the range")
-                flagged = True
-        ax.set_ylabel(f"finger force F{k + 1} [N]")
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
-    axes[0].set_title(f"Grasp forces on the {run.task.payload_mass:g} kg payload "
-                      "(dots: optimisation samples)")
-    axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(draw_grasp(run), path)
 
 
 def fig_convergence(run: _Run, path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(9, 5.5))
-    drawn = False
-    for alg in run.algs:
-        ne, hv = run.record.algorithms[alg].convergence_curve
-        n = len(ne)
-        if n:
-            ax.plot(ne, hv, "-o", ms=3, color=run.colour[alg], label=ALG_NAMES.get(alg, alg))
-            drawn = True
-    if not drawn:
-        ax.text(0.5, 0.5, "no convergence history in this run", ha="center", va="center",
-                transform=ax.transAxes)
-    else:
-        ax.legend()
-    ax.set_xlabel("function evaluations")
-    ax.set_ylabel("hypervolume of the front [-]")
-    ax.set_title("Convergence: hypervolume against evaluations")
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return _save(fig, path)
-
-
-POLISH_PAIRS = ((0, 1), (0, 3), (1, 5))  # (x, y) objectives of the polishing figure's panels
+    return _save(draw_convergence(run), path)
 
 
 def fig_polish(run: _Run, path: Path) -> Path:
     """The front polishing: the evolutionary front (all algorithms, grey), each accepted
     refinement as an arrow from its start member, and both hypervolumes."""
-    pol = run.record.polish
-    P, P0, kinds = run.polished()
-    fig, axes = plt.subplots(1, len(POLISH_PAIRS), figsize=(16, 5.5))
-    fronts = [F for F in run.fronts().values() if len(F)]
-    lo, hi, _ = run.union_range()
-    labels = [f"{o} [{_unit(u)}]" for o, u in zip(OBJECTIVES, OBJECTIVE_UNITS)]
-    for ax, (j, i) in zip(axes, POLISH_PAIRS):
-        for F in fronts:
-            ax.scatter(F[:, j], F[:, i], s=8, color="0.65", alpha=0.6)
-        for f, f0, kind in zip(P, P0, kinds):
-            c = {"min_time": "tab:red", "end": "tab:purple"}.get(kind, "tab:green")
-            ax.annotate("", (f[j], f[i]), (f0[j], f0[i]),
-                        arrowprops={"arrowstyle": "->", "color": c, "lw": 1.4})
-            ax.scatter(f[j], f[i], s=45, marker="^", color=c, edgecolor="k", zorder=3)
-        ax.set_xlim(*_padded(lo[j], hi[j]))
-        ax.set_ylim(*_padded(lo[i], hi[i]))
-        ax.set_xlabel(labels[j])
-        ax.set_ylabel(labels[i])
-        ax.grid(alpha=0.3)
-    handles = [Line2D([], [], ls="", marker="o", color="0.65", label="evolutionary front"),
-               Line2D([], [], ls="", marker="^", color="tab:green", markeredgecolor="k",
-                      label="member polished in place"),
-               Line2D([], [], ls="", marker="^", color="tab:red", markeredgecolor="k",
-                      label="minimum-time refinement"),
-               Line2D([], [], ls="", marker="^", color="tab:purple", markeredgecolor="k",
-                      label="end refinement (one objective)")]
-    axes[0].legend(handles=handles, fontsize=9)
-    if pol is not None:
-        title = (f"Front polishing: hypervolume {pol.evolutionary.hypervolume:.4f} "
-                 f"(evolutionary) -> {pol.front.hypervolume:.4f} (polished); shortest "
-                 f"duration {pol.evolutionary.min_duration:.3f} s -> "
-                 f"{pol.front.min_duration:.3f} s")
-    else:
-        title = "Front polishing: no polishing record in this run"
-    fig.suptitle(title)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(draw_polish(run), path)
 
 
 # ---------------------------------------------------------------------- entry point

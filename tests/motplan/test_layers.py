@@ -52,6 +52,9 @@ def test_runfolder_is_the_bottom():
 
 @pytest.mark.parametrize("module, forbidden", [
     ("plots", {"verify", "runner", "export", "cli", "campaign"}),
+    ("plots_motion", set(MODULES) - {"plots_motion", "plots_style"}),
+    ("plots_fronts", set(MODULES) - {"plots_fronts", "plots_style"}),
+    ("plots_style", set(MODULES) - {"plots_style"}),
     ("compare", {"runner", "plots", "export", "verify", "cli", "campaign", "summary", "report"}),
     ("export", {"runner", "plots", "verify", "cli"}),
     ("verify", {"runner", "plots", "export", "cli"}),
