@@ -177,36 +177,25 @@ def _load_result(run_dir):
 
 
 def cmd_compare(args) -> int:
-    from refine.compare import compare_rows, markdown_table
-    data = _load_result(args.run_dir)
-    try:
-        rows = compare_rows(data["algorithms"], data.get("constraints"))
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise UserError(str(Path(args.run_dir) / "result.json"), "algorithms",
-                        f"malformed algorithm record ({type(exc).__name__}: {exc})") from None
-    print(markdown_table(rows))
-    if isinstance(data.get("polish"), dict):
-        from refine.compare import front_table
-        try:
-            text = front_table(data["polish"])
-        except (KeyError, TypeError, ValueError, IndexError) as exc:
-            raise UserError(str(Path(args.run_dir) / "result.json"), "polish",
-                            f"malformed polish record ({type(exc).__name__}: {exc})") from None
+    from .compare import compare_rows, front_table, markdown_table
+    record = _load_result(args.run_dir)  # its content checked: a malformed record is refused
+    print(markdown_table(compare_rows(record.algorithms, record.constraints)))
+    if record.polish is not None:
         print("\nPure evolutionary against polished front (hypervolume on the run's "
               "normalisation):\n")
-        print(text)
+        print(front_table(record.polish))
     return 0
 
 
 def cmd_plot(args) -> int:
     if args.solution is not None and not args.animate:
         args.parser.error("--solution needs --animate")
-    data = _load_result(args.run_dir)
+    record = _load_result(args.run_dir)
     if args.animate and args.solution is not None:
         from .animate import solution_names
-        names = solution_names(data)
+        names = solution_names(record)
         if args.solution not in names:
-            raise UserError(data.where, "--solution", f"{args.solution!r} is not in this run "
+            raise UserError(record.where, "--solution", f"{args.solution!r} is not in this run "
                             f"(it has: {', '.join(names)})")
     from .plots import make_figures
     for p in make_figures(Path(args.run_dir), animate=args.animate, solution=args.solution):
