@@ -294,7 +294,7 @@ def execute_campaign(campaign: Campaign, out_dir, *, client=None, scheduler=None
         ``time`` [s].
     """
     from . import __version__
-    from .runfolder import write_json_atomic
+    from .record import write_json_atomic
     t0 = time.perf_counter()
     out_dir = Path(out_dir).resolve()
     _prepare_folder(out_dir, campaign)
@@ -478,7 +478,7 @@ def write_campaign_index(campaign: Campaign, runs, out_dir) -> Path:
 
 def write_statistics(campaign: Campaign, runs, out_dir) -> list:
     """``statistics.json``, ``statistics.md`` and the figures; returns their paths."""
-    from .runfolder import write_bytes_atomic, write_json_atomic
+    from .record import write_bytes_atomic, write_json_atomic
     from .stats import campaign_statistics, statistics_markdown, write_figures
     out_dir = Path(out_dir)
     records, meta = campaign_records(runs)

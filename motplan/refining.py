@@ -11,18 +11,8 @@ from dataclasses import replace
 from refine.stage import prepare, refine_pick
 from symbolic.problem import TrajectoryProblem
 
+from .parallel import refine_workers
 from .record import Refinement
-
-
-def refine_workers(n_jobs: int, workers: int | None = None) -> int:
-    """Processes for ``n_jobs`` refinements: ``workers``, else the cores this process may
-    use, at most one per job."""
-    if workers is None:
-        try:
-            workers = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):
-            workers = os.cpu_count() or 1
-    return max(1, min(int(n_jobs), int(workers)))
 
 
 def refine_all(problem, jobs: dict, parallel: bool, workers: int | None = None) -> dict:

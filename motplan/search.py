@@ -17,7 +17,7 @@ from evolution import MODE, NSGA2, fuzzy_pick, minimize
 from evolution.loop import history_entry
 from symbolic.model import MAXIMIZE
 
-from .refining import refine_workers
+from .parallel import refine_workers
 from .record import AlgorithmRecord, Front, Metrics, Rejected, Solution
 
 ALGORITHMS = {"nsga2": NSGA2, "mode": MODE}

@@ -342,7 +342,7 @@ def statistics_markdown(stats: dict, title: str = "Campaign statistics", intro: 
 
 # ---------------------------------------------------------------------- figures
 def _save_png(fig, path) -> None:
-    from .runfolder import write_bytes_atomic
+    from .record import write_bytes_atomic
     import matplotlib.pyplot as plt
     buf = io.BytesIO()
     try:

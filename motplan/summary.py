@@ -102,16 +102,9 @@ def run_time_text(record: RunRecord) -> str:
     return f"run time {record.time_total:.2f} s (building the model {record.time_build:.2f} s)"
 
 
-def _as_record(record) -> RunRecord:
-    # the runner passes its result.json dict until it builds a RunRecord (issue 23): parsed
-    # here as the file would be; to go once the runner passes the record
-    return record if isinstance(record, RunRecord) else RunRecord.from_json(record, "result.json")
-
-
 def summary_markdown(record: RunRecord) -> str:
     """The summary (``summary.md``): objectives, algorithm effort and metrics of each
     algorithm, with the paper's rows when the task is the paper's."""
-    record = _as_record(record)
     algs = record.algorithms
     paper = is_paper_task(record)
     name = record.scenario_name

@@ -1,5 +1,6 @@
-"""The layers of ``motplan/`` (STYLE 13): the run-folder format at the bottom, figures
-and reports on top, arrows pointing down. Read from the sources with ``ast`` (imports
+"""The layers of ``motplan/`` (STYLE 13): the run record (``record/``, the run-folder
+format) at the bottom, the run's stages above it, figures and reports on top, arrows
+pointing down. Read from the sources with ``ast`` (imports
 inside functions count too), so a new import that breaks a rule fails here."""
 from __future__ import annotations
 
@@ -9,13 +10,30 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parents[2] / "motplan"
-MODULES = sorted(p.stem for p in PKG.glob("*.py"))
+PACKAGES = sorted(p.parent.name for p in PKG.glob("*/__init__.py"))  # record, scenario
+MODULES = sorted(p.stem for p in PKG.glob("*.py")) + PACKAGES
+
+
+def _sources(module: str) -> list:
+    if module in PACKAGES:
+        return sorted((PKG / module).glob("*.py"))
+    return [PKG / f"{module}.py"]
 
 
 def _imports(module: str) -> dict:
-    """``{imported motplan module: set of imported names}`` of ``motplan/<module>.py``."""
+    """``{imported motplan module: set of imported names}`` of ``motplan/<module>.py``
+    (or of every file of the package ``motplan/<module>/``; its own relative imports of
+    its files are not counted)."""
     out = {}
-    for node in ast.walk(ast.parse((PKG / f"{module}.py").read_text())):
+    nodes = [n for f in _sources(module) for n in ast.walk(ast.parse(f.read_text()))]
+    for node in nodes:
+        if module in PACKAGES and isinstance(node, ast.ImportFrom) and node.level == 1:
+            continue  # from .files import ... inside the package
+        if module in PACKAGES and isinstance(node, ast.ImportFrom) and node.level == 2:
+            mod = (node.module or "").split(".")[0]
+            if mod in MODULES:
+                out.setdefault(mod, set()).update(a.name for a in node.names)
+            continue
         if isinstance(node, ast.ImportFrom):
             if node.level == 1 and node.module:
                 mod = node.module.split(".")[0]
@@ -42,12 +60,15 @@ def _graph() -> dict:
 
 def test_the_parser_sees_imports():
     g = _graph()
-    assert "runfolder" in g["verify"] and "load_result" in g["verify"]["runfolder"]
+    assert "record" in g["verify"] and "load_run" in g["verify"]["record"]
     assert "plots" in g["cli"]  # a function-level import
+    assert "errors" in g["scenario"]  # a package's imports of other modules
 
 
-def test_runfolder_is_the_bottom():
-    assert _imports("runfolder") == {}
+def test_the_record_is_the_bottom():
+    """The run record reads and writes result.json and nothing else: it imports no other
+    motplan module (the run-folder format does not depend on how a run is made)."""
+    assert _imports("record") == {}
 
 
 @pytest.mark.parametrize("module, forbidden", [
@@ -63,7 +84,15 @@ def test_runfolder_is_the_bottom():
     ("animate", {"runner", "plots", "export", "verify", "cli", "campaign"}),
     ("axis_scale", set(MODULES) - {"axis_scale"}),
     ("report", {"runner", "plots", "export", "verify", "cli", "campaign", "members"}),
-    ("report_data", set(MODULES) - {"runfolder", "report_data"}),
+    ("report_data", set(MODULES) - {"record", "report_data"}),
+    ("search", {"runner", "plots", "export", "verify", "cli", "campaign", "summary", "report",
+                "polishing", "members"}),
+    ("refining", {"runner", "plots", "export", "verify", "cli", "campaign", "summary",
+                  "report", "members"}),
+    ("checkpoints", {"runner", "plots", "export", "verify", "cli", "campaign", "summary",
+                     "report", "members", "refining", "polishing"}),
+    ("polishing", {"runner", "plots", "export", "verify", "cli", "campaign", "summary",
+                   "report", "members", "refining"}),
     ("members", {"plots", "export", "verify", "cli", "campaign", "report"}),
 ])
 def test_upper_modules_do_not_import_the_runner_or_each_other(module, forbidden):

@@ -171,7 +171,7 @@ def test_sorting_by_an_objective(page):
 
 
 def test_choosing_a_member_shows_its_figures(page, cli_run):
-    from motplan.runfolder import load_result, task_from_result
+    from motplan.record import load_run
     from symbolic.numeric import physics_np
     from symbolic.trajectory import Parameterisation
     d = page.driver
@@ -201,8 +201,7 @@ def test_choosing_a_member_shows_its_figures(page, cli_run):
     assert any(c.startswith("motplan refine ") and c.endswith(f"--member {key}") for c in cmds)
     assert any(c.startswith("motplan export ") and c.endswith(f"--member {key}") for c in cmds)
     # the curves drawn are the member's motion: the numpy model at the plotted times
-    data = load_result(cli_run.path)
-    task = task_from_result(data)
+    task = load_run(cli_run.path).task
     rec = Parameterisation.from_task(task).to_record(np.asarray(e["front"]["x"][k]))
     t = np.asarray(motion[0][0])
     assert t[0] == 0 and t[-1] == pytest.approx(rec["duration"], rel=1e-6)
