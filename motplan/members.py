@@ -111,8 +111,7 @@ def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int
         "reference": None if opts.reference is None else list(opts.reference),
         "zmin": m.zmin.tolist(), "zmax": m.zmax.tolist(), "start_f": m.f.tolist(),
         "status": ref.status, "accepted": bool(ref.accepted),
-        "reason": ref.reason.replace("the pick is kept", "the member is kept")
-        .replace("the pick touched", "the member touched").replace("infeasible pick", "infeasible member"),
+        "reason": ref.reason_for("member"),
         **solution(problem, ref.x, ref.f, ref.g, m.zmin, m.zmax, ref.certificate),
         "iterations": ref.iterations, "time": ref.time, "method": ref.method,
         "threads": int(threads), "exchange": ref.exchange,

@@ -9,7 +9,12 @@ as constraint points and IPOPT is restarted warm from where it stopped -- an exc
 method for the semi-infinite programme -- until the certificate passes or
 ``exchange_rounds`` are spent. The pick is kept, and the report says why, when IPOPT
 fails, the refined trajectory is not certified feasible, or it is worse on the
-scalarised objective than the pick (STYLE 8: the polish is a stage).
+scalarised objective than the pick (STYLE 8: the polish is a stage); the verdict is a
+reason code of :mod:`refine.reasons`, its prose made from the code.
+
+:func:`refine_pick` reads top to bottom: the exchange rounds (:func:`_exchange`, each
+round :func:`_ipopt_round` or :func:`_line_search_round`), the choice of the round to
+judge (:func:`_choose`) and the verdict (:func:`_verdict`, :func:`_reason`).
 """
 from __future__ import annotations
 
@@ -22,6 +27,9 @@ import numpy as np
 from symbolic.model import MAXIMIZE
 
 from .nlp import build_nlp, parameters, slot_parameters
+from .reasons import (ACCEPTED, ACCEPTED_CLEARED, ACCEPTED_MADE_FEASIBLE, ACCEPTED_NOT_WORSE,
+                      KEPT_NOT_CERTIFIED, KEPT_NOT_CONVERGED, KEPT_NOT_FINITE, KEPT_WORSE,
+                      reason_text)
 from .scalarize import METHODS, mu_avg, scalarize
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -95,6 +103,12 @@ class Refinement:
     certificate: dict | None = None
     exchange: list = field(default_factory=list)
     segments: int | None = None  # knot spans of the problem ``x`` belongs to
+    reason_code: str | None = None  # refine.reasons: ``reason`` is its prose for the pick
+    reason_details: dict = field(default_factory=dict)  # the numbers ``reason`` names
+
+    def reason_for(self, subject: str) -> str:
+        """``reason`` worded for ``subject`` (e.g. "member": "the member is kept")."""
+        return reason_text(self.reason_code, subject, **self.reason_details)
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -239,89 +253,155 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
     (:func:`symbolic.trajectory.lift`: the same motion, so the same certificate and
     objectives); the :class:`Refinement`'s ``x`` belongs to ``problem`` (``segments``
     says its knot spans), accepted or not."""
-    from symbolic.certify import certificate
     opts = options or RefineOptions()
     t0 = time.perf_counter()
+    ex = _Exchange(problem, _start(problem, x0), zmin, zmax, opts)
+    x1, cert1, status = _exchange(ex)  # the exchange rounds, until one stops it
+    x1, cert1, status = _choose(ex, x1, cert1, status)  # the round to judge
+    return _verdict(ex, x1, cert1, status, t0)  # accepted, or the pick kept, and why
+
+
+def _start(problem, x0) -> np.ndarray:
+    """``x0`` as a float vector of the problem's size (ValueError otherwise)."""
     x0 = np.asarray(x0, float)
     n_var = getattr(problem, "n_var", None)
     if n_var is not None and x0.shape != (n_var,):
         raise ValueError(f"refine_pick: x0 has {x0.size} entries, the problem's decision vector "
                          f"{n_var} (lift a search member onto a finer problem first: "
                          f"symbolic.trajectory.lift)")
-    spec = getattr(getattr(problem, "task", None), "trajectory", None)
-    segments = None if spec is None else int(spec.segments)
-    f0, g0 = problem.evaluate_one(x0)
-    cert0, _ = certificate(problem, x0)
-    # the objectives as reported: integrals on the check grid, z3 the certificate's
-    f0 = problem.reported_objectives(x0, cert0.z3)
-    kw = dict(weights=opts.weights, reference=opts.reference)
-    s0 = float(scalarize(f0, zmin, zmax, MAXIMIZE, opts.objective, **kw))
-    nlp, solver = _solver(problem, opts)
-    lbg, ubg = nlp.lbg.copy(), nlp.ubg.copy()
-    re_lb, re_need = _re_lower_bounds(problem, x0, opts.margin)
-    for k in range(nlp.n_nodes):
-        lbg[nlp.block(k)][nlp.re_rows] = re_lb
-    # the margin between nodes is checked (and exchanged) only where it applies: an
-    # obstacle around the start or goal cannot be left at once (at rest, and a moving one
-    # may come closer in the first instants), so its relaxed bound holds at the nodes only
-    re_lb = np.where(re_lb < re_need, -np.inf, re_lb)
-    cheb = opts.objective == "chebyshev"
-    # the epigraph variable: free for a Chebyshev objective (start: its value at x0), else 0
-    lbx = np.append(problem.xl, -np.inf if cheb else 0.0)
-    ubx = np.append(problem.xu, np.inf if cheb else 0.0)
-    xs = np.append(np.clip(x0, problem.xl, problem.xu), s0 if cheb else 0.0)
-    if not cheb:
-        lbg[nlp.cheb_rows] = -np.inf
-    else:  # an objective of weight 0 is left out of the maximum (refine.scalarize)
-        w = np.ones(6) if opts.weights is None else np.asarray(opts.weights, float)
-        rows = np.arange(nlp.cheb_rows.start, nlp.cheb_rows.stop)
-        lbg[rows[w[CHEB_OBJECTIVES] == 0]] = -np.inf
-    p_scal = parameters(opts.objective, zmin, zmax, opts.weights, opts.reference)
-    points, rounds, iters, best, last_ok, converged = [], [], 0, None, None, None
+    return x0
 
-    def score(f):
-        return float(scalarize(f, zmin, zmax, MAXIMIZE, opts.objective, **kw))
 
+class _Exchange:
+    """One pick's refinement under way: the pick (the exact model's ``f0, g0``, its
+    certificate and score ``s0``), the NLP's bounds with the constraint points added so
+    far, the rounds' records (``rounds``, what :attr:`Refinement.exchange` reports) and
+    the rounds the choice may fall back to: ``best`` (usable, smallest worst constraint),
+    ``last_ok`` (usable and certified), ``converged`` (converged and certified)."""
+
+    def __init__(self, problem, x0, zmin, zmax, opts: RefineOptions):
+        from symbolic.certify import certificate
+        self.problem, self.x0, self.zmin, self.zmax, self.opts = problem, x0, zmin, zmax, opts
+        spec = getattr(getattr(problem, "task", None), "trajectory", None)
+        self.segments = None if spec is None else int(spec.segments)
+        self.f0, self.g0 = problem.evaluate_one(x0)
+        self.cert0, _ = certificate(problem, x0)
+        # the objectives as reported: integrals on the check grid, z3 the certificate's
+        self.f0 = problem.reported_objectives(x0, self.cert0.z3)
+        self.s0 = self.score(self.f0)
+        nlp, self.solver = _solver(problem, opts)
+        self.nlp = nlp
+        self.lbg, self.ubg = nlp.lbg.copy(), nlp.ubg.copy()
+        re_lb, re_need = _re_lower_bounds(problem, x0, opts.margin)
+        for k in range(nlp.n_nodes):
+            self.lbg[nlp.block(k)][nlp.re_rows] = re_lb
+        # the margin between nodes is checked (and exchanged) only where it applies: an
+        # obstacle around the start or goal cannot be left at once (at rest, and a moving one
+        # may come closer in the first instants), so its relaxed bound holds at the nodes only
+        self.re_lb = np.where(re_lb < re_need, -np.inf, re_lb)
+        cheb = opts.objective == "chebyshev"
+        # the epigraph variable: free for a Chebyshev objective (start: its value at x0), else 0
+        self.lbx = np.append(problem.xl, -np.inf if cheb else 0.0)
+        self.ubx = np.append(problem.xu, np.inf if cheb else 0.0)
+        self.xs = np.append(np.clip(x0, problem.xl, problem.xu), self.s0 if cheb else 0.0)
+        if not cheb:
+            self.lbg[nlp.cheb_rows] = -np.inf
+        else:  # an objective of weight 0 is left out of the maximum (refine.scalarize)
+            w = np.ones(6) if opts.weights is None else np.asarray(opts.weights, float)
+            rows = np.arange(nlp.cheb_rows.start, nlp.cheb_rows.stop)
+            self.lbg[rows[w[CHEB_OBJECTIVES] == 0]] = -np.inf
+        self.p_scal = parameters(opts.objective, zmin, zmax, opts.weights, opts.reference)
+        self.points, self.rounds, self.iters = [], [], 0
+        self.best = self.last_ok = self.converged = None
+
+    def score(self, f) -> float:
+        """The scalarisation the refinement minimises, of objectives ``f``."""
+        o = self.opts
+        return float(scalarize(f, self.zmin, self.zmax, MAXIMIZE, o.objective,
+                               weights=o.weights, reference=o.reference))
+
+    def add_points(self, new) -> None:
+        """Constraint points at the instants ``new``, with a node's bounds."""
+        nlp, lbg, ubg = self.nlp, self.lbg, self.ubg
+        for pt in new:
+            k = nlp.n_nodes + len(self.points)
+            lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
+            self.points.append(pt)
+
+
+def _ipopt_round(ex: _Exchange):
+    """One exchange round: IPOPT from ``ex.xs`` with the constraint points added so far,
+    its solution certified, recorded, and kept as ``best``, ``last_ok`` or ``converged``
+    where it is one. Returns ``(solution, x, certificate, status, instants to add)``."""
+    from symbolic.certify import certificate
+    p = np.concatenate([ex.p_scal, slot_parameters(ex.problem.param, ex.points, ex.nlp.n_slots)])
+    sol = ex.solver(x0=ex.xs, p=p, lbx=ex.lbx, ubx=ex.ubx, lbg=ex.lbg, ubg=ex.ubg)
+    stats = ex.solver.stats()
+    status = str(stats.get("return_status", "unknown"))
+    ex.iters += int(stats.get("iter_count", 0))
+    x1 = np.asarray(sol["x"]).ravel()[:ex.nlp.n_var]
+    cert1, new = certificate(ex.problem, x1, ex.re_lb)
+    ex.rounds.append({"status": status, "iterations": int(stats.get("iter_count", 0)),
+                      "points": len(ex.points), "feasible": cert1.feasible,
+                      "worst": cert1.worst[0], "value": cert1.worst[1]})
+    if status in USABLE and (ex.best is None or cert1.g.max() < ex.best[1].g.max()):
+        ex.best = (x1, cert1)
+    if status in USABLE and cert1.feasible:
+        ex.last_ok = (x1, cert1, status)
+    if status in SUCCESS and cert1.feasible:
+        ex.converged = (x1, cert1, status)
+    return sol, x1, cert1, status, new
+
+
+def _line_search_round(ex: _Exchange, x_to, alphas):
+    """A round without IPOPT: the first point on the way from the pick to ``x_to`` that
+    is certified and scores better (:func:`_toward`), recorded; ``(x, certificate)``, or
+    None if there is none."""
+    found = _toward(ex.problem, ex.x0, x_to, ex.re_lb, ex.score, ex.s0, alphas)
+    if found is None:
+        return None
+    x, cert, alpha = found
+    ex.rounds.append({"status": "line search", "iterations": 0, "points": len(ex.points),
+                      "feasible": True, "worst": cert.worst[0], "value": cert.worst[1],
+                      "alpha": alpha})
+    return x, cert
+
+
+def _exchange(ex: _Exchange):
+    """The exchange rounds (module docstring); ``(x, certificate, status)`` of the last."""
     while True:
-        p = np.concatenate([p_scal, slot_parameters(problem.param, points, nlp.n_slots)])
-        sol = solver(x0=xs, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        stats = solver.stats()
-        status = str(stats.get("return_status", "unknown"))
-        iters += int(stats.get("iter_count", 0))
-        x1 = np.asarray(sol["x"]).ravel()[:nlp.n_var]
-        cert1, new = certificate(problem, x1, re_lb)
-        rounds.append({"status": status, "iterations": int(stats.get("iter_count", 0)),
-                       "points": len(points), "feasible": cert1.feasible,
-                       "worst": cert1.worst[0], "value": cert1.worst[1]})
-        if status in USABLE and (best is None or cert1.g.max() < best[1].g.max()):
-            best = (x1, cert1)
-        if status in USABLE and cert1.feasible:
-            last_ok = (x1, cert1, status)
-        if status in SUCCESS and cert1.feasible:
-            converged = (x1, cert1, status)
-        if len(rounds) == 1 and status in USABLE and cert0.feasible and not cert1.feasible:
+        sol, x1, cert1, status, new = _ipopt_round(ex)
+        if len(ex.rounds) == 1 and status in USABLE and ex.cert0.feasible and not cert1.feasible:
             # a first solution a little beyond a limit between constraint points: a point
             # just short of it on the way from the (feasible) pick is cheaper than an
             # exchange round (each restart of IPOPT took 30-70 iterations, measured)
-            found = _toward(problem, x0, x1, re_lb, score, s0, ALPHAS_NEAR)
+            found = _line_search_round(ex, x1, ALPHAS_NEAR)
             if found is not None:
-                x1, cert1, alpha = found
-                rounds.append({"status": "line search", "iterations": 0, "points": 0,
-                               "feasible": True, "worst": cert1.worst[0],
-                               "value": cert1.worst[1], "alpha": alpha})
-                break
-        new = [pt for pt in new if all(abs(pt[0] - q[0]) > 1e-9 for q in points)]
-        diverging = len(rounds) > 1 and rounds[-1]["value"] > 2 * max(rounds[-2]["value"], 1e-9)
-        if status not in SUCCESS or (cert1.feasible and not _re_short(cert1, re_lb, problem)) \
-                or not new or diverging or len(rounds) > opts.exchange_rounds \
-                or len(points) + len(new) > nlp.n_slots:
-            break
+                return (*found, status)
+        new = [pt for pt in new if all(abs(pt[0] - q[0]) > 1e-9 for q in ex.points)]
+        if _last_round(ex, status, cert1, new):
+            return x1, cert1, status
         # add the instants where the bounds are exceeded, and restart warm
-        for pt in new:
-            k = nlp.n_nodes + len(points)
-            lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
-            points.append(pt)
-        xs = np.asarray(sol["x"]).ravel()
+        ex.add_points(new)
+        ex.xs = np.asarray(sol["x"]).ravel()
+
+
+def _last_round(ex: _Exchange, status, cert1, new) -> bool:
+    """Whether the exchange stops after a round of ``status`` and certificate ``cert1``
+    that asks to add the instants ``new``: IPOPT failed, the certificate passes with the
+    margin kept, nothing new to add, the worst value more than doubled, or the rounds
+    or the slots are spent."""
+    r, points, problem = ex.rounds, ex.points, ex.problem
+    diverging = len(r) > 1 and r[-1]["value"] > 2 * max(r[-2]["value"], 1e-9)
+    return status not in SUCCESS or (cert1.feasible and not _re_short(cert1, ex.re_lb, problem)) \
+        or not new or diverging or len(r) > ex.opts.exchange_rounds \
+        or len(points) + len(new) > ex.nlp.n_slots
+
+
+def _choose(ex: _Exchange, x1, cert1, status):
+    """The round the verdict judges, from the last round ``(x1, cert1, status)``:
+    ``(x, certificate, status)``."""
+    converged = ex.converged
     if status not in SUCCESS and converged is not None and converged[0] is not x1:
         # the last round stopped at the iteration cap: its iterate is kept only if it is
         # at least as good as the last converged certified round -- clear of the
@@ -330,54 +410,58 @@ def refine_pick(problem, x0, zmin, zmax, options: RefineOptions | None = None) -
         # and 2 had converged to feasible motions)
         def rank(x, cert):
             clear = bool(np.all(cert.re_min > 1.0)) if len(cert.re_min) else True
-            return (not clear, score(problem.reported_objectives(x, cert.z3)))
+            return (not clear, ex.score(ex.problem.reported_objectives(x, cert.z3)))
         if not (status in USABLE and cert1.feasible) or rank(*converged[:2]) <= rank(x1, cert1):
             x1, cert1, status = converged
-    if last_ok is not None and not (status in USABLE and cert1.feasible):
+    if ex.last_ok is not None and not (status in USABLE and cert1.feasible):
         # a later exchange round lost what an earlier one had (the points added where an
         # obstacle's margin was short moved the dip elsewhere): the last certified round
-        x1, cert1, status = last_ok
-    if not cert1.feasible and best is not None and cert0.feasible:
+        x1, cert1, status = ex.last_ok
+    if not cert1.feasible and ex.best is not None and ex.cert0.feasible:
         # the exchange did not close the gap between constraint points: the best certified
         # point on the way from the (feasible) pick to the closest IPOPT solution
-        found = _toward(problem, x0, best[0], re_lb, score, s0, ALPHAS)
+        found = _line_search_round(ex, ex.best[0], ALPHAS)
         if found is not None:
-            x1, cert1, alpha = found
-            rounds.append({"status": "line search", "iterations": 0, "points": len(points),
-                           "feasible": True, "worst": cert1.worst[0], "value": cert1.worst[1],
-                           "alpha": alpha})
+            x1, cert1 = found
+    return x1, cert1, status
+
+
+def _verdict(ex: _Exchange, x1, cert1, status, t0) -> Refinement:
+    """The refinement of round ``x1`` judged with the exact model: accepted, or the pick
+    kept, and the reason code."""
+    problem = ex.problem
     f1, g1 = problem.evaluate_one(x1)
     f1 = np.where(np.isfinite(f1), problem.reported_objectives(x1, cert1.z3), f1)
-    s1 = float(scalarize(f1, zmin, zmax, MAXIMIZE, opts.objective, **kw))
-    finite = bool(np.all(np.isfinite(f1)) and np.all(np.isfinite(g1)))
-    gmax0, gmax1 = float(np.max(cert0.g)), float(np.max(cert1.g))
+    s1 = ex.score(f1)
+    code, details = _reason(ex, cert1, status, s1,
+                            bool(np.all(np.isfinite(f1)) and np.all(np.isfinite(g1))))
+    accepted = code in ACCEPTED
+    x, f, g, cert = (x1, f1, g1, cert1) if accepted else (ex.x0, ex.f0, ex.g0, ex.cert0)
+    return Refinement(accepted, status, reason_text(code, **details), x, f, g, x1, ex.s0, s1,
+                      mu_avg(f, ex.zmin, ex.zmax, MAXIMIZE), float(np.max(cert.g)), ex.iters,
+                      time.perf_counter() - t0, ex.opts.objective, cert.to_dict(), ex.rounds,
+                      ex.segments, code, details)
+
+
+def _reason(ex: _Exchange, cert1, status, s1, finite: bool):
+    """``(code, details)`` of the refined motion's verdict (:mod:`refine.reasons`)."""
+    s0, cert0 = ex.s0, ex.cert0
     # a pick that touches an obstacle (z3 > 0) made clear of all of them (certified r_e > 1)
     # is not judged on the scalarisation: the fuzzy rule scores a small z3 as almost ideal
     # (the front's z3 range reaches 1e6), so a colliding pick would beat every clear motion
     cleared = cert0.z3 > 0 and bool(np.all(cert1.re_min > 1.0))
     if status not in USABLE:
-        reason = f"IPOPT did not converge ({status}); the pick is kept"
-    elif not finite:
-        reason = "the refined trajectory evaluates to NaN/inf; the pick is kept"
-    elif not cert1.feasible:
+        return KEPT_NOT_CONVERGED, {"status": status}
+    if not finite:
+        return KEPT_NOT_FINITE, {}
+    if not cert1.feasible:
         name, v, t = cert1.worst
-        reason = (f"the refined trajectory is not feasible at every instant ({name} "
-                  f"{v:+.3g} at t = {t:.3f} s after {len(rounds)} round(s)); the pick is kept")
-    elif cert0.feasible and s1 > s0 and not cleared:
-        reason = (f"the refined trajectory is worse on the {opts.objective} objective "
-                  f"({s1:.6g} > {s0:.6g}); the pick is kept")
-    else:
-        reason = ("refined: the pick touched an obstacle; the refined motion is feasible at "
-                  "every instant and clear of every obstacle" if cert0.feasible and s1 > s0 else
-                  "refined: feasible at every instant and not worse" if cert0.feasible else
-                  "refined: the infeasible pick was made feasible at every instant")
-        mu = mu_avg(f1, zmin, zmax, MAXIMIZE)
-        return Refinement(True, status, reason, x1, f1, g1, x1, s0, s1, mu, gmax1, iters,
-                          time.perf_counter() - t0, opts.objective, cert1.to_dict(), rounds,
-                          segments)
-    mu = mu_avg(f0, zmin, zmax, MAXIMIZE)
-    return Refinement(False, status, reason, x0, f0, g0, x1, s0, s1, mu, gmax0, iters,
-                      time.perf_counter() - t0, opts.objective, cert0.to_dict(), rounds, segments)
+        return KEPT_NOT_CERTIFIED, {"name": name, "value": v, "time": t, "rounds": len(ex.rounds)}
+    if cert0.feasible and s1 > s0 and not cleared:
+        return KEPT_WORSE, {"objective": ex.opts.objective, "after": s1, "before": s0}
+    if cert0.feasible:
+        return (ACCEPTED_CLEARED if s1 > s0 else ACCEPTED_NOT_WORSE), {}
+    return ACCEPTED_MADE_FEASIBLE, {}
 
 
 ALPHAS_NEAR = (0.99, 0.97, 0.94, 0.9)

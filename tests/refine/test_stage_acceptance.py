@@ -158,6 +158,10 @@ def test_a_rejected_refinement_reports_the_pick_s_numbers(monkeypatch):
     assert ref.iterations == 10 * len(ref.exchange) and 0 < ref.time < 60
     assert ref.reason == ("the refined trajectory is not feasible at every instant (q1 +0.001 at "
                           f"t = 1.000 s after {len(ref.exchange)} round(s)); the pick is kept")
+    assert ref.reason_code == stage.KEPT_NOT_CERTIFIED
+    assert ref.reason_details == {"name": "q1", "value": 0.001, "time": 1.0,
+                                  "rounds": len(ref.exchange)}
+    assert ref.reason_for("member") == ref.reason.replace("the pick", "the member")
 
 
 @pytest.mark.parametrize("alpha, near", [(0.94, True), (0.8, False)])
@@ -223,6 +227,7 @@ def test_ipopt_not_converged_keeps_the_pick(monkeypatch, status):
     ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
     assert not ref.accepted and ref.status == status and ref.x[0] == 1.0
     assert ref.reason == f"IPOPT did not converge ({status}); the pick is kept"
+    assert ref.reason_code == stage.KEPT_NOT_CONVERGED and ref.reason_details == {"status": status}
     assert len(ref.exchange) == 1  # no exchange round after a failed solve
     np.testing.assert_array_equal(ref.x_ipopt, [2.0, 0, 0])
 
@@ -261,6 +266,7 @@ def test_a_refined_motion_that_evaluates_to_nan_or_inf_keeps_the_pick(monkeypatc
     ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
     assert not ref.accepted and ref.x[0] == 1.0
     assert ref.reason == "the refined trajectory evaluates to NaN/inf; the pick is kept"
+    assert ref.reason_code == stage.KEPT_NOT_FINITE and ref.reason_details == {}
     np.testing.assert_array_equal(ref.f, [4, 4, 0, 4, 4, 6])
 
 
@@ -276,6 +282,7 @@ def test_any_collision_cleared_is_accepted_even_if_worse(monkeypatch, pick_z3, r
     assert ref.objective_after > ref.objective_before and ref.accepted == accepted
     assert ref.reason == ("refined: the pick touched an obstacle; the refined motion is "
                           "feasible at every instant and clear of every obstacle")
+    assert ref.reason_code == stage.ACCEPTED_CLEARED
 
 
 def test_a_refined_motion_touching_an_obstacle_is_not_clear(monkeypatch):
@@ -287,6 +294,8 @@ def test_a_refined_motion_touching_an_obstacle_is_not_clear(monkeypatch):
     p.sample = lambda x: {"re": np.full((5, 1), 1.0)}
     ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
     assert not ref.accepted and "worse on the fuzzy objective" in ref.reason
+    assert ref.reason_code == stage.KEPT_WORSE and ref.reason_details == {
+        "objective": "fuzzy", "after": ref.objective_after, "before": ref.objective_before}
     # the relaxed margin is not checked between the nodes: no exchange round for it
     assert len(ref.exchange) == 1
 
@@ -357,6 +366,7 @@ def test_an_infeasible_pick_made_feasible_is_accepted_and_says_so(monkeypatch):
     ref = refine_pick(p, np.array([1.0, 0, 0]), ZMIN, ZMAX, RefineOptions())
     assert ref.accepted and ref.x[0] == 2.0
     assert ref.reason == "refined: the infeasible pick was made feasible at every instant"
+    assert ref.reason_code == stage.ACCEPTED_MADE_FEASIBLE
 
 
 def test_reported_z3_is_the_certificate_s(monkeypatch):
@@ -598,6 +608,7 @@ def test_a_refined_motion_exactly_as_good_as_the_pick_is_accepted_as_not_worse(m
     assert ref.objective_after == ref.objective_before
     assert ref.accepted and ref.x[0] == 2.0
     assert ref.reason == "refined: feasible at every instant and not worse"
+    assert ref.reason_code == stage.ACCEPTED_NOT_WORSE
 
 
 @pytest.mark.parametrize("status", ["Infeasible_Problem_Detected", "Restoration_Failed"])
