@@ -66,9 +66,8 @@ def _wire(obs, t: float, n_u: int = 13, n_v: int = 7) -> list:
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u), np.linspace(0, np.pi, n_v))
     a = obs.semi_axes
     P = np.stack([a[0] * np.cos(u) * np.sin(v), a[1] * np.sin(u) * np.sin(v), a[2] * np.cos(v)])
-    c, s = np.cos(obs.spin * t), np.sin(obs.spin * t)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    P = np.einsum("ij,jkl->ikl", R, P) + (obs.center + obs.velocity * t)[:, None, None]
+    c, R = obs.pose(t)
+    P = np.einsum("ij,jkl->ikl", R, P) + c[:, None, None]
     P = np.moveaxis(P, 0, -1)  # (n_v, n_u, 3)
     return [P[i] for i in range(1, n_v - 1)] + [P[:, j] for j in range(n_u - 1)]
 

@@ -222,9 +222,8 @@ def _ellipsoid(obs, t: float, n_u: int = 24, n_v: int = 12):
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u), np.linspace(0, np.pi, n_v))
     a = obs.semi_axes
     P = np.stack([a[0] * np.cos(u) * np.sin(v), a[1] * np.sin(u) * np.sin(v), a[2] * np.cos(v)])
-    c, s = np.cos(obs.spin * t), np.sin(obs.spin * t)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # R(t) = Rz(spin t)
-    P = np.einsum("ij,jkl->ikl", R, P) + (obs.center + obs.velocity * t)[:, None, None]
+    c, R = obs.pose(t)  # c(t) = c0 + v t, R(t) = Rz(spin t)
+    P = np.einsum("ij,jkl->ikl", R, P) + c[:, None, None]
     return P
 
 

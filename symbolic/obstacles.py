@@ -23,11 +23,11 @@ RE_FLOOR = 1e-6
 
 
 def eccentricity(obs, p, t, cos=np.cos, sin=np.sin):
-    """``r_e`` of point(s) ``p`` (3, ...) at time(s) ``t`` for obstacle ``obs``."""
-    c = [obs.center[k] + obs.velocity[k] * t for k in range(3)]
+    """``r_e`` of point(s) ``p`` (3, ...) at time(s) ``t`` for obstacle ``obs`` (its pose:
+    :meth:`symbolic.task.Obstacle.motion`)."""
+    c, ct, st = obs.motion(t, cos, sin)
     d = [p[k] - c[k] for k in range(3)]
-    if obs.spin != 0.0:
-        ct, st = cos(obs.spin * t), sin(obs.spin * t)
+    if obs.spin != 0.0:  # R(t)^T d
         d = [ct * d[0] + st * d[1], -st * d[0] + ct * d[1], d[2]]
     ax = obs.semi_axes
     return (d[0] / ax[0]) ** 2 + (d[1] / ax[1]) ** 2 + (d[2] / ax[2]) ** 2

@@ -5,7 +5,9 @@ Written from the paper and DESIGN.md alone; it calls no physics function of the 
 :mod:`symbolic.grasp`, :mod:`symbolic.obstacles`, :mod:`symbolic.nurbs`,
 :meth:`symbolic.robot.Robot.with_payload`). What it reads from the model's data
 structures is data: the robot's chain (``origins``, ``axes``, ``tip``), link inertials,
-friction coefficients and limits, and the task's numbers. Where the formulation could
+friction coefficients and limits, and the task's numbers, with the obstacles' poses
+(:meth:`symbolic.task.Obstacle.pose`: the task's definition of how an obstacle moves,
+which the model reads too; the tests check it by hand). Where the formulation could
 differ from the model's, it does, so that the two agreeing means something:
 
 - NURBS (DESIGN 3): each joint's numerator ``sum B_i w_i V_ij`` and the denominator
@@ -258,13 +260,9 @@ def squeeze_distance(r_g, tool) -> float:
 # ---------------------------------------------------------------------- obstacles
 def eccentricity(obs, p, t) -> np.ndarray:
     """Eq. (23) for points ``p`` (M, 3) at times ``t`` (M,): ``r_e`` (M,)."""
-    t = np.asarray(t, float)
-    d = np.asarray(p, float) - (obs.center + t[:, None] * obs.velocity)
-    ang = obs.spin * t
-    c, s = np.cos(ang), np.sin(ang)
-    Rz = np.zeros((len(t), 3, 3))  # Rz(omega t); the body frame sees R^T d
-    Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = c, -s, s, c, 1.0
-    local = np.einsum("mji,mj->mi", Rz, d)
+    centre, Rz = obs.pose(np.asarray(t, float))  # c0 + v t, Rz(omega t) (M, 3), (M, 3, 3)
+    d = np.asarray(p, float) - centre
+    local = np.einsum("mji,mj->mi", Rz, d)  # the body frame sees R^T d
     return np.sum((local / obs.semi_axes) ** 2, axis=1)
 
 

@@ -42,6 +42,25 @@ class Obstacle:
     def is_sphere(self) -> bool:
         return bool(np.all(self.semi_axes == self.semi_axes[0]))
 
+    def motion(self, t, cos=np.cos, sin=np.sin):
+        """The pose at time(s) ``t`` [s] in parts, for numpy (a float or an array of times)
+        or CasADi (an expression, with ``ca.cos``, ``ca.sin``): the centre's three
+        components ``c(t) = center + velocity t`` [m], and the cosine and sine of the angle
+        ``spin t`` of ``R(t) = Rz(spin t)``. :meth:`pose` in numpy;
+        :func:`symbolic.obstacles.eccentricity` in either."""
+        c = [self.center[k] + self.velocity[k] * t for k in range(3)]
+        return c, cos(self.spin * t), sin(self.spin * t)
+
+    def pose(self, t):
+        """``(c(t), R(t))`` in numpy at time(s) ``t`` [s] (a float or an array of shape
+        S): the centre (S + (3,)) [m] and the orientation ``Rz(spin t)`` (S + (3, 3)),
+        which turns the obstacle's body frame into the base frame."""
+        t = np.asarray(t, float)
+        c, co, si = self.motion(t)
+        R = np.zeros(t.shape + (3, 3))
+        R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = co, -si, si, co, 1.0
+        return np.stack(c, axis=-1), R
+
     @classmethod
     def sphere(cls, name, center, radius, velocity=(0, 0, 0)):
         return cls(name, center, np.full(3, float(radius)), velocity)

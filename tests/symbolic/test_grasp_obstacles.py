@@ -41,6 +41,37 @@ def test_a_spin_of_exactly_one_radian_per_second_turns_the_ellipsoid():
     np.testing.assert_allclose(obstacles.eccentricity(obs, p, np.pi / 2), [1.0, 25.0], rtol=1e-12)
 
 
+def test_an_obstacle_s_pose_by_hand_in_numpy_and_casadi():
+    # c(t) = c0 + v t, R(t) = Rz(spin t): at t = 1 s, v = (0.1, -0.05, 0.2), spin = pi/4 the
+    # centre is c0 + (0.1, -0.05, 0.2) and the body's x axis points along base (1, 1, 0)/sqrt 2
+    import casadi as ca
+    obs = Obstacle("m", center=[1.0, 0.0, 0.5], semi_axes=[0.5, 0.1, 0.1],
+                   velocity=[0.1, -0.05, 0.2], spin=np.pi / 4)
+    c, R = obs.pose(1.0)
+    np.testing.assert_allclose(c, [1.1, -0.05, 0.7], rtol=1e-15)
+    h = np.sqrt(0.5)
+    np.testing.assert_allclose(R, [[h, -h, 0.0], [h, h, 0.0], [0.0, 0.0, 1.0]], atol=1e-15)
+    # times as an array: one pose per time, the first at rest at c0 unturned
+    c, R = obs.pose(np.array([0.0, 2.0, 4.0]))
+    assert c.shape == (3, 3) and R.shape == (3, 3, 3)
+    np.testing.assert_array_equal(c[0], obs.center)
+    np.testing.assert_array_equal(R[0], np.eye(3))
+    np.testing.assert_allclose(c[1:], [[1.2, -0.1, 0.9], [1.4, -0.2, 1.3]], rtol=1e-15)
+    np.testing.assert_allclose(R[1], [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], atol=1e-15)
+    np.testing.assert_allclose(R[2], [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]], atol=1e-15)
+    # the same parts as a CasADi expression of t
+    t = ca.SX.sym("t")
+    cc, co, si = obs.motion(t, ca.cos, ca.sin)
+    out = np.asarray(ca.Function("pose", [t], [ca.vertcat(*cc, co, si)])(1.0)).ravel()
+    np.testing.assert_allclose(out, [1.1, -0.05, 0.7, h, h], rtol=1e-15)
+    # and the point 0.5 m along the body's x axis is on the surface at every time
+    for tt in (0.0, 1.0, 4.0, 3.7):
+        c, R = obs.pose(tt)
+        p = c + R @ [0.5, 0.0, 0.0]
+        assert obstacles.eccentricity(obs, p, tt) == pytest.approx(1.0, rel=1e-12)
+        assert ref.eccentricity(obs, p[None], np.array([tt]))[0] == pytest.approx(1.0, rel=1e-12)
+
+
 def test_whole_arm_points_of_a_dh_robot_with_joint_offsets():
     # a DH table with non-zero theta offsets (common in vendor tables; the PUMA's are 0):
     # the points along the links must follow the joints, as the reference computes them
