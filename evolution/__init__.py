@@ -17,7 +17,7 @@ Ranks are 0-based throughout (rank 0 = the paper's "rank 1").
 """
 
 from .crowding import crowding_distance
-from .decision import FuzzyPick, fuzzy_pick, membership
+from .decision import FuzzyPick, fuzzy_pick, mean_membership, membership
 from .loop import minimize
 from .metrics import (algorithm_effort, algorithm_effort_fixed_time, hypervolume, igd,
                       normalization_bounds, optimiser_overhead, rni, ssm)
@@ -33,7 +33,7 @@ from .state import State
 __all__ = [
     "minimize", "NSGA2", "MODE", "Result", "GenerationInfo", "HistoryEntry", "State",
     "HVStagnation",
-    "fuzzy_pick", "FuzzyPick", "membership",
+    "fuzzy_pick", "FuzzyPick", "membership", "mean_membership",
     "ssm", "rni", "optimiser_overhead", "algorithm_effort", "algorithm_effort_fixed_time",
     "hypervolume", "igd", "normalization_bounds",
     "nondominated_rank", "constrained_rank", "constraint_violation", "dominance_matrix",

@@ -26,20 +26,12 @@ from __future__ import annotations
 
 import numpy as np
 
+# the normalisation and the memberships of eq. (29): evolution.decision's (one
+# implementation for the search's pick and the refinement)
+from evolution.decision import mean_membership, normalisation
+
 METHODS = ("fuzzy", "weighted", "chebyshev")
 RHO = 1e-4
-
-
-def normalisation(zmin, zmax, maximize):
-    """``(offset, scale)`` with ``zn = (z - offset) * scale`` (scale 0 for a constant
-    objective, negative for a maximised one)."""
-    zmin, zmax = np.asarray(zmin, float), np.asarray(zmax, float)
-    rng = zmax - zmin
-    inv = np.where(rng > 0, 1.0 / np.where(rng > 0, rng, 1.0), 0.0)
-    mx = np.asarray(maximize, bool)
-    offset = np.where(mx, zmax, zmin)
-    scale = np.where(mx, -inv, inv)
-    return offset, scale
 
 
 SHARPNESS = 50.0
@@ -82,5 +74,6 @@ def scalarize(z, zmin, zmax, maximize, method="fuzzy", weights=None, reference=N
 
 
 def mu_avg(z, zmin, zmax, maximize) -> float:
-    """The paper's average membership of ``z`` on the given ranges (eq. 29, saturated)."""
-    return 1.0 - float(scalarize(np.asarray(z, float), zmin, zmax, maximize, "fuzzy"))
+    """The paper's average membership of ``z`` (6,) on the given ranges (eq. 29,
+    saturated): :func:`evolution.decision.mean_membership`, ``1 - scalarize(z)``."""
+    return float(mean_membership(np.asarray(z, float), maximize, zmin, zmax, clip=True)[0])

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from evolution import fuzzy_pick, membership
+from evolution import fuzzy_pick, mean_membership, membership
 
 
 def test_hand_case_min_max_and_flat():
@@ -86,3 +86,32 @@ def test_flat_objective_gives_no_warning():
         warnings.simplefilter("error")
         mu, _, _ = membership([[1.0, 0.0], [2.0, 0.0]])
     assert mu[:, 1].tolist() == [1.0, 1.0]
+
+
+def test_an_inverted_range_counts_as_flat():
+    # zmax < zmin (no front has one): membership 1, as for zmax == zmin (normalisation)
+    mu, _, _ = membership([[1.0, 5.0], [3.0, 0.0]], zmin=[2.0, 0.0], zmax=[1.0, 10.0])
+    np.testing.assert_allclose(mu, [[1.0, 0.5], [1.0, 1.0]])
+
+
+def test_mean_membership_is_the_refinement_s_fuzzy_scalarisation():
+    # one implementation of eq. (29): mean_membership is 1 - refine.scalarize's fuzzy
+    # value bit for bit (the sum taken objective by objective), with clip the saturated
+    # mu_avg the run reports, and fuzzy_pick picks its largest
+    from refine.scalarize import mu_avg, scalarize
+    maximize = [False, False, False, False, False, True]
+    rng = np.random.default_rng(4)
+    F = rng.random((200, 6)) * [10.0, 1e4, 0.0, 500.0, 300.0, 0.7]
+    zmin, zmax = F.min(axis=0), F.max(axis=0)
+    pts = np.vstack([F, 1.5 * F[:20] - 0.2 * zmax])  # some beyond the front's ranges
+    got = mean_membership(pts, maximize, zmin, zmax, clip=True)
+    want = [1.0 - float(scalarize(z, zmin, zmax, maximize)) for z in pts]
+    assert got.tolist() == want
+    assert [mu_avg(z, zmin, zmax, maximize) for z in pts] == want
+    assert np.any(got[200:] != mean_membership(pts, maximize, zmin, zmax)[200:])  # clip matters
+    p = fuzzy_pick(F, maximize)
+    np.testing.assert_array_equal(p.mu_avg, mean_membership(F, maximize))
+    np.testing.assert_allclose(p.mu_avg, p.mu.mean(axis=1), rtol=0, atol=1e-15)
+    assert p.index == int(np.argmax(p.mu_avg))
+    # a NaN objective: NaN, not an error (membership and fuzzy_pick refuse it)
+    assert np.isnan(mean_membership([[np.nan, 1.0]], zmin=[0, 0], zmax=[1, 2])[0])
