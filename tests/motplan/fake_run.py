@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from evolution import mean_membership
 from motplan.runfolder import FORMAT_VERSION
 from motplan.runner import task_record
 from symbolic.certify import certificate
@@ -41,10 +42,9 @@ def task_dict(task: Task) -> dict:
 
 
 def _mu_avg(F, zmin, zmax):
-    span = np.where(zmax > zmin, zmax - zmin, 1.0)
-    mu = np.where(np.asarray(MAXIMIZE), (F - zmin) / span, (zmax - F) / span)
-    mu[:, zmax == zmin] = 1.0
-    return mu.mean(axis=1)
+    """Eq. (29)'s average membership of the rows of ``F`` on the ranges, unsaturated (the
+    project's one implementation, as the run's fuzzy pick)."""
+    return mean_membership(F, MAXIMIZE, zmin, zmax)
 
 
 def _solution(problem, x, f, g, mu):
