@@ -22,6 +22,7 @@ from .loop import minimize
 from .metrics import (algorithm_effort, algorithm_effort_fixed_time, hypervolume, igd,
                       normalization_bounds, optimiser_overhead, rni, ssm)
 from .mode import MODE
+from .names import ALGORITHMS
 from .nsga2 import NSGA2
 from .problem import ProblemInfo, check_problem
 from .result import GenerationInfo, HistoryEntry, Result
@@ -30,8 +31,11 @@ from .sorting import (constrained_dominates, constrained_rank, constraint_violat
 from .stagnation import HVStagnation
 from .state import State
 
+# the class of each algorithm of ALGORITHMS (their names are the classes' ``name``)
+ALGORITHM_CLASSES = {cls.name: cls for cls in (NSGA2, MODE)}
+
 __all__ = [
-    "minimize", "NSGA2", "MODE", "Result", "GenerationInfo", "HistoryEntry", "State",
+    "ALGORITHMS", "ALGORITHM_CLASSES", "minimize", "NSGA2", "MODE", "Result", "GenerationInfo", "HistoryEntry", "State",
     "HVStagnation",
     "fuzzy_pick", "FuzzyPick", "membership", "mean_membership",
     "ssm", "rni", "optimiser_overhead", "algorithm_effort", "algorithm_effort_fixed_time",

@@ -24,6 +24,8 @@ import sys
 import time
 from pathlib import Path
 
+from evolution.names import ALGORITHMS
+
 from .errors import UserError
 from .profiles import PROFILES
 
@@ -121,9 +123,9 @@ def cmd_run(args) -> int:
     else:
         sc = load_scenario(args.scenario, profile=args.profile)
         sc.preflight()  # what no motion can fix: one line and exit 2 before any search
-        algs = tuple(sc.algorithms.get("run", ("nsga2", "mode")))
+        algs = tuple(sc.algorithms.get("run", tuple(ALGORITHMS)))
         if args.algorithm:
-            algs = ("nsga2", "mode") if args.algorithm == "both" else (args.algorithm,)
+            algs = tuple(ALGORITHMS) if args.algorithm == "both" else (args.algorithm,)
         seed = sc.seed if args.seed is None else args.seed
         out = Path(args.out) if args.out else _default_out(sc.name, seed)
         if out.exists() and not out.is_dir():
@@ -320,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "write a run folder: result.json, samples.npz, summary.md and figures/.",
                        epilog=EPILOG)
     p.add_argument("scenario", nargs="?", help="scenario TOML (default: the paper's PUMA 560 task)")
-    p.add_argument("--algorithm", choices=("nsga2", "mode", "both"),
+    p.add_argument("--algorithm", choices=(*ALGORITHMS, "both"),
                    help="which algorithm(s) to run (default: the scenario's, normally both)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--refine", dest="refine", action="store_true", default=None,

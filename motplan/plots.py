@@ -40,6 +40,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
+from evolution.names import ALGORITHMS  # noqa: E402
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES  # noqa: E402
 from symbolic.numeric import link_frames_np, physics_np  # noqa: E402
 
@@ -49,7 +50,7 @@ from .runfolder import (check_record, load_result, solutions, task_from_result, 
 
 FIG_DIR = "figures"
 DPI = 120
-ALG_NAMES = {"nsga2": "NSGA-II", "mode": "MODE"}
+ALG_NAMES = ALGORITHMS  # key -> display name (evolution.names)
 ALG_COLOURS = {"nsga2": "tab:blue", "mode": "tab:orange"}
 _SPARE = ["tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"]
 JOINT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from evolution.names import ALGORITHMS
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 from symbolic.numeric import link_frames_np
 from symbolic.trajectory import Parameterisation
@@ -48,7 +49,7 @@ from .runfolder import load_result, task_from_result, write_bytes_atomic
 
 REPORT_FILE = "report.html"
 INDEX_FILE = "index.html"
-ALG_NAMES = {"nsga2": "NSGA-II", "mode": "MODE"}
+ALG_NAMES = ALGORITHMS  # key -> display name (evolution.names)
 
 
 @functools.lru_cache(maxsize=1)

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 import evolution
-from evolution import MODE, NSGA2, fuzzy_pick, minimize
+from evolution import fuzzy_pick, minimize
 from evolution.loop import history_entry
 from refine.stage import RefineOptions, prepare, refine_pick
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
@@ -29,7 +29,7 @@ from .profiles import stop_rule
 from .records import HV_MARGIN, hv as _hv, hv_bounds as _hv_bounds, solution as _solution
 from .runfolder import FORMAT_VERSION, write_bytes_atomic, write_json_atomic
 
-ALGORITHMS = {"nsga2": NSGA2, "mode": MODE}
+ALGORITHMS = evolution.ALGORITHM_CLASSES  # name -> class, names as evolution.names
 CONVERGENCE_POINTS = 40  # history entries with a hypervolume in result.json (algorithm_record)
 
 
@@ -41,7 +41,7 @@ class RunOptions:
     (``motplan run --refine`` / ``--no-refine``), None leaves it to the scenario's
     ``[refine] enabled``."""
 
-    algorithms: tuple = ("nsga2", "mode")
+    algorithms: tuple = tuple(evolution.ALGORITHMS)
     refine: bool | None = None
     seed: int = 1
     progress: object = None
