@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 
-import moocore
 import numpy as np
 
 from .sorting import constrained_rank, constraint_violation
@@ -235,6 +234,7 @@ def hypervolume(F, ref, maximize=None):
     if F.shape[0] == 0:
         return 0.0
     mx = False if maximize is None else np.asarray(maximize, bool)
+    import moocore  # here: it is most of the package's import time (names.py's users)
     return float(moocore.hypervolume(F, ref=np.asarray(ref, float), maximise=mx))
 
 
@@ -258,4 +258,5 @@ def igd(F, reference, maximize=None):
     if F.shape[0] == 0:
         return float("inf")
     mx = False if maximize is None else np.asarray(maximize, bool)
+    import moocore
     return float(moocore.igd(F, ref=_as_front(reference, name="reference"), maximise=mx))
