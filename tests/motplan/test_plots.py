@@ -162,9 +162,15 @@ def test_clearance_figure_per_motion(tmp_path, drawn):
 
 
 def test_no_obstacles_no_clearance_figure(tmp_path):
-    folder = make_run(tmp_path / "run", small_task(obstacles=()), algorithms=("mode",),
-                      refined=False, durations=(8.0,))
-    assert not [p for p in plots.make_figures(folder, workers=1) if "clearance" in p.name]
+    """The same run with and without obstacles: without, every figure but the clearance
+    one is drawn (so that drawing nothing at all fails here)."""
+    kw = dict(algorithms=("mode",), refined=False, durations=(8.0,))
+    with_obstacles = make_run(tmp_path / "obstacles", small_task(), **kw)
+    drawn = sorted(p.stem for p in plots.make_figures(with_obstacles, workers=1))
+    assert drawn == sorted(COMMON + ["motion_mode_pick", "clearance_mode_pick"])
+    folder = make_run(tmp_path / "run", small_task(obstacles=()), **kw)
+    _check(plots.make_figures(folder, workers=1), folder,
+           [d for d in drawn if d != "clearance_mode_pick"])
 
 
 def test_parallel_coordinates_keep_fronts_readable_with_one_huge_value(tmp_path, drawn):
