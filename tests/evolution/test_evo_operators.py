@@ -58,10 +58,20 @@ def test_pm_bounds_probability_and_unbiased():
 
 
 def test_pm_near_bound_stays_inside():
+    """Points on the bounds (x = 0 and x = 1 of [0, 1]) are moved inward and stay inside:
+    Deb's bounded distribution (eta = 5) leaves a point on its bound for u < 0.5 and
+    otherwise moves it by 1 - (2 (1 - u))^(1/6), whose distribution function is
+    1 - (1 - d)^6 (mean 1/7, median 1 - 0.5^(1/6) = 0.109), never beyond the other bound."""
     rng = np.random.default_rng(4)
     X = np.array([[0.0, 1.0]] * 1000)
     Y = mutate_pm(X, np.zeros(2), np.ones(2), 5.0, 1.0, rng)
     assert np.all((Y >= 0) & (Y <= 1))
+    for moves in (Y[:, 0], 1.0 - Y[:, 1]):  # inward from the lower and the upper bound
+        moved = moves[moves > 0]
+        assert 0.45 < len(moved) / len(moves) < 0.55  # half of the points leave the bound
+        assert moved.mean() == pytest.approx(1 / 7, abs=0.02)
+        assert np.median(moved) == pytest.approx(1 - 0.5 ** (1 / 6), abs=0.02)
+        assert moved.max() < 0.9  # inside: nothing pushed to (or clipped at) the far bound
 
 
 def test_pick_distinct():
