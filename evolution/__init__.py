@@ -17,11 +17,12 @@ Ranks are 0-based throughout (rank 0 = the paper's "rank 1").
 """
 
 from .crowding import crowding_distance
-from .decision import FuzzyPick, fuzzy_pick, membership
+from .decision import FuzzyPick, fuzzy_pick, mean_membership, membership
 from .loop import minimize
 from .metrics import (algorithm_effort, algorithm_effort_fixed_time, hypervolume, igd,
                       normalization_bounds, optimiser_overhead, rni, ssm)
 from .mode import MODE
+from .names import ALGORITHMS
 from .nsga2 import NSGA2
 from .problem import ProblemInfo, check_problem
 from .result import GenerationInfo, HistoryEntry, Result
@@ -30,10 +31,13 @@ from .sorting import (constrained_dominates, constrained_rank, constraint_violat
 from .stagnation import HVStagnation
 from .state import State
 
+# the class of each algorithm of ALGORITHMS (their names are the classes' ``name``)
+ALGORITHM_CLASSES = {cls.name: cls for cls in (NSGA2, MODE)}
+
 __all__ = [
-    "minimize", "NSGA2", "MODE", "Result", "GenerationInfo", "HistoryEntry", "State",
+    "ALGORITHMS", "ALGORITHM_CLASSES", "minimize", "NSGA2", "MODE", "Result", "GenerationInfo", "HistoryEntry", "State",
     "HVStagnation",
-    "fuzzy_pick", "FuzzyPick", "membership",
+    "fuzzy_pick", "FuzzyPick", "membership", "mean_membership",
     "ssm", "rni", "optimiser_overhead", "algorithm_effort", "algorithm_effort_fixed_time",
     "hypervolume", "igd", "normalization_bounds",
     "nondominated_rank", "constrained_rank", "constraint_violation", "dominance_matrix",

@@ -99,13 +99,10 @@ def refine_member(run_dir, key: str, scalarisation: str = "member", threads: int
     opts = member_options(base, m.f) if scalarisation == "member" else base
     t0 = time.perf_counter()
     ref = refine_all(problem, {key: (x, m.zmin, m.zmax, opts)}, parallel=False)[key]
-    reason = (ref.reason.replace("the pick is kept", "the member is kept")
-              .replace("the pick touched", "the member touched")
-              .replace("infeasible pick", "infeasible member"))
     entry = MemberRefinement(
         m.key, scalarisation, opts.objective, None if opts.weights is None else list(opts.weights),
         None if opts.reference is None else list(opts.reference), m.zmin, m.zmax, m.f,
-        Refinement.of(problem, ref, m.zmin, m.zmax, threads=threads, reason=reason),
+        Refinement.of(problem, ref, m.zmin, m.zmax, threads=threads, reason=ref.reason_for("member")),
         time.perf_counter() - t0)
     recs = record.member_refinements
     j = next((i for i, r in enumerate(recs) if r.member == m.key

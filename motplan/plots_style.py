@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import re
 
+from evolution.names import ALGORITHMS
+
 DPI = 120
-ALG_NAMES = {"nsga2": "NSGA-II", "mode": "MODE"}
+ALG_NAMES = ALGORITHMS  # key -> display name (evolution.names)
 ALG_COLOURS = {"nsga2": "tab:blue", "mode": "tab:orange"}
 _SPARE = ["tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"]
 JOINT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",

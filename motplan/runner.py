@@ -18,6 +18,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+import evolution
+
 from symbolic.model import MAXIMIZE, OBJECTIVE_UNITS, OBJECTIVES
 
 from . import __version__
@@ -36,7 +38,7 @@ class RunOptions:
     (``motplan run --refine`` / ``--no-refine``), None leaves it to the scenario's
     ``[refine] enabled``."""
 
-    algorithms: tuple = ("nsga2", "mode")
+    algorithms: tuple = tuple(evolution.ALGORITHMS)
     refine: bool | None = None
     seed: int = 1
     progress: object = None

@@ -13,14 +13,14 @@ import time
 import numpy as np
 
 import evolution
-from evolution import MODE, NSGA2, fuzzy_pick, minimize
+from evolution import fuzzy_pick, minimize
 from evolution.loop import history_entry
 from symbolic.model import MAXIMIZE
 
 from .parallel import refine_workers
 from .record import AlgorithmRecord, Front, Metrics, Rejected, Solution
 
-ALGORITHMS = {"nsga2": NSGA2, "mode": MODE}
+ALGORITHMS = evolution.ALGORITHM_CLASSES  # name -> class, names as evolution.names
 CONVERGENCE_POINTS = 40  # history entries with a hypervolume in result.json (algorithm_record)
 HV_MARGIN = 0.1  # reference point: 10% beyond the union's nadir, normalised
 

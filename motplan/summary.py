@@ -10,6 +10,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from evolution.names import ALGORITHMS
 from symbolic.model import OBJECTIVES
 
 from .record import RunRecord
@@ -23,7 +24,7 @@ PAPER_TABLE_IV = {
 }
 PAPER_TABLE_V = {"nsga2": (2, 91, 0.022), "mode": (2, 122, 0.017)}
 PAPER_TABLE_VI = {"nsga2": (0.00105, 0.35, 0.1616), "mode": (0.00132, 0.27, 0.0987)}
-LABELS = {"nsga2": "NSGA-II", "mode": "MODE"}
+LABELS = ALGORITHMS  # key -> display name (evolution.names)
 # what makes a task the paper's: everything but its name and the discretisation
 # (samples, spans, weights, duration bounds, integration rule), which are solver settings
 PAPER_TASK_KEYS = ("robot", "start", "goal", "payload_mass", "payload_com",

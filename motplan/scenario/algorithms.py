@@ -5,11 +5,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+from evolution.names import ALGORITHMS as NAMES
+
 from ..errors import UserError, did_you_mean, kind_of
 from ..profiles import DEFAULT, PROFILES
 from .tables import _Table
 
-ALGORITHMS = ("nsga2", "mode")
+ALGORITHMS = tuple(NAMES)  # evolution.names
 
 
 class _Params:
@@ -107,8 +109,8 @@ class AlgorithmsSection:
         t = top.table("algorithms", ("run", "seed", "profile", "nsga2", "mode", "stop",
                                      "straight_fraction", "seeds"))
         file = t.file
-        run = t._get("run", ["nsga2", "mode"])
-        names = ["nsga2", "mode"] if run is None else run[0]
+        run = t._get("run", list(ALGORITHMS))
+        names = list(ALGORITHMS) if run is None else run[0]
         if not isinstance(names, (list, tuple)) or not names:
             raise t.error("run", f"expected a non-empty array of algorithm names, got {kind_of(names)}")
         for i, n in enumerate(names):
