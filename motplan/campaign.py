@@ -68,8 +68,6 @@ from __future__ import annotations
 import json
 import logging
 import os
-import re
-import sys
 import threading
 import time
 import uuid
@@ -81,7 +79,8 @@ from .errors import UserError
 
 
 from .campaign_spec import (ALGORITHM_PARAMS, RUNS, Campaign, RunSpec,  # noqa: F401
-                            campaign_from_dict, load_campaign, variant_raw, variant_scenario)
+                            campaign_from_dict, campaign_intro, load_campaign, variant_raw,
+                            variant_scenario)
 
 
 # ---------------------------------------------------------------------- one run (a Dask task)
@@ -89,7 +88,7 @@ def run_state(folder) -> str:
     """``"complete"`` (result.json complete, no checkpoint), ``"checkpoint"`` (an
     unfinished run to resume) or ``"new"``."""
     from .record import RunFolderError, load_header
-    from .runner import has_checkpoint
+    from .checkpoints import has_checkpoint
     folder = Path(folder)
     if has_checkpoint(folder):
         return "checkpoint"
@@ -173,7 +172,7 @@ def _canon(x):
 def check_run_folder(run: RunSpec) -> None:
     """Raise :class:`UserError` if ``run.folder`` holds a different run than ``run``."""
     from .record import RunFolderError, load_header
-    from .runner import CheckpointUnreadable, has_checkpoint, read_checkpoint
+    from .checkpoints import CheckpointUnreadable, has_checkpoint, read_checkpoint
     folder = Path(run.folder)
     if has_checkpoint(folder):
         try:  # data only (evolution.checkpoint): a pickle is refused, never read
@@ -321,7 +320,7 @@ def execute_campaign(campaign: Campaign, out_dir, *, client=None, scheduler=None
     if todo:
         todo.sort(key=lambda r: -r.cost)  # longest first
         if not scheduler:  # compile each scenario's library once, before the workers start
-            from .runner import build_problem
+            from .refining import build_problem
             for sc in campaign.scenarios.values():
                 build_problem(sc)
     with ThreadPoolExecutor(1) as ex:
@@ -486,106 +485,8 @@ def write_statistics(campaign: Campaign, runs, out_dir) -> list:
     stats = {"campaign": campaign.name, "seeds": list(campaign.seeds),
              "refine": campaign.refine, **stats}
     write_json_atomic(out_dir / "statistics.json", stats)
-    md = statistics_markdown(stats, f"Campaign {campaign.name}", _intro(campaign, len(runs)))
+    md = statistics_markdown(stats, f"Campaign {campaign.name}", campaign_intro(campaign, len(runs)))
     write_bytes_atomic(out_dir / "statistics.md", md.encode())
     figs = write_figures(stats, records, out_dir / "figures", campaign.attainment,
                          meta["units"])
     return [out_dir / "statistics.md", out_dir / "statistics.json", *figs]
-
-
-def _seed_text(seeds) -> str:
-    s = list(seeds)
-    if s == list(range(s[0], s[0] + len(s))) and len(s) > 2:
-        return f"seeds {s[0]}..{s[-1]}"
-    return "seeds " + ", ".join(map(str, s))
-
-
-def _intro(c: Campaign, n_runs: int) -> str:
-    lines = []
-    if c.description:
-        lines += [c.description, ""]
-    lines += [f"{n_runs} runs: {len(c.scenarios)} scenario(s) x {len(c.variants)} variants x "
-              f"{len(c.seeds)} seeds ({_seed_text(c.seeds)}); refinement "
-              f"{'on' if c.refine else 'off'}.", "",
-              "| variant | algorithm | parameters (scenario's unless given) |", "|---|---|---|"]
-    for v in c.variants:
-        sc = next(iter(c.scenarios.values()))
-        p = variant_scenario(sc, v, c.refine).algorithms.params(v.algorithm)
-        shown = ", ".join(f"{k}={x}" for k, x in p.kwargs().items())
-        lines.append(f"| {v.name} | {v.algorithm} | {shown} |")
-    return "\n".join(lines)
-
-
-# ---------------------------------------------------------------------- command line
-def add_parser(subparsers):
-    """Register ``motplan campaign`` on the CLI's sub-parsers."""
-    p = subparsers.add_parser(
-        "campaign", help="many runs (scenarios x algorithm variants x seeds) on Dask, with "
-        "statistics",
-        description="Run every (scenario, variant, seed) of a campaign spec as an ordinary run "
-        "folder under the campaign folder, on a Dask LocalCluster (one worker per core) or an "
-        "existing Dask cluster, then write statistics.md, statistics.json and figures/ "
-        "(median and IQR of hypervolume, IGD, SSM, RNI, picked objectives, evaluations and "
-        "times; Mann-Whitney U tests and Vargha-Delaney A12 between variants). Running the "
-        "same command again resumes: finished runs are kept, unfinished ones continue from "
-        "their checkpoints.",
-        epilog="Spec keys: name, description, scenarios, seeds | n_seeds, refine, [[variants]] "
-        "(name, algorithm, parameter overrides), [dask] (workers, threads_per_worker, retries, "
-        "tail_threads), [statistics] (attainment); see examples/campaign_paper.toml.")
-    p.add_argument("spec", help="campaign spec (TOML)")
-    p.add_argument("--out", help="campaign folder (default: campaigns/<name>); an existing "
-                   "campaign folder is resumed")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="address of an existing Dask scheduler (e.g. tcp://host:8786); its "
-                   "workers must see the campaign folder at the same path")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="LocalCluster worker processes (default: the spec's dask.workers, "
-                   "else the cores)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
-    p.set_defaults(func=cmd_campaign)
-    return p
-
-
-class _Stopped(Exception):
-    def __init__(self, signum):
-        super().__init__(signum)
-        self.signum = signum
-
-
-def cmd_campaign(args) -> int:
-    """``motplan campaign``: 0 when every run finished and the statistics were written,
-    1 when a run failed, 2 on bad input, 128 + signal when interrupted."""
-    import signal
-    if args.workers is not None and args.workers < 1:
-        raise UserError(None, "--workers", f"must be >= 1, got {args.workers}")
-    campaign = load_campaign(args.spec)
-    out = Path(args.out) if args.out else Path("campaigns") / re.sub(r"[^A-Za-z0-9_.-]", "-",
-                                                                     campaign.name)
-    echo = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
-
-    def stop(signum, frame):
-        raise _Stopped(signum)
-
-    old = signal.signal(signal.SIGTERM, stop)
-    try:
-        res = execute_campaign(campaign, out, scheduler=args.scheduler, workers=args.workers,
-                               echo=echo)
-    except (KeyboardInterrupt, _Stopped) as exc:
-        signum = getattr(exc, "signum", signal.SIGINT)
-        print(f"motplan: campaign interrupted; run the same command again to resume "
-              f"(finished runs are kept, unfinished ones continue from their checkpoints): "
-              f"motplan campaign {args.spec} --out {out}", file=sys.stderr)
-        return 128 + int(signum)
-    finally:
-        signal.signal(signal.SIGTERM, old)
-    if res["failed"]:
-        for rid, msg in res["failed"].items():
-            print(f"motplan: run {rid} failed: {msg}", file=sys.stderr)
-        print(f"motplan: {len(res['failed'])} of {len(res['runs'])} runs failed; no statistics "
-              "written (fix the cause and run the same command again)", file=sys.stderr)
-        return 1
-    print((out / "statistics.md").read_text())
-    print(f"campaign folder: {out}  ({len(res['runs'])} runs, {res['time']:.1f} s in all)")
-    for f in res["files"][2:]:
-        print(f"figure: {f}")
-    return 0

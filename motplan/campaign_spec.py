@@ -319,3 +319,26 @@ def _check_variant(sc, v: Variant, i: int, refine: bool, source):
         if exc.key and exc.key.startswith(prefix) and exc.key[len(prefix):] in v.params:
             raise UserError(source, f"variants[{i}].{exc.key[len(prefix):]}", exc.reason) from None
         raise
+
+
+def seed_text(seeds) -> str:
+    s = list(seeds)
+    if s == list(range(s[0], s[0] + len(s))) and len(s) > 2:
+        return f"seeds {s[0]}..{s[-1]}"
+    return "seeds " + ", ".join(map(str, s))
+
+
+def campaign_intro(c: Campaign, n_runs: int) -> str:
+    lines = []
+    if c.description:
+        lines += [c.description, ""]
+    lines += [f"{n_runs} runs: {len(c.scenarios)} scenario(s) x {len(c.variants)} variants x "
+              f"{len(c.seeds)} seeds ({seed_text(c.seeds)}); refinement "
+              f"{'on' if c.refine else 'off'}.", "",
+              "| variant | algorithm | parameters (scenario's unless given) |", "|---|---|---|"]
+    for v in c.variants:
+        sc = next(iter(c.scenarios.values()))
+        p = variant_scenario(sc, v, c.refine).algorithms.params(v.algorithm)
+        shown = ", ".join(f"{k}={x}" for k, x in p.kwargs().items())
+        lines.append(f"| {v.name} | {v.algorithm} | {shown} |")
+    return "\n".join(lines)

@@ -428,7 +428,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--factor", type=_number(int, 1), default=20,
                    help="density: FACTOR x the search's intervals per knot span (default 20)")
     p.set_defaults(func=cmd_verify)
-    from .campaign import add_parser as add_campaign_parser
+    from .campaign_cli import add_parser as add_campaign_parser
     add_campaign_parser(sub)
     return ap
 

@@ -12,10 +12,11 @@ from pathlib import Path
 
 import pytest
 
-from motplan.campaign import (add_parser, campaign_from_dict, cmd_campaign, dask_client,
-                              execute_campaign, load_campaign, run_state, tail_threads)
-from motplan.errors import UserError
+from motplan.campaign import (campaign_from_dict, dask_client, execute_campaign, load_campaign,
+                              run_state, tail_threads)
+from motplan.campaign_cli import add_parser, cmd_campaign
 from motplan.checkpoints import CHECKPOINT, Interrupted
+from motplan.errors import UserError
 from motplan.runner import RunOptions, execute_run
 from motplan.scenario import load_scenario, scenario_from_dict
 
@@ -185,8 +186,9 @@ def _alone(alg: str, params: dict, seed: int, folder) -> dict:
     raw["algorithms"][alg].update(params)
     raw["refine"]["enabled"] = False
     sc = scenario_from_dict(raw, "<built-in paper task>")
-    return execute_run(sc, folder, RunOptions(algorithms=(alg,), refine=False, seed=seed),
-                       plots=False)
+    rec = execute_run(sc, folder, RunOptions(algorithms=(alg,), refine=False, seed=seed),
+                      plots=False)
+    return json.loads(json.dumps(rec.to_json()))
 
 
 def test_campaign_equals_runs_alone(client, tmp_path):
@@ -319,7 +321,7 @@ def test_killed_worker_loses_nothing(long_reference, tmp_path):
 
 def _cli(spec, out):
     code = ("import argparse, sys\n"
-            "from motplan.campaign import add_parser\n"
+            "from motplan.campaign_cli import add_parser\n"
             "ap = argparse.ArgumentParser(prog='motplan')\n"
             "add_parser(ap.add_subparsers(dest='command'))\n"
             "a = ap.parse_args(sys.argv[1:])\n"

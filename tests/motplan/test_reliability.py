@@ -49,11 +49,20 @@ def _fronts(result):
             for a, r in result["algorithms"].items()}
 
 
+def _json_run(*args, **kwargs) -> dict:
+    return _json(execute_run(*args, **kwargs))
+
+
+def _json(record) -> dict:
+    """A returned run record as its result.json (JSON floats round-trip exactly)."""
+    return json.loads(json.dumps(record.to_json()))
+
+
 @pytest.mark.parametrize("stop_alg", ["nsga2", "mode"])
 def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, small_scenario,
                                                              small_problem, monkeypatch, stop_alg):
     opts = RunOptions(refine=False, seed=5)
-    ref = execute_run(small_scenario, tmp_path / "ref", opts, plots=False, problem=small_problem)
+    ref = _json_run(small_scenario, tmp_path / "ref", opts, plots=False, problem=small_problem)
     # interrupt at generation 4 of one algorithm: the flag is what SIGINT would set
     import motplan.runner as runner
     box = {}
@@ -75,7 +84,7 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, small_sce
     assert partial["complete"] is False and partial["interrupted"]["algorithm"] == stop_alg
     assert (out / CHECKPOINT).exists()
     monkeypatch.setattr(runner, "_Signals", real)
-    done = execute_run(small_scenario, out, opts, resume=True, plots=False, problem=small_problem)
+    done = _json_run(small_scenario, out, opts, resume=True, plots=False, problem=small_problem)
     assert done["complete"] is True
     assert _fronts(done) == _fronts(ref)  # bit for bit: JSON floats round-trip exactly
     assert not (out / CHECKPOINT).exists()
@@ -99,9 +108,9 @@ def test_the_side_process_gives_the_serial_result(tmp_path, small_scenario, smal
     """Two algorithms search in two processes by default (runner._SideRun); each draws from
     its own seeded streams, so the fronts, picks, evaluation counts and convergence
     records are those of the two searches run one after the other in this process."""
-    par = execute_run(small_scenario, tmp_path / "par", RunOptions(refine=False, seed=3),
+    par = _json_run(small_scenario, tmp_path / "par", RunOptions(refine=False, seed=3),
                       plots=False, problem=small_problem)
-    ser = execute_run(small_scenario, tmp_path / "ser",
+    ser = _json_run(small_scenario, tmp_path / "ser",
                       RunOptions(refine=False, seed=3, parallel_algorithms=False),
                       plots=False, problem=small_problem)
     assert _fronts(par) == _fronts(ser)
@@ -117,7 +126,7 @@ def test_a_signal_while_the_side_process_searches_stops_it_and_resumes(
     uninterrupted result."""
     import motplan.runner as runner
     opts = RunOptions(refine=False, seed=4)
-    ref = execute_run(small_scenario, tmp_path / "ref", opts, plots=False, problem=small_problem)
+    ref = _json_run(small_scenario, tmp_path / "ref", opts, plots=False, problem=small_problem)
     box, real, seen = {}, runner._Signals, []
 
     class Capture(real):
@@ -139,7 +148,7 @@ def test_a_signal_while_the_side_process_searches_stops_it_and_resumes(
     partial = json.loads((out / "result.json").read_text())
     assert partial["interrupted"]["algorithm"] == "mode" and partial["interrupted"]["n_gen"] is None
     monkeypatch.setattr(runner, "_Signals", real)
-    done = execute_run(small_scenario, out, opts, resume=True, plots=False, problem=small_problem)
+    done = _json_run(small_scenario, out, opts, resume=True, plots=False, problem=small_problem)
     assert _fronts(done) == _fronts(ref)
 
 

@@ -53,7 +53,7 @@ def test_the_algorithm_tables_are_the_algorithms_keywords():
         sc.algorithms.params("run")
     assert sc.algorithms.nsga2.mutation_prob is None
     assert "mutation_prob" not in sc.algorithms.nsga2.kwargs()
-    from motplan.runner import _algorithm
+    from motplan.search import _algorithm
     alg = _algorithm("mode", sc.algorithms.mode)
     assert (alg.pop_size, alg.default_n_gen, alg.CR, alg.F, alg.stop_when_all_rank1) == \
         (500, 400, 0.9, 0.5, False)
