@@ -155,7 +155,7 @@ def test_a_real_run_refines_on_its_finer_space(cli_run):
     """The CLI tests' run (``[refine] segments = 16``): the front members and picks on
     the search's 8 spans, every refinement (the picks', the polishing's) on 16, each
     accepted one certified feasible at every instant; ``motplan verify`` re-checks the
-    folder (tests/motplan/test_refine_member.py runs it on a copy with member
+    folder (tests/motplan/test_members.py runs it on a copy with member
     refinements too)."""
     r = cli_run.result
     assert r["scenario"]["refine"]["segments"] == 16 and r["n_var"] == 31
