@@ -281,15 +281,15 @@ def verify_run(run_dir, factor: int = 20) -> dict:
         names = record.constraints  # what the run folder says (same order)
     samples = load_samples(run_dir)
     sols, problems = [], []
-    for alg, which, sol, ref, member in _motions(record):
+    for alg, which, sol, refined, member in _motions(record):
         key = {"polish": f"polish.solutions[{which}]",
                "member": f"member_refinements[{which}]"}.get(alg, f"algorithms.{alg}.{which}")
         sol.trajectory.check(record.where, f"{key}.trajectory", task.robot.n_joints)
         rep = check_solution(task, sol.trajectory, sol.f, sol.certificate.g, int(factor),
                              _compiled_arrays(samples, alg, which), names)
         rep = {"algorithm": alg, "which": which, **({"member": member} if alg == "member" else {}),
-               "accepted": ref.accepted if which == "refined" else None,
-               "status": ref.status if which == "refined" else None, **rep}
+               "accepted": refined.accepted if which == "refined" else None,
+               "status": refined.status if which == "refined" else None, **rep}
         sols.append(rep)
         head = f"refined member {member}" if alg == "member" else f"{alg} {which}"
         for v in rep["violations"]:

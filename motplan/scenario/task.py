@@ -11,7 +11,7 @@ from symbolic import grasp
 from symbolic.task import Gripper, Task
 
 from ..errors import UserError
-from .tables import _build, _floats, _plain, _Table
+from .tables import _build, _floats, _Table
 
 
 def read_task(top: _Table, robot, traj, obstacles, points, name):
@@ -65,21 +65,11 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
 
 
 def task_record(task: Task) -> dict:
-    """A JSON-serialisable description of everything in ``task`` (for comparisons)."""
-    r = task.robot.to_dict()
-    return {
-        "name": task.name, "robot": r, "start": task.start.tolist(), "goal": task.goal.tolist(),
-        "payload_mass": float(task.payload_mass), "payload_com": task.payload_com.tolist(),
-        "payload_in_dynamics": bool(task.payload_in_dynamics),
-        "tool_offset": task.tool_offset.tolist(),
-        "gripper": {k: _plain(getattr(task.gripper, k))
-                    for k in ("mu", "psi", "r_ab", "f_min", "f_max", "planar")},
-        "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
-                       "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
-        "trajectory": {k: _plain(getattr(task.trajectory, k)) for k in
-                       ("segments", "degree", "weight_pattern", "nodes", "check_nodes", "t_bounds")},
-        "collision_points": task.collision_points,
-    }
+    """A JSON-serialisable description of everything in ``task`` (for comparisons): the
+    task as ``result.json`` stores it (:func:`motplan.record.task_to_json`, the one
+    serialisation of a task), without the grid's ``n_samples``."""
+    from ..record import task_to_json
+    return task_to_json(task, n_samples=False)
 
 
 def tasks_equal(a: Task, b: Task) -> bool:
