@@ -172,7 +172,9 @@ def test_seven_joint_arm_end_to_end(cli, tmp_path):
         "collision": {"points": "tool", "margin": 0.01, "allow_ends_inside": False},
         "trajectory": {"nodes": 6, "check_nodes": 17},
         "algorithms": {"nsga2": {"pop_size": 12, "n_gen": 4}, "mode": {"pop_size": 12, "n_gen": 4}},
-        "refine": {"max_iter": 30}})
+        # the refinement on the search's own spans, no polishing: the 7-joint path end to
+        # end (the finer space and the polishing are tested on the 6-joint runs)
+        "refine": {"max_iter": 30, "segments": 8, "polish": 0, "min_time_starts": 0}})
     path = cli.write_scenario(tmp_path / "seven.toml", sc)
     out = tmp_path / "run"
     cli.assert_ok(cli.run("run", path, "--out", out))
