@@ -107,6 +107,11 @@ def scenario_lines(record: RunRecord, task) -> list[str]:
                     f"({html.escape(str(e.stop_reason))}), "
                     f"{'feasible' if e.feasible else 'NO feasible member'}")
     lines.append(f"Seed {record.seed}, profile {record.profile}; " + "; ".join(algs))
+    from .bounds import advice, bound_lines
+    bounds = bound_lines(record)
+    if bounds:
+        lines.append("<b>Decision bounds reached</b>: " + "; ".join(html.escape(b) for b in bounds)
+                     + ". " + html.escape(advice(record)))
     return lines
 
 

@@ -169,6 +169,12 @@ def summary_markdown(record: RunRecord) -> str:
                      "and every accepted refinement (front members polished in place, "
                      "minimum-time refinements, refined picks), each certified feasible at "
                      "every instant; hypervolume on the normalisation above.")
+    from .bounds import advice, bound_lines
+    bounds = bound_lines(record)
+    if bounds:
+        parts.append("\n## Decision bounds reached\n")
+        parts += [f"- {line}" for line in bounds]
+        parts.append("\n" + advice(record))
     return "\n".join(parts) + "\n"
 
 
@@ -194,4 +200,6 @@ def verdict_lines(record: RunRecord) -> list[str]:
                    f"{head}, each feasible at every instant (closest to a limit: {name} "
                    f"{v:+.3g} at t = {t:.3f} s, in the {sols[j].kind.replace('_', '-')} "
                    f"refinement from {start.algorithm} member {start.index})")
+    from .bounds import bound_lines
+    out += [f"on a decision bound: {line}" for line in bound_lines(record)]
     return out

@@ -68,6 +68,16 @@ def _shortest(D, v, a, j) -> np.ndarray:
     return np.maximum(np.maximum(D / v, 2 * np.sqrt(D / a)), np.cbrt(32 * D / j))
 
 
+def duration_lower_bound(task: Task) -> float:
+    """The shortest duration [s] any rest-to-rest motion of ``task`` can have: the largest
+    over the joints of :func:`_shortest` (each joint's move under its velocity,
+    acceleration and jerk limits alone). Necessary, not sufficient: the paper's task
+    reaches it (3.8854 s, joint 1 under its jerk limit; DESIGN 2)."""
+    D = np.abs(task.goal - task.start)
+    lim = task.robot.limits
+    return float(np.max(_shortest(D, lim["qd"], lim["qdd"], lim["jerk"]), initial=0.0))
+
+
 def preflight(task: Task, margin: float = 0.0, allow_ends_inside: bool = False) -> list[Finding]:
     """Everything that makes ``task`` unsolvable before any search (module docstring).
 

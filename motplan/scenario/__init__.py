@@ -87,7 +87,7 @@ from .refine import REFINE_OBJECTIVES, RefineSection
 from .robot import _ROBOT_KEYS, PRESETS, read_robot
 from .tables import RETIRED, _convert, _retired, _Table  # _convert: for the tests
 from .task import read_task, task_record, tasks_equal
-from .trajectory import read_trajectory
+from .trajectory import duration_min_of, read_trajectory
 
 __all__ = ["ALGORITHMS", "AlgorithmsSection", "BUILTIN", "CodegenSection", "CollisionSection",
            "MODEParams", "NSGA2Params", "PRESETS", "REFINE_OBJECTIVES", "RETIRED", "RefineSection",
@@ -213,6 +213,7 @@ class _Builder:
         collision, raw_coll = CollisionSection.read(top)
         obstacles, raw_obs = read_obstacles(data.get("obstacles", []), self.file)
         task, raw_task = read_task(top, robot, traj, obstacles, collision.points, name)
+        task, raw_traj = duration_min_of(task, raw_traj)  # the default lower bound of T
         refine, raw_ref = RefineSection.read(top, algorithms.profile, traj.segments,
                                              collision.margin)
         codegen, raw_codegen = CodegenSection.read(top)
