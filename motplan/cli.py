@@ -4,7 +4,7 @@
     motplan codegen [SCENARIO]    write the generated C, header and library for linking
     motplan compare RUN_DIR       pure evolutionary against refined, one table
     motplan plot RUN_DIR          (re)draw the figures of a run folder
-    motplan export RUN_DIR        the chosen trajectory at a controller rate, as CSV
+    motplan export RUN_DIR        the chosen trajectory at a controller rate: CSV, ROS 2 YAML or bag
     motplan verify RUN_DIR        re-check every pick densely with the numpy path
     motplan report RUN_DIR        write report.html: the fronts, interactive, offline
     motplan refine RUN_DIR --member ALG:K   refine one front member into the run folder
@@ -206,6 +206,15 @@ def cmd_plot(args) -> int:
 
 
 def cmd_export(args) -> int:
+    if args.format != "rosbag":
+        for flag, v in (("--topic", args.topic), ("--storage", args.storage)):
+            if v is not None:
+                raise UserError(None, flag, f"only a bag has one (--format rosbag, not {args.format})")
+    elif args.topic is not None:
+        from .ros import topic_problem
+        problem = topic_problem(args.topic)
+        if problem:
+            raise UserError(None, "--topic", problem)
     data = _load_result(args.run_dir)
     from .export import export_trajectory
     if args.member is not None:
@@ -219,13 +228,25 @@ def cmd_export(args) -> int:
     try:
         _refuse_unverified(data, args)
         ex = export_trajectory(Path(args.run_dir), args.out, args.algorithm, args.which, args.rate,
-                               member=args.member)
+                               member=args.member, format=args.format, digits=args.digits,
+                               topic=args.topic, storage=args.storage or "sqlite3")
     except ValueError as exc:
         raise UserError(None, None, str(exc)) from None
-    if ex.note:
-        print(f"motplan: note: {ex.note}", file=sys.stderr)
+    # what was exported and why, in one line (the selection's own words)
+    print(f"motplan: exporting {ex.label} ({ex.why})", file=sys.stderr)
     print(ex.path)
     return 0
+
+
+def _digits(text):
+    """An argparse ``type``: significant digits, a whole number from 1 to 17."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number from 1 to 17, got {text}") from None
+    if not 1 <= v <= 17:
+        raise argparse.ArgumentTypeError(f"must be a whole number from 1 to 17, got {text}")
+    return v
 
 
 class NotVerified(Exception):
@@ -370,22 +391,42 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the motion to animate, ALG:WHICH, e.g. nsga2:pick or mode:refined "
                    "(default: feasible first, then the highest mu_avg)")
     p.set_defaults(func=cmd_plot, parser=p)
-    p = sub.add_parser("export", help="the chosen trajectory sampled at a controller rate (CSV)",
-                       description="Write t, q1..qn, qd1..qdn, qdd1..qddn for the robot's n "
-                       "joints (s, rad, rad/s, rad/s^2) rebuilt from the trajectory's NURBS record. A motion that "
+    p = sub.add_parser("export", help="the chosen trajectory sampled at a controller rate "
+                       "(CSV, ROS 2 JointTrajectory YAML or bag)",
+                       description="Write the chosen motion, rebuilt from its NURBS record, at "
+                       "the controller's ticks k / RATE (uniform; the last row is the final "
+                       "rest state at the goal, at the first tick at or after the duration). "
+                       "--format csv: t, q1..qn, qd1..qdn, qdd1..qddn for the robot's n joints "
+                       "(s, rad, rad/s, rad/s^2). --format ros: a ROS 2 "
+                       "trajectory_msgs/msg/JointTrajectory as YAML, with the robot's joint "
+                       "names and the joint torques (N m) as efforts. --format rosbag: that "
+                       "message in a ROS 2 bag folder. A motion that "
                        "fails motplan verify's dense check is refused (exit code 1, naming "
-                       "the constraint and the time) unless --force.")
+                       "the constraint and the time) unless --force. Says on stderr what it "
+                       "exports and why.")
     p.add_argument("run_dir")
     p.add_argument("--algorithm", help="nsga2 or mode (default: the higher mu_avg)")
     p.add_argument("--which", choices=("refined", "pick"), default="refined",
                    help="the refined trajectory (default; falls back to the pick) or the pick")
-    p.add_argument("--rate", type=_number(float, 0, strict=True), default=1000.0, help="samples per second (default 1000)")
+    p.add_argument("--format", choices=("csv", "ros", "rosbag"), default="csv",
+                   help="csv (default), ros (JointTrajectory YAML) or rosbag (a ROS 2 bag "
+                   "folder holding that message)")
+    p.add_argument("--rate", type=_number(float, 0, strict=True), default=None,
+                   help="samples per second (default 1000 for csv, 100 for ros and rosbag)")
+    p.add_argument("--digits", type=_digits, default=17, metavar="N",
+                   help="significant digits of the numbers, 1 to 17 (default 17: each "
+                   "number reads back as the same float64)")
+    p.add_argument("--topic", help="the bag's topic (--format rosbag; default /joint_trajectory)")
+    p.add_argument("--storage", choices=("sqlite3", "mcap"), default=None,
+                   help="the bag's storage (--format rosbag): sqlite3 (default; read by "
+                   "Humble and Jazzy as installed) or mcap (Jazzy's default)")
     p.add_argument("--member", metavar="ALG:K",
                    help="export front member K of algorithm ALG (or polish:J, a polished "
                    "motion), as the report lists them: its refinement (motplan refine "
                    "--member) if one was accepted, else the member (--which pick: the "
                    "member itself)")
-    p.add_argument("--out", help="CSV path (default: RUN_DIR/trajectory_<alg>_<which>.csv)")
+    p.add_argument("--out", help="the file (a folder for rosbag; default: RUN_DIR/"
+                   "trajectory_<alg>_<which>.csv, .yaml, or _bag)")
     p.add_argument("--force", action="store_true",
                    help="export even a motion that fails the dense verification (motplan "
                    "verify); without it such a motion is refused with exit code 1")

@@ -2,19 +2,46 @@
 
 A run folder holds ``result.json`` (DESIGN section 9): per algorithm the fuzzy pick
 and, optionally, its IPOPT refinement, each with its trajectory in the exchange
-format of DESIGN section 3. :func:`export_csv` rebuilds the chosen trajectory from
-that record with the numpy NURBS (:func:`symbolic.trajectory.motion_from_record`,
-not the compiled code), samples it at the controller rate and writes
+format of DESIGN section 3. :func:`export_trajectory` rebuilds the chosen trajectory
+from that record with the numpy NURBS (:func:`symbolic.trajectory.motion_from_record`,
+not the compiled code), samples it at the controller rate and writes it in one of
+three formats (:data:`FORMATS`):
+
+``csv`` (default 1000 Hz)::
 
     t,q1..qn,qd1..qdn,qdd1..qddn      [s, rad, rad/s, rad/s^2]
 
 for a robot of n joints (the columns of the record's control points; ``q1..q6`` ... for
 the PUMA 560 and the UR5, ``q1..q7`` ... for the Panda), joints in chain order from the
-base (:func:`csv_columns`),
+base (:func:`csv_columns`), one row per controller tick.
 
-one row per controller tick ``t = 0, 1/rate, ..., T`` (the last row is exactly T),
-every number with 17 significant digits (round-trips to the same float64);
-velocities and accelerations below 1e-12 (rounding noise at rest) are written as 0.
+``ros`` (default 100 Hz): a ROS 2 ``trajectory_msgs/msg/JointTrajectory`` as YAML
+(:mod:`motplan.ros`), one point per tick, with the robot's joint names
+(``task.robot.joint_names``: the URDF's joint names; a robot given by a DH table or a
+chain without names has ``joint1..jointN``) and as efforts the joint torques of the
+numpy inverse dynamics (:func:`symbolic.numeric.physics_np`: the model the run
+optimised, payload and friction included). ``rosbag`` (default 100 Hz): that message
+in a ROS 2 bag folder (:func:`motplan.ros.write_bag`).
+
+The time grid (:func:`controller_ticks`), the same for every format: the ticks
+``t_k = k / rate``, ``k = 0..K``, uniform, in integer nanoseconds (ROS's resolution;
+exact for every rate dividing 1 GHz, else each tick rounded to the nearest
+nanosecond, never accumulated), where tick K is the first at or after the duration T
+(within 1e-9 of a tick counts as on it). A motion ends at rest (DESIGN 3.2), so the
+last row is the final state, exactly: the goal with zero velocity and acceleration,
+evaluated at T and written at tick K (later than T by less than one tick when T is not
+on the grid: the arm holds the goal from T on, so that row is the true state at its
+tick). A fixed-rate controller reads one row per tick; a row at T itself, between two
+ticks, is one it could not play on time (the irregular last row before this format).
+Every other row is the motion at its tick.
+
+Numbers: the times with as many decimals as the tick needs (``0.003`` at 1 kHz,
+``0.01`` at 100 Hz, at least one; nine, the nanoseconds, for a tick that is no whole
+number of them): the text is the tick exactly. Positions, velocities, accelerations
+(and efforts) with at most ``digits`` significant digits (:func:`number_text`), by
+default 17: the shortest text that reads back as the same float64 (``0.1``, not
+``0.10000000000000001``). Velocities and accelerations below 1e-12 (rounding noise at
+rest) are written as 0.
 
 Errors in the run folder (missing or corrupt ``result.json``, unknown algorithm,
 malformed trajectory record) raise :class:`ValueError` with one line naming the file,
@@ -22,7 +49,6 @@ the key and the reason.
 """
 from __future__ import annotations
 
-import io
 import math
 import warnings
 from dataclasses import dataclass, replace
@@ -36,6 +62,10 @@ from .record import AlgorithmRecord, RunRecord, Solution, Trajectory, load_run, 
 
 WHICH = ("refined", "pick", "best")
 REST_EPS = 1e-12  # rad/s, rad/s^2: smaller velocities/accelerations are written as 0
+FEASIBLE_TOL = 1e-9  # a largest normalised constraint up to this is feasible
+FORMATS = ("csv", "ros", "rosbag")
+DEFAULT_RATE = {"csv": 1000.0, "ros": 100.0, "rosbag": 100.0}  # Hz
+MAX_DIGITS = 17  # significant digits that round-trip any float64
 
 
 def csv_columns(n: int) -> list:
@@ -54,7 +84,13 @@ class Selection:
     """The motion chosen for export: ``which`` is what is actually used (``pick``,
     ``refined`` or ``member``); its trajectory, reported objectives ``f``, largest
     normalised constraint, ``mu_avg`` (None for a front member) and certified bounds
-    ``g_cert`` (None: a front member, certified by its front's dense check only)."""
+    ``g_cert`` (None: a front member, certified by its front's dense check only).
+
+    ``note``: what the user should be warned of (a fallback, a violation, an incomplete
+    run). ``origin`` says what the motion is ("the refined fuzzy pick", "front member
+    nsga2:3") and ``because`` why it was taken when that is not simply what was asked
+    (the fallback's reason, the ranking of the algorithms); :meth:`why` puts them in
+    one phrase with the motion's feasibility."""
 
     algorithm: str
     which: str
@@ -64,41 +100,75 @@ class Selection:
     mu_avg: float | None = None
     g_cert: np.ndarray | None = None
     note: str = ""
+    origin: str = ""
+    because: str = ""
 
     @classmethod
-    def of(cls, alg: str, which: str, sol: Solution, note: str = "") -> "Selection":
+    def of(cls, alg: str, which: str, sol: Solution, note: str = "", origin: str = "") -> "Selection":
         return cls(alg, which, sol.trajectory, sol.f, float(sol.max_constraint), sol.mu_avg,
-                   sol.certificate.g, note)
+                   sol.certificate.g, note, origin)
 
     def with_note(self, note: str) -> "Selection":
         return replace(self, note=note)
+
+    def adding(self, because: str) -> "Selection":
+        """Self with ``because`` appended to :attr:`because`."""
+        return replace(self, because="; ".join(b for b in (self.because, because) if b))
+
+    @property
+    def label(self) -> str:
+        """``nsga2 refined``, ``mode pick``, ``nsga2:3 member``: what is exported."""
+        return f"{self.algorithm} {self.which}"
+
+    def feasibility(self) -> str:
+        """The motion's feasibility as its record states it: by its certificate (DESIGN
+        4.5), or for a front member by its front's constraint values."""
+        mc = self.max_constraint
+        if self.g_cert is not None:
+            return "certified feasible at every instant" if mc <= FEASIBLE_TOL else \
+                f"NOT certified feasible (largest normalised constraint {mc:+.3g})"
+        return "within its limits by its front's record" if mc <= FEASIBLE_TOL else \
+            f"violating its constraints by its front's record (largest normalised constraint {mc:+.3g})"
+
+    def why(self) -> str:
+        """What the motion is, its feasibility and why it was chosen, in one phrase:
+        ``the refined fuzzy pick, certified feasible at every instant``."""
+        what = self.origin or self.label
+        return f"{what}, {self.feasibility()}" + (f"; {self.because}" if self.because else "")
 
 
 def _rank_key(sel: Selection) -> tuple:
     """Feasible solutions first, then the larger average membership (eq. 29)."""
     mu = sel.mu_avg
     mu = float(mu) if mu is not None and math.isfinite(float(mu)) else -math.inf
-    return (sel.max_constraint <= 1e-9, mu)
+    return (sel.max_constraint <= FEASIBLE_TOL, mu)
+
+
+PICK, REFINED = "the fuzzy pick", "the refined fuzzy pick"
 
 
 def _choose_in(alg: str, rec: AlgorithmRecord, which: str) -> Selection:
     ref = rec.refined
     ref_ok = ref is not None and ref.accepted and ref.solution is not None
-    pick = Selection.of(alg, "pick", rec.pick)
+    pick = Selection.of(alg, "pick", rec.pick, origin=PICK)
     if which == "pick":
         return pick
     if which == "refined":
         if ref_ok:
-            return Selection.of(alg, "refined", ref.solution)
+            return Selection.of(alg, "refined", ref.solution, origin=REFINED)
         if ref is None:
             why = "the run has no refinement"
         elif ref.solution is None:
             why = "the refinement has no trajectory"
         else:
             why = f"the refinement was not accepted ({ref.reason or ref.status or 'no reason given'})"
-        return pick.with_note(f"{alg}: {why}; exporting the fuzzy pick instead")
-    cands = [pick] + ([Selection.of(alg, "refined", ref.solution)] if ref_ok else [])
-    return max(cands, key=_rank_key)
+        return pick.with_note(f"{alg}: {why}; exporting the fuzzy pick instead").adding(why)
+    if not ref_ok:
+        return pick.adding("the run has no accepted refinement")
+    refined = Selection.of(alg, "refined", ref.solution, origin=REFINED)
+    best = max((pick, refined), key=_rank_key)
+    other = "refinement" if best is pick else "pick"
+    return best.adding(f"it ranks above the {other} (feasible first, then the higher mu_avg)")
 
 
 def select_solution(record: RunRecord, algorithm: str | None = None,
@@ -128,14 +198,18 @@ def select_solution(record: RunRecord, algorithm: str | None = None,
         sel = _choose_in(algorithm, algs[algorithm], which)
     else:
         sel = max((_choose_in(a, e, which) for a, e in algs.items()), key=_rank_key)  # first on ties
+        if len(algs) > 1:
+            sel = sel.adding(f"{sel.algorithm} ranks first of {', '.join(algs)} (feasible "
+                             f"first, then the higher mu_avg)")
     sel.trajectory.check(where, f"algorithms.{sel.algorithm}.{sel.which}.trajectory",
                          record.task.robot.n_joints)
     notes = [sel.note] if sel.note else []
-    if sel.max_constraint > 1e-9:
+    if sel.max_constraint > FEASIBLE_TOL:
         notes.append(f"{sel.algorithm} {sel.which} violates its constraints "
                      f"(largest normalised constraint {sel.max_constraint:+.3g})")
     if not record.complete:
         notes.append("the run is marked incomplete")
+        sel = sel.adding("the run is marked incomplete")
     return sel.with_note("; ".join(notes))
 
 
@@ -153,18 +227,20 @@ def select_member(record: RunRecord, key: str, which: str = "refined") -> Select
         m = record.member(key)
     except ValueError as exc:
         raise ValueError(f"{where}: --member: {exc}") from None
-    note = ""
+    note = because = ""
+    origin = (f"polished motion {m.key}" if m.algorithm == "polish" else f"front member {m.key}")
     if which == "refined":
         done = [r for r in record.member_refinements
                 if r.member == m.key and r.refinement.solution is not None]
         ok = [r for r in done if r.refinement.accepted]
         if ok:
-            return Selection.of(m.key, "refined", ok[-1].refinement.solution)
+            return Selection.of(m.key, "refined", ok[-1].refinement.solution,
+                                origin=f"the accepted refinement of {origin}")
         why = (f"its refinement was not accepted ({done[-1].refinement.reason})" if done else
                f"it has not been refined (motplan refine RUN --member {m.key})")
         # a polished motion is a refinement already: exported as it is, without a note
-        note = "" if m.algorithm == "polish" and not done else \
-            f"{m.key}: {why}; exporting the front member"
+        if not (m.algorithm == "polish" and not done):
+            note, because = f"{m.key}: {why}; exporting the front member", why
     if m.solution is not None:  # a polished motion: its own record (possibly finer knots)
         traj = m.solution.trajectory
     else:
@@ -172,28 +248,160 @@ def select_member(record: RunRecord, key: str, which: str = "refined") -> Select
         rec = Parameterisation.from_task(record.task).to_record(m.x)
         traj = Trajectory.from_json(rec, where, f"algorithms.{m.algorithm}.front")
     mc = float(np.max(m.g)) if m.g.size else 0.0
-    if mc > 1e-9:
+    if mc > FEASIBLE_TOL:
         note = "; ".join(n for n in (note, f"{m.key} violates its constraints (largest "
                                      f"normalised constraint {mc:+.3g})") if n)
-    return Selection(m.key, "member", traj, m.f, mc, None, None, note)
+    return Selection(m.key, "member", traj, m.f, mc, None, None, note, origin, because)
 
 
-# ---------------------------------------------------------------------- CSV
+# ---------------------------------------------------------------------- time grid
+@dataclass(frozen=True)
+class Ticks:
+    """The controller's ticks of a motion of ``duration`` T [s] (module docstring):
+    ``ns`` (K + 1,) int64, the times from the start in nanoseconds, uniform; the last is
+    the first tick at or after T. ``decimals``: how many the times are written with."""
+
+    ns: np.ndarray
+    decimals: int
+    duration: float
+
+    @property
+    def t(self) -> np.ndarray:
+        """The ticks [s] as float64 (each the float nearest its decimal text)."""
+        return self.ns / 1e9
+
+    @property
+    def eval_times(self) -> np.ndarray:
+        """Where the motion is evaluated: each tick, the last one at T (the final state)."""
+        te = np.minimum(self.t, self.duration)
+        te[-1] = self.duration
+        return te
+
+    def texts(self) -> list:
+        """The times as written: ``decimals`` decimals, from the integer nanoseconds
+        (no float rounding: the text is the tick)."""
+        cut = 9 - self.decimals  # trailing digits that are zeros on every tick
+        out = []
+        for k in self.ns.tolist():
+            sec, frac = divmod(k, 1_000_000_000)
+            text = f"{sec}.{frac:09d}"
+            out.append(text[:len(text) - cut])
+        return out
+
+
+def check_rate(rate) -> float:
+    """``rate`` [Hz] as a float, or ValueError: positive, at most 1 GHz (the ticks are
+    whole nanoseconds)."""
+    rate = float(rate)
+    if not (math.isfinite(rate) and rate > 0):
+        raise ValueError(f"rate: must be a positive number of Hz, got {rate}")
+    if rate > 1e9:
+        raise ValueError(f"rate: must be at most 1e9 Hz (the ticks are whole nanoseconds), got {rate:g}")
+    return rate
+
+
+def tick_decimals(rate: float) -> int:
+    """The decimals a tick of ``rate`` needs: those of ``1 / rate`` when it is a whole
+    number of nanoseconds (3 at 1 kHz, 2 at 100 Hz, 4 at 400 Hz; at least 1), else 9."""
+    q = 1e9 / rate
+    tick = round(q)
+    if tick < 1 or abs(q - tick) > 1e-6:  # not a whole number of nanoseconds
+        return 9
+    d = 9
+    while d > 1 and tick % 10 == 0:
+        tick //= 10
+        d -= 1
+    return d
+
+
+def controller_ticks(duration: float, rate: float) -> Ticks:
+    """The ticks ``k / rate``, ``k = 0..K``, K the first tick at or after ``duration``
+    (T within 1e-9 of a tick counts as on it; at least one tick after 0)."""
+    rate = check_rate(rate)
+    K = max(1, int(math.ceil(duration * rate - 1e-9)))
+    ns = np.rint(np.arange(K + 1, dtype=float) * 1e9 / rate).astype(np.int64)
+    return Ticks(ns, tick_decimals(rate), float(duration))
+
+
 def controller_times(duration: float, rate: float) -> np.ndarray:
-    """``0, 1/rate, 2/rate, ...`` up to and including ``duration`` [s] (the last tick is
-    replaced by, or followed by, exactly ``duration``)."""
-    n = int(math.floor(duration * rate + 1e-9))
-    t = np.arange(n + 1) / rate
-    if duration - t[-1] <= 1e-9 / rate or t[-1] > duration:
-        t[-1] = duration
+    """``0, 1/rate, 2/rate, ...`` [s] up to the first tick at or after ``duration``
+    (:func:`controller_ticks`; the row at the last tick holds the final state)."""
+    return controller_ticks(duration, rate).t
+
+
+# ---------------------------------------------------------------------- numbers
+def check_digits(digits) -> int:
+    """``digits`` as an int in 1..17, or ValueError."""
+    if isinstance(digits, bool) or int(digits) != digits or not 1 <= digits <= MAX_DIGITS:
+        raise ValueError(f"digits: must be a whole number from 1 to {MAX_DIGITS}, got {digits!r}")
+    return int(digits)
+
+
+def number_text(x: float, digits: int = MAX_DIGITS) -> str:
+    """``x`` rounded to ``digits`` significant digits, as the shortest text that reads
+    back as that value (Python's ``repr``): with 17, ``x`` itself (``0.1``, not
+    ``0.10000000000000001``). Never ``-0.0``."""
+    if digits < MAX_DIGITS:
+        x = float(f"{x:.{digits}g}")
+    return repr(float(x) + 0.0)
+
+
+def number_writer(digits: int):
+    """:func:`number_text` with ``digits`` fixed."""
+    digits = check_digits(digits)
+    if digits == MAX_DIGITS:
+        return lambda x: repr(x + 0.0)  # number_text(x, 17), without its test
+    return lambda x: number_text(x, digits)
+
+
+# ---------------------------------------------------------------------- sampling
+@dataclass(frozen=True)
+class Samples:
+    """A selection sampled at the controller's ticks: ``q, qd, qdd`` (K + 1, n) and,
+    when asked for, the joint torques ``tau`` (K + 1, n) [N m]."""
+
+    ticks: Ticks
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray | None = None
+
+
+def sample(task, sel: Selection, rate: float, torques: bool = False) -> Samples:
+    """The motion of ``sel`` at :func:`controller_ticks` (rest noise below
+    :data:`REST_EPS` set to 0); with ``torques`` also its inverse dynamics
+    (:func:`symbolic.numeric.physics_np`, the numpy model of ``task``)."""
+    ticks = controller_ticks(sel.trajectory.duration, rate)
+    rec = sel.trajectory.to_json()
+    te = ticks.eval_times
+    if torques:
+        from symbolic.numeric import physics_np
+        m = physics_np(task, rec, te)
     else:
-        t = np.append(t, duration)
-    return t
+        m = motion_from_record(rec, te)
+    # rest at both ends is exact by construction (DESIGN 3); drop the 1e-16 rounding noise
+    clean = lambda a: np.where(np.abs(a) < REST_EPS, 0.0, a)  # noqa: E731
+    return Samples(ticks, m["q"], clean(m["qd"]), clean(m["qdd"]),
+                   m["tau"] if torques else None)
 
 
+def csv_text(s: Samples, digits: int = MAX_DIGITS) -> str:
+    """The CSV of :class:`Samples` (module docstring)."""
+    num = number_writer(digits)
+    n = s.q.shape[1]
+    lines = [",".join(csv_columns(n))]
+    data = np.column_stack([s.q, s.qd, s.qdd]).tolist()
+    for t, row in zip(s.ticks.texts(), data):
+        lines.append(t + "," + ",".join(map(num, row)))
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------- export
 @dataclass(frozen=True)
 class Exported:
-    """What :func:`export_trajectory` wrote."""
+    """What :func:`export_trajectory` wrote: ``path`` (a file, or a bag's folder), the
+    selection it exported, the motion's duration T, the rows (points) written; ``why``
+    (:meth:`Selection.why`) and ``label`` (``nsga2 refined``) say what was exported."""
 
     path: Path
     algorithm: str
@@ -201,48 +409,85 @@ class Exported:
     duration: float
     n_rows: int
     note: str = ""
+    format: str = "csv"
+    rate: float = 1000.0
+    why: str = ""
+    label: str = ""
+
+
+def default_name(sel: Selection, fmt: str) -> str:
+    """``trajectory_<alg>_<which>.csv`` / ``.yaml`` / ``_bag`` (a folder)."""
+    base = f"trajectory_{sel.algorithm.replace(':', '_')}_{sel.which}"
+    return base + {"csv": ".csv", "ros": ".yaml", "rosbag": "_bag"}[fmt]
 
 
 def export_trajectory(run_dir, out_path=None, algorithm: str | None = None,
-                      which: str = "refined", rate: float = 1000.0,
-                      member: str | None = None) -> Exported:
-    """Write the chosen trajectory as CSV (see module docstring); returns what was done.
+                      which: str = "refined", rate: float | None = None,
+                      member: str | None = None, *, format: str = "csv",
+                      digits: int = MAX_DIGITS, topic: str | None = None,
+                      storage: str = "sqlite3") -> Exported:
+    """Write the chosen trajectory (see module docstring); returns what was done.
 
     Parameters
     ----------
     run_dir : path
         Run folder with ``result.json``.
     out_path : path, optional
-        Default ``run_dir/trajectory_<algorithm>_<which>.csv``.
+        Default ``run_dir/`` :func:`default_name` (``trajectory_<algorithm>_<which>.csv``,
+        ``.yaml`` for ``ros``, the folder ``..._bag`` for ``rosbag``).
     algorithm, which
         See :func:`select_solution`.
     member : str, optional
         ``ALG:K`` or ``polish:J``: export that front member instead (:func:`select_member`;
         default file ``trajectory_<ALG>_<K>_<member|refined>.csv``).
-    rate : float
-        Controller rate [Hz], > 0.
+    rate : float, optional
+        Controller rate [Hz], > 0; default :data:`DEFAULT_RATE` of the format (1000 Hz
+        for csv, 100 Hz for ros and rosbag).
+    format : {"csv", "ros", "rosbag"}
+    digits : int
+        Significant digits of the numbers, 1..17 (default 17: round-trip).
+    topic : str, optional
+        The bag's topic (``rosbag`` only; default ``/joint_trajectory``).
+    storage : {"sqlite3", "mcap"}
+        The bag's storage (``rosbag`` only; :mod:`motplan.ros` says why sqlite3).
     """
-    rate = float(rate)
-    if not (math.isfinite(rate) and rate > 0):
-        raise ValueError(f"rate: must be a positive number of Hz, got {rate}")
+    from . import ros
+    if format not in FORMATS:
+        raise ValueError(f"format: expected one of {', '.join(FORMATS)}, got {format!r}")
+    rate = check_rate(DEFAULT_RATE[format] if rate is None else rate)
+    digits = check_digits(digits)
+    if format == "rosbag":
+        topic = ros.check_topic(ros.DEFAULT_TOPIC if topic is None else topic)
+        if storage not in ros.STORAGES:
+            raise ValueError(f"storage: expected one of {', '.join(ros.STORAGES)}, got {storage!r}")
+    elif topic is not None:
+        raise ValueError("topic: only a bag has one (format rosbag)")
     record = load_run(run_dir)
     sel = select_member(record, member, which) if member is not None else \
         select_solution(record, algorithm, which)
-    T = sel.trajectory.duration
-    t = controller_times(T, rate)
-    m = motion_from_record(sel.trajectory.to_json(), t)
-    n = m["q"].shape[1]
-    data = np.column_stack([t, m["q"], m["qd"], m["qdd"]])
-    # rest at both ends is exact by construction (DESIGN 3); drop the 1e-16 rounding noise
-    v = slice(1 + n, None)
-    data[:, v] = np.where(np.abs(data[:, v]) < REST_EPS, 0.0, data[:, v])
-    out = Path(out_path) if out_path is not None else \
-        Path(run_dir) / f"trajectory_{sel.algorithm.replace(':', '_')}_{sel.which}.csv"
-    buf = io.StringIO()
-    np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(csv_columns(n)), comments="")
+    out = Path(out_path) if out_path is not None else Path(run_dir) / default_name(sel, format)
+    if format == "rosbag" and out.exists():
+        raise ValueError(f"{out}: exists (a bag is not overwritten; remove it or give another --out)")
+    s = sample(record.task, sel, rate, torques=format != "csv")
     out.parent.mkdir(parents=True, exist_ok=True)
-    write_bytes_atomic(out, buf.getvalue().encode())
-    return Exported(out, sel.algorithm, sel.which, T, len(t), sel.note)
+    if format == "csv":
+        write_bytes_atomic(out, csv_text(s, digits).encode())
+    else:
+        msg = ros.trajectory_message(record.task.robot.joint_names, s.ticks.ns, s.q, s.qd,
+                                     s.qdd, s.tau)
+        if format == "ros":
+            text = ros.message_yaml(msg, number_writer(digits), comment=(
+                f"{ros.MESSAGE}: {sel.label} of {record.task.name} ({sel.why()}), "
+                f"{len(s.ticks.ns)} points at {rate:g} Hz, written by motplan export"))
+            write_bytes_atomic(out, text.encode())
+        else:
+            if digits < MAX_DIGITS:
+                r = np.vectorize(lambda x: float(number_text(x, digits)))
+                msg = ros.trajectory_message(record.task.robot.joint_names, s.ticks.ns, r(s.q),
+                                             r(s.qd), r(s.qdd), r(s.tau))
+            ros.write_bag(out, msg, topic, storage)
+    return Exported(out, sel.algorithm, sel.which, sel.trajectory.duration, len(s.ticks.ns),
+                    sel.note, format, rate, sel.why(), sel.label)
 
 
 def export_csv(run_dir, out_path=None, algorithm: str | None = None, which: str = "refined",

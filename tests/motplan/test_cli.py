@@ -231,13 +231,13 @@ def test_export_writes_the_trajectory_at_the_controller_rate(cli, cli_run, tmp_p
     assert head == ["t", *(f"{k}{j}" for k in ("q", "qd", "qdd") for j in range(1, 7))]
     T = rec["duration"]
     assert data.shape[1] == 19
-    # ticks k / 50 s from 0, the last row exactly T
+    # ticks k / 50 s from 0, uniform, up to the first at or after T (the final state)
     t = data[:, 0]
-    assert t[0] == 0.0 and t[-1] == T
-    np.testing.assert_array_equal(t[:-1], np.arange(len(t) - 1) / 50.0)
-    assert 0 < t[-1] - t[-2] <= 0.02 + 1e-12
-    # 17 significant digits: the numbers of the numpy rebuild, exactly (rest noise -> 0)
-    m = motion_from_record(rec, t)
+    np.testing.assert_array_equal(t, np.arange(len(t)) / 50.0)
+    assert t[-2] < T <= t[-1] + 1e-9 < T + 0.02
+    # 17 significant digits: the numbers of the numpy rebuild, exactly (rest noise -> 0);
+    # the last row is the state at T
+    m = motion_from_record(rec, np.minimum(t, T))
     np.testing.assert_array_equal(data[:, 1:7], m["q"])
     for k, cols in (("qd", slice(7, 13)), ("qdd", slice(13, 19))):
         np.testing.assert_array_equal(data[:, cols], np.where(np.abs(m[k]) < 1e-12, 0.0, m[k]),

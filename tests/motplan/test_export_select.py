@@ -2,7 +2,7 @@
 
 References: the expected notes and errors are the texts of DESIGN section 9 / the
 module docstring of ``motplan.export`` a user reads on the command line; the time grids
-are written out by hand (``0, 1/rate, ...``, the last row exactly T). Written for the
+are written out by hand (``0, 1/rate, ...`` up to the first tick at or after T). Written for the
 survivors of a mutmut pass over ``motplan/export.py`` (benchmarks/mutation.md).
 """
 from __future__ import annotations
@@ -47,20 +47,19 @@ def _feasible(sol, mu):
 # ---------------------------------------------------------------------- time grid
 def test_controller_times_by_hand():
     np.testing.assert_array_equal(controller_times(0.5, 4.0), [0.0, 0.25, 0.5])
-    # T not a multiple of the tick: the ticks, then exactly T
-    np.testing.assert_array_equal(controller_times(0.6, 4.0), [0.0, 0.25, 0.5, 0.6])
-    # T a hair below a tick (floating point): that tick is replaced by T, not kept beyond it
-    t = controller_times(1.0 - 1e-12, 2.0)
-    assert t.tolist() == [0.0, 0.5, 1.0 - 1e-12]
-    # a hair above a tick: no extra row a 1e-12 s after the last one
-    assert controller_times(1.0 + 1e-13, 2.0).tolist() == [0.0, 0.5, 1.0 + 1e-13]
+    # T not a multiple of the tick: the ticks up to the first one after T (uniform; the
+    # final state is written at that tick)
+    np.testing.assert_array_equal(controller_times(0.6, 4.0), [0.0, 0.25, 0.5, 0.75])
+    # T a hair below or above a tick (floating point): that tick is the last
+    assert controller_times(1.0 - 1e-12, 2.0).tolist() == [0.0, 0.5, 1.0]
+    assert controller_times(1.0 + 1e-13, 2.0).tolist() == [0.0, 0.5, 1.0]
     # 0.7 * 10 = 7.000000000000001 and 0.3 * 10 = 3.0000000000000004 in float64
     assert len(controller_times(0.7, 10.0)) == 8 and controller_times(0.7, 10.0)[-1] == 0.7
     assert len(controller_times(0.3, 10.0)) == 4
     # only a hair (1e-9 of a tick) is merged into the last tick: half a microsecond at 1 kHz
-    # is a real last row after the tick at 1 s
+    # past 1 s is one more tick
     t = controller_times(1.0 + 5e-7, 1000.0)
-    assert len(t) == 1002 and t[-2] == 1.0 and t[-1] == 1.0 + 5e-7
+    assert len(t) == 1002 and t[-2] == 1.0 and t[-1] == 1.001
 
 
 @pytest.mark.parametrize("rate", [0.0, -5.0, float("nan"), float("inf")])

@@ -69,9 +69,9 @@ def test_csv_full_precision_and_odd_rate(run, tmp_path):
     ex = export_trajectory(run, tmp_path / "t.csv", algorithm="mode", which="pick", rate=7.0)
     header, data = _read_csv(ex.path)
     T = ex.duration
-    assert data[-1, 0] == T and data[0, 0] == 0.0
-    np.testing.assert_allclose(np.diff(data[:-1, 0]), 1 / 7.0, rtol=1e-12)
-    assert 0 < data[-1, 0] - data[-2, 0] <= 1 / 7.0 + 1e-12
+    assert data[-1, 0] == T and data[0, 0] == 0.0  # T (whole seconds) is on the 7 Hz grid
+    # ticks k / 7 to the nanosecond (1 / 7 s is no whole number of them)
+    np.testing.assert_allclose(data[:, 0], np.arange(len(data)) / 7.0, rtol=0, atol=5e-10)
     # 17 significant digits: the text round-trips to the same float64
     rec = load_run(run).algorithms["mode"].pick.trajectory.to_json()
     from symbolic.trajectory import motion_from_record

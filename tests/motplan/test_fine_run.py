@@ -86,8 +86,10 @@ def test_export_and_report_read_each_record(two_sizes, tmp_path):
     rec = r.algorithms["nsga2"].refined.solution.trajectory.to_json()
     out = export_trajectory(folder, tmp_path / "fine.csv", "nsga2", "refined", rate=50.0)
     csv = np.loadtxt(out.path, delimiter=",", skiprows=1)
-    assert csv[-1, 0] == rec["duration"]
-    np.testing.assert_allclose(csv[:, 1:7], motion_from_record(rec, csv[:, 0])["q"], atol=1e-12)
+    T = rec["duration"]  # the last row: the final state, at the first tick at or after T
+    assert csv[-2, 0] < T <= csv[-1, 0] + 1e-9 < T + 0.02
+    np.testing.assert_allclose(csv[:, 1:7], motion_from_record(rec, np.minimum(csv[:, 0], T))["q"],
+                               atol=1e-12)
     data = report_data(folder)
     keys = data["members"]["key"]
     assert "nsga2:refined" in keys and "nsga2:0" in keys

@@ -114,15 +114,18 @@ def test_export_member_writes_its_refinement_or_the_member(refined_run, cli, tmp
     ok = [r for r in refined_run.result["member_refinements"] if r["accepted"]]
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     rec = ok[-1]["trajectory"]
-    assert data[-1, 0] == rec["duration"]
-    np.testing.assert_allclose(data[:, 1:7], motion_from_record(rec, data[:, 0])["q"], atol=1e-15)
+    T = rec["duration"]  # the last row: the final state, at the first tick at or after T
+    assert data[-2, 0] < T <= data[-1, 0] + 1e-9 < T + 1e-3
+    np.testing.assert_allclose(data[:, 1:7], motion_from_record(rec, np.minimum(data[:, 0], T))["q"],
+                               atol=1e-15)
     # --which pick: the member as its front holds it
     e = refined_run.result["algorithms"]["nsga2"]
     proc = cli.run("export", refined_run.path, "--member", refined_run.key, "--which", "pick",
                    "--out", out)
     cli.assert_ok(proc)
     data = np.loadtxt(out, delimiter=",", skiprows=1)
-    assert data[-1, 0] == e["front"]["x"][refined_run.k][0]
+    T = e["front"]["x"][refined_run.k][0]
+    assert data[-2, 0] < T <= data[-1, 0] + 1e-9 < T + 1e-3
     # a member never refined: exported as it is, with a note
     other = next(k for k in range(len(e["front"]["x"])) if k != refined_run.k)
     proc = cli.run("export", refined_run.path, "--member", f"nsga2:{other}", "--out", out)
