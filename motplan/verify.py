@@ -163,6 +163,13 @@ def _crosscheck(task: Task, traj: Trajectory, f_rep, compiled: dict | None) -> d
     return out
 
 
+def dense_per_span(factor: int, nodes: int) -> int:
+    """Samples per knot span of the dense grid: ``factor * (nodes - 1) + 1``, made odd
+    (one more) for Simpson's rule."""
+    per_span = factor * (nodes - 1) + 1
+    return per_span + 1 - per_span % 2
+
+
 def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 20,
                    compiled: dict | None = None, names=None) -> dict:
     """Dense re-check of one reported motion (see module docstring); JSON-ready dict.
@@ -180,8 +187,7 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
     rec, T = traj.to_json(), traj.duration
     f_rep = _reported(f, len(OBJECTIVES))
     cross = _crosscheck(task, traj, f_rep, compiled)
-    per_span = factor * (task.trajectory.nodes - 1) + 1
-    per_span += 1 - per_span % 2  # odd, for Simpson's rule
+    per_span = dense_per_span(factor, task.trajectory.nodes)
     t, u, span = dense_times(traj, per_span)
     ph = ref.physics(task, rec, t, span)
     S = _scores(task, ph)
@@ -318,9 +324,13 @@ def _g(v, fmt="+.4f") -> str:
 
 def format_report(report: dict) -> str:
     """A readable summary of :func:`verify_run`'s report."""
+    f, n = report["factor"], report["nodes"] - 1
+    per = dense_per_span(f, report["nodes"])
+    odd = "" if per == f * n + 1 else ", + 1 for an odd count"
     L = [f"motplan verify: {report['run_dir']}",
-         f"  dense check: {report['factor']} x the search's {report['nodes'] - 1} intervals per "
-         f"knot span (+ peak zoom); violation tolerance {report['tolerance']:g}"]
+         f"  dense check: {per} samples per knot span (--factor {f} x the search's {n} "
+         f"intervals + 1{odd}), then a zoom on each constraint's peak; violation tolerance "
+         f"{report['tolerance']:g}"]
     if not report["solutions"]:
         L.append("  no solution with a trajectory in this run")
     for s in report["solutions"]:

@@ -66,7 +66,7 @@ REPORT = {
 
 EXPECTED = """\
 motplan verify: RUN
-  dense check: 20 x the search's 5 intervals per knot span (+ peak zoom); violation tolerance 1e-09
+  dense check: 101 samples per knot span (--factor 20 x the search's 5 intervals + 1), then a zoom on each constraint's peak; violation tolerance 1e-09
 
 nsga2 pick: T = 8.0000 s, 808 dense samples
   cross-check at the 48 search nodes: physics max rel. diff 1.50e-12 (tau), objectives max rel. diff 2.00e-13  OK
@@ -127,6 +127,16 @@ result: PROBLEMS -- 1 violation(s), 2 problem(s)"""
 
 def test_report_text_by_hand():
     assert format_report(REPORT) == EXPECTED
+
+
+def test_the_header_states_the_dense_grid_as_check_solution_builds_it():
+    # 3 x 5 + 1 = 16 samples is even: one more, for Simpson's rule (check_solution's grid)
+    from motplan.verify import dense_per_span
+    assert [dense_per_span(f, 6) for f in (1, 2, 3, 20)] == [7, 11, 17, 101]
+    line = format_report(dict(REPORT, factor=3)).splitlines()[1]
+    assert line == ("  dense check: 17 samples per knot span (--factor 3 x the search's 5 intervals "
+                    "+ 1, + 1 for an odd count), then a zoom on each constraint's peak; violation "
+                    "tolerance 1e-09")
 
 
 def test_report_of_an_empty_and_of_a_clean_run():
