@@ -109,9 +109,11 @@ def summary_markdown(record: RunRecord) -> str:
     algs = record.algorithms
     paper = is_paper_task(record)
     name = record.scenario_name
-    parts = [f"# motplan run: {'' if name is None else name}",
+    # the run time on the first line (what a reader of summary.md or of the printout
+    # looks for first); the run's shape on the second
+    parts = [f"# motplan run: {'' if name is None else name}, {run_time_text(record)}",
              f"seed {record.seed}, {record.n_var} decision variables, "
-             f"{record.task.trajectory.n_samples} samples; {run_time_text(record)}"]
+             f"{record.task.trajectory.n_samples} samples"]
     if not paper:
         parts.append("\n(The paper's rows of Tables IV-VI are shown for the paper's task only.)")
     for name, rec in algs.items():

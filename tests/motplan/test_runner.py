@@ -138,7 +138,8 @@ def test_no_paper_rows_for_the_workcell(cli):
 
 def test_summary_names_the_run_time():
     md = summary_markdown(_result(load_scenario(None)))
-    assert "run time 9.39 s (building the model 0.52 s)" in md
+    first = md.splitlines()[0]  # the run time is on the first line
+    assert first.endswith(", run time 9.39 s (building the model 0.52 s)"), first
     assert "total time" not in md
 
 
@@ -167,7 +168,9 @@ def test_refine_flag_overrides_the_scenario(cli, refine_off_toml, tmp_path, flag
         assert ref is None
     # not the paper's task: no paper rows; the times have one name each
     assert "| paper " not in proc.stdout and "shown for the paper's task only" in proc.stdout
-    assert re.search(r"; run time \d+\.\d\d s \(building the model \d+\.\d\d s\)", proc.stdout)
+    assert re.fullmatch(r"# motplan run: refine_off, run time \d+\.\d\d s \(building the model "
+                        r"\d+\.\d\d s\)", proc.stdout.splitlines()[0]), proc.stdout.splitlines()[0]
+    assert (out / "summary.md").read_text().splitlines()[0] == proc.stdout.splitlines()[0]
     last = proc.stdout.rstrip().splitlines()[-1]
     assert re.fullmatch(rf"run folder: {re.escape(str(out))}  \(\d+\.\d s in all: the run "
                         r"\d+\.\d s, then writing the folder; report\.html in \d+\.\d s\)",
