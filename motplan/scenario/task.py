@@ -26,13 +26,7 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
     for k, q in (("start", start), ("goal", goal)):
         bad = (q < lo) | (q > hi)
         if np.any(bad):
-            j = int(np.argmax(bad))
-            deg = t.used[k].endswith("_deg")
-            f, u = (np.degrees, "deg") if deg else ((lambda v: v), "rad")
-            raise UserError(t.file, f"{t.used[k]}[{j}]",
-                            f"{f(q[j]):.6g} {u} is outside joint {j + 1}'s range "
-                            f"[{f(lo[j]):.6g}, {f(hi[j]):.6g}] {u} (robot.limits q_lower, "
-                            f"q_upper or q_max)")
+            raise _outside_range(t, k, q, lo, hi, int(np.argmax(bad)))
     g = t.table("gripper", ("mu", "psi", "r_ab", "f_min", "f_max", "planar"), ("psi",))
     d = Gripper()  # defaults live in symbolic.task
     graw = {"mu": _floats(g.array("mu", (2,), d.mu, gt=0.0)),
@@ -62,6 +56,26 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
                   gripper=gripper, obstacles=obstacles, trajectory=traj,
                   collision_points=points, name=name)
     return task, raw
+
+
+def _outside_range(t: _Table, k: str, q, lo, hi, j: int) -> UserError:
+    """The error of ``task.<k>[j]`` outside its joint's range: the key's index counts
+    from 0 and the joint from 1, so the text names both (``task.start[1] (joint 2)``);
+    angles given in rad that look like degrees get a hint: the value is more than pi and
+    every angle of the array, read as degrees, is inside its range (-17 rad is outside,
+    -17 deg is not: did you mean start_deg?). A value just past its limit (3 rad for a
+    2.79 rad range) is not a unit mistake and gets none."""
+    key = t.used[k]
+    deg = key.endswith("_deg")
+    f, u = (np.degrees, "deg") if deg else ((lambda v: v), "rad")
+    hint = ""
+    as_deg = np.radians(q)
+    if not deg and abs(q[j]) > np.pi and np.all((as_deg >= lo) & (as_deg <= hi)):
+        hint = f"; did you mean {k}_deg? ({q[j]:.6g} deg would be inside)"
+    return UserError(t.file, f"{key}[{j}]",
+                     f"{key}[{j}] (joint {j + 1}) = {f(q[j]):.6g} {u} is outside its range "
+                     f"[{f(lo[j]):.6g}, {f(hi[j]):.6g}] {u} (robot.limits q_lower, q_upper or "
+                     f"q_max){hint}")
 
 
 def task_record(task: Task) -> dict:

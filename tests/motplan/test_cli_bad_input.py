@@ -42,11 +42,15 @@ BAD_SCENARIOS = {
     "wrong-shape-row": ({"robot": {"com": [[0.0, 0.0]] * 6}},
                         ["robot.com[0]", "expected an array of 3 numbers, got 2 entries"]),
     "start-outside-limits": ({"task": {"start": START[:4] + [5.0, START[5]]}},
-                             ["task.start[4]", "5 rad is outside joint 5's range [-1.74533, 1.74533] rad"]),
+                             ["task.start[4]", "task.start[4] (joint 5) = 5 rad is outside its range "
+                              "[-1.74533, 1.74533] rad", "did you mean start_deg? (5 deg would be "
+                              "inside)"]),
     "goal-outside-limits-deg": ({"task": {"goal": None, "goal_deg": [0, 0, 0, 0, 0, 400]}},
-                                ["task.goal_deg[5]", "400 deg is outside joint 6's range [-266, 266] deg"]),
+                                ["task.goal_deg[5]", "task.goal_deg[5] (joint 6) = 400 deg is outside its "
+                                 "range [-266, 266] deg"]),
     "start-outside-overridden-limit": ({"robot": {"limits": {"q_max": [0.1] * 6}}},
-                                       ["task.start[0]", "outside joint 1's range [-0.1, 0.1] rad"]),
+                                       ["task.start[0]", "task.start[0] (joint 1) = 0.1745 rad is outside its "
+                                        "range [-0.1, 0.1] rad"]),
     "zero-payload": ({"task": {"payload_mass": 0.0}}, ["task.payload_mass", "must be > 0, got 0"]),
     "negative-payload": ({"task": {"payload_mass": -2.0}},
                          ["task.payload_mass", "must be > 0, got -2"]),

@@ -348,9 +348,20 @@ BAD = [
     (_set("task.payload_mass", math.nan), "task.payload_mass", "must be finite"),
     (_set("obstacles.0.velocity", [math.nan, 0, 0]), "obstacles[0].velocity[0]", "finite"),
     # physics
-    (_set("task.start.1", 3.0), "task.start[1]", "outside joint 2's range"),
+    # the key counts from 0, the joint from 1: the text names both
+    (_set("task.start.1", 3.0), "task.start[1]",
+     "task.start[1] (joint 2) = 3 rad is outside its range [-2.18166, 2.18166] rad (robot.limits "
+     "q_lower, q_upper or q_max)"),  # (no hint: just past the limit, not a unit mistake)
     (_both(_del("task.goal"), _set("task.goal_deg", [0, 0, 0, 0, 0, 300])), "task.goal_deg[5]",
-     "300 deg is outside joint 6's range [-266, 266] deg"),
+     "task.goal_deg[5] (joint 6) = 300 deg is outside its range [-266, 266] deg"),
+    # angles in degrees written as rad: a hint
+    (_set("task.start", [10, -17, 30, 0, 45, 0]), "task.start[0]",
+     "task.start[0] (joint 1) = 10 rad is outside its range [-2.79253, 2.79253] rad (robot.limits "
+     "q_lower, q_upper or q_max); did you mean start_deg? (10 deg would be inside)"),
+    (_set("task.goal", [0, -17, 0, 0, 0, 0]), "task.goal[1]",
+     "-17 rad is outside its range [-2.18166, 2.18166] rad (robot.limits q_lower, q_upper or "
+     "q_max); did you mean goal_deg? (-17 deg would be inside)"),
+
     (_set("task.payload_mass", 0.0), "task.payload_mass", "must be > 0"),
     (_set("task.payload_mass", -1), "task.payload_mass", "must be > 0, got -1"),
     (_set("task.gripper.f_max", 0.0), "task.gripper.f_max", "must be > 0"),
@@ -434,6 +445,21 @@ def test_bad_input_names_file_key_and_reason(mutate, key, fragment):
     assert err.file == "bad.toml" and err.key == key, msg
     assert msg.startswith(f"bad.toml: {key}: ")
     assert fragment in err.reason, msg
+
+
+@pytest.mark.parametrize("goal", [[0, -17, 0, 0, 0, 400], [0, 2.5, 0, 0, 0, 0],
+                                  [0, -3.0, 0, 0, 0, 0]],
+                         ids=["another-angle-not-degrees", "just-past", "below-pi"])
+def test_no_degrees_hint_where_the_angles_are_not_degrees(goal):
+    # 400 deg would be outside joint 6's range; 2.5 and -3 rad are just past joint 2's
+    # +-2.18 rad (no more than pi): neither reads as degrees written as rad
+    d = paper_dict()
+    d["task"]["goal"] = goal
+    with pytest.raises(UserError) as info:
+        scenario_from_dict(d, "bad.toml")
+    assert info.value.key == "task.goal[1]"
+    assert info.value.reason.startswith("task.goal[1] (joint 2) = ")
+    assert info.value.reason.endswith("(robot.limits q_lower, q_upper or q_max)"), info.value.reason
 
 
 def test_symbolic_value_errors_map_to_keys():
