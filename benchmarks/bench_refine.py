@@ -1,8 +1,9 @@
 """Speed of the refinement stage (issues: refine/, 12).
 
 Runs the paper task's NSGA-II search (seed 1, as `motplan run --profile paper` does: the
-paper's budget and operators; ``--profile default`` for the default profile's search and
-its 60-iteration cap), takes the fuzzy pick and times its IPOPT refinement (the default: NLP expanded to SX,
+paper's budget and operators; ``--profile default`` for the default profile's search),
+takes the fuzzy pick and times its IPOPT refinement under the picks' iteration cap
+(``[refine] pick_max_iter``, as a run refines its picks: motplan/refining.py) (the default: NLP expanded to SX,
 exchange until certified), after building the solver once (its build time is printed
 on its own: a run pays it once, for all its refinements). In the same process and on
 the same core, 10,000 evaluations of random decision vectors give the baseline the
@@ -70,7 +71,9 @@ def main():
           "one process")
     print(f"{'NLP':<12} {'build [s]':>9} {'refine [s]':>10} {'10k evals [s]':>13} {'ratio':>6} "
           f"{'iter':>5} {'rounds':>6}  accepted / objective before -> after")
-    base = sc.refine.options()  # the profile's iteration cap
+    # the picks' iteration cap, as motplan.refining gives a run's picks (max_iter, 60 in
+    # the default profile, is the polishing's)
+    base = replace(sc.refine.options(), max_iter=sc.refine.pick_max_iter)
     variants = [("expanded", base)]
     if not args.no_baseline:
         variants.append(("casadi", replace(base, hessian="casadi")))

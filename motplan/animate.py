@@ -6,6 +6,8 @@ the obstacles (wireframe ellipsoids, a moving one drawn where it is at each fram
 time), the tool's path traced up to the current time over the whole path drawn faintly,
 start and goal marked. :data:`FPS` frames per second of motion time, played at that
 rate (real time), written by matplotlib's Pillow writer (Pillow comes with matplotlib).
+Sized for a slide: :data:`PIXELS` (1280 x 720), the axes' box the arm's extent along the
+motion (:func:`motion_box`, one scale on the three axes), four ticks an axis at most.
 
 Drawn from the run's record alone (:func:`animate_run`); ``motplan plot RUN --animate
 [--solution NAME]`` and :func:`motplan.plots.make_figures` call it.
@@ -22,6 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.animation import PillowWriter  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Line3DCollection  # noqa: E402
 from PIL import Image  # noqa: E402
 
@@ -30,8 +33,10 @@ from symbolic.numeric import link_frames_np, point_np  # noqa: E402
 from .record import RunRecord, load_run  # noqa: E402
 
 FPS = 20            # frames per second of motion time
-DPI = 72
-SIZE = (6.4, 5.6)   # inches
+DPI = 100
+SIZE = (12.8, 7.2)  # inches: 1280 x 720 px, a 16:9 slide's frame
+PIXELS = (round(SIZE[0] * DPI), round(SIZE[1] * DPI))
+FONT = 13           # points: tick labels legible on a projected slide
 OBSTACLE_COLOURS = ["tab:red", "tab:purple", "tab:gray", "tab:brown", "tab:olive", "tab:cyan"]
 
 
@@ -95,6 +100,17 @@ class _BlitWriter(PillowWriter):
         self._frames.append(im)
 
 
+def motion_box(arm: np.ndarray, pad: float = 0.05, least: float = 0.1):
+    """``(lo, hi)`` [m], each (3,): the box of the axes, the extent of the arm's points
+    along the whole motion (``arm``: (frames, points, 3)) padded by ``pad`` of its size on
+    each side, every side at least ``least``. The arm fills the frame; obstacles reaching
+    beyond the box are clipped to it."""
+    pts = arm.reshape(-1, 3)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    mid, size = (lo + hi) / 2, np.maximum((hi - lo) * (1 + 2 * pad), least)
+    return mid - size / 2, mid + size / 2
+
+
 def _moving(obs) -> bool:
     return bool(np.any(obs.velocity != 0) or (obs.spin != 0 and not obs.is_sphere))
 
@@ -142,25 +158,23 @@ def animate_run(run_dir, solution: str | None = None, out: Path | None = None,
     out.parent.mkdir(parents=True, exist_ok=True)
 
     fig = plt.figure(figsize=SIZE, dpi=DPI)
-    ax = fig.add_subplot(projection="3d")
-    # a cube around the arm along the motion and the obstacles' centres (obstacles
-    # larger than that are clipped to it)
-    pts = np.concatenate([arm.reshape(-1, 3), *(o.center[None] for o in task.obstacles)])
-    mid = (pts.max(axis=0) + pts.min(axis=0)) / 2
-    half = max(float(np.max(pts.max(axis=0) - pts.min(axis=0))) / 2 * 1.1, 0.25)
+    ax = fig.add_axes((0.0, 0.07, 1.0, 0.86), projection="3d")
+    lo, hi = motion_box(arm)
     for k, setlim in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
-        setlim(mid[k] - half, mid[k] + half)
-    ax.set_box_aspect((1, 1, 1))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    ax.plot(*tool.T, color="tab:blue", lw=0.8, alpha=0.25)
-    ax.scatter(*tool[0], color="green", s=30, depthshade=False)
-    ax.scatter(*tool[-1], color="red", s=30, marker="X", depthshade=False)
+        setlim(lo[k], hi[k])
+    ax.set_box_aspect(hi - lo, zoom=1.1)  # one scale on the three axes: the arm undistorted
+    for name, axis in zip("xyz", (ax.xaxis, ax.yaxis, ax.zaxis)):
+        axis.set_major_locator(MaxNLocator(nbins=4))  # few ticks: no overlapping labels
+        axis.set_label_text(f"{name} [m]", fontsize=FONT)
+        axis.labelpad = 12
+    ax.tick_params(labelsize=FONT - 1, pad=2)
+    ax.plot(*tool.T, color="tab:blue", lw=1.2, alpha=0.25)
+    ax.scatter(*tool[0], color="green", s=70, depthshade=False)
+    ax.scatter(*tool[-1], color="red", s=70, marker="X", depthshade=False)
     moving = []
     for o, obs in enumerate(task.obstacles):
         col = OBSTACLE_COLOURS[o % len(OBSTACLE_COLOURS)]
-        kw = {"colors": col, "alpha": 0.35, "linewidths": 0.6}
+        kw = {"colors": col, "alpha": 0.35, "linewidths": 0.9}
         try:  # clipped to the axes' box (matplotlib >= 3.10)
             wire = Line3DCollection(_wire(obs, 0.0), axlim_clip=True, **kw)
         except TypeError:
@@ -168,16 +182,17 @@ def animate_run(run_dir, solution: str | None = None, out: Path | None = None,
         ax.add_collection3d(wire)
         if _moving(obs):
             moving.append((obs, wire))
-    (links,) = ax.plot(*arm[0].T, "-o", color="0.2", lw=3, ms=4, mfc="tab:orange")
-    (trace,) = ax.plot(*tool[:1].T, color="tab:blue", lw=2)
-    ax.set_title(f"{alg} {which}: the arm along its motion, T = {T:.2f} s", fontsize=10)
+    (links,) = ax.plot(*arm[0].T, "-o", color="0.2", lw=5, ms=8, mfc="tab:orange")
+    (trace,) = ax.plot(*tool[:1].T, color="tab:blue", lw=2.5)
+    fig.suptitle(f"{alg} {which}: the arm along its motion, T = {T:.2f} s", fontsize=FONT + 3,
+                 y=0.975)
     # the time as a bar at the bottom (a text redrawn per frame would cost a third of
     # the frame), 0 s and T at its ends
     x0, x1, yb = 0.2, 0.8, 0.04
-    fig.add_artist(Line2D([x0, x1], [yb, yb], color="0.85", lw=4, transform=fig.transFigure))
-    fig.text(x0 - 0.01, yb, "0 s", ha="right", va="center", fontsize=8)
-    fig.text(x1 + 0.01, yb, f"{T:.2f} s", ha="left", va="center", fontsize=8)
-    bar = Line2D([x0, x0], [yb, yb], color="tab:blue", lw=4, transform=fig.transFigure)
+    fig.add_artist(Line2D([x0, x1], [yb, yb], color="0.85", lw=6, transform=fig.transFigure))
+    fig.text(x0 - 0.01, yb, "0 s", ha="right", va="center", fontsize=FONT)
+    fig.text(x1 + 0.01, yb, f"{T:.2f} s", ha="left", va="center", fontsize=FONT)
+    bar = Line2D([x0, x0], [yb, yb], color="tab:blue", lw=6, transform=fig.transFigure)
     fig.add_artist(bar)
     dynamic = [w for _, w in moving] + [trace, links, bar]
 

@@ -26,47 +26,13 @@ from pathlib import Path
 
 from evolution.names import ALGORITHMS
 
+from . import __version__
 from .errors import UserError
 from .profiles import PROFILES
+from .progress import Progress  # noqa: F401  (motplan.cli.Progress, as before)
 
 EPILOG = """Scenario files are TOML (see examples/ and examples/README.md); without one,
 the paper's PUMA 560 task is used. Units are SI (m, kg, s, rad)."""
-
-
-class Progress:
-    """One progress line per algorithm on a terminal (stderr); silent otherwise."""
-
-    def __init__(self, enabled: bool, budgets: dict):
-        self.enabled = enabled
-        self.budgets = budgets
-        self.current = None
-
-    def __call__(self, name, info):
-        if not self.enabled:
-            return
-        total = self.budgets.get(name, 0) or 1
-        frac = min(1.0, info.n_gen / total)
-        bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
-        line = (f"\r{name:<6} [{bar}] gen {info.n_gen:>4}/{total:<4} evals {info.n_eval:>7} "
-                f"feasible {info.n_feasible:>4} non-dominated {info.n_nondominated:>4} "
-                f"{info.time_total:6.1f} s")
-        if self.current is not None and self.current != name:
-            sys.stderr.write("\n")
-        self.current = name
-        sys.stderr.write(line)
-        sys.stderr.flush()
-
-    def stage(self, message: str):
-        if self.enabled:
-            self.done()
-            sys.stderr.write(message + "\n")
-            sys.stderr.flush()
-
-    def done(self):
-        if self.enabled and self.current is not None:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
-            self.current = None
 
 
 def _number(kind, low, strict: bool = False, note: str = ""):
@@ -84,12 +50,28 @@ def _number(kind, low, strict: bool = False, note: str = ""):
 
 
 def _default_out(name: str, seed: int) -> Path:
+    """``runs/<name>-seed<N>``, or if that exists the first free ``runs/<name>-seed<N>-K``
+    (K = 2, 3, ...), named on stderr so that a re-run's folder is not a surprise."""
     base = Path("runs") / f"{name}-seed{seed}"
     out, k = base, 2
     while out.exists():
         out = base.with_name(f"{base.name}-{k}")
         k += 1
+    if out != base:
+        print(f"motplan: note: {base} exists; writing this run to {out} (--out names the "
+              f"folder)", file=sys.stderr)
     return out
+
+
+def progress_mode(stream, quiet: bool):
+    """The progress output (:class:`motplan.progress.Progress`): nothing with --quiet,
+    bars on a terminal, plain lines every few seconds on a file or a pipe."""
+    if quiet:
+        return None
+    try:
+        return "bar" if stream.isatty() else "lines"
+    except (AttributeError, ValueError):  # closed or not a file
+        return None
 
 
 def cmd_run(args) -> int:
@@ -135,7 +117,7 @@ def cmd_run(args) -> int:
                             "or --resume it)")
         do_refine = sc.refine.enabled if args.refine is None else args.refine
     budgets = {a: sc.algorithms.params(a).n_gen for a in algs}
-    prog = Progress(sys.stderr.isatty() and not args.quiet, budgets)
+    prog = Progress(progress_mode(sys.stderr, args.quiet), budgets)
     opts = RunOptions(algorithms=algs, refine=do_refine, seed=seed, progress=prog,
                       straight_fraction=sc.algorithms.straight_fraction,
                       plots=not args.no_plots, refine_threads=args.refine_threads or 1)
@@ -149,7 +131,8 @@ def cmd_run(args) -> int:
         prog.done()
         print(f"motplan: {exc}", file=sys.stderr)
         return exc.exit_code
-    prog.done()
+    finally:
+        prog.done()  # the bars closed before any message (done twice is harmless)
     t_report = None
     if not args.no_report:
         from .report import write_report
@@ -199,8 +182,12 @@ def cmd_plot(args) -> int:
         if args.solution not in names:
             raise UserError(record.where, "--solution", f"{args.solution!r} is not in this run "
                             f"(it has: {', '.join(names)})")
+    if args.animate:  # the animation alone: the other figures are drawn already
+        from .animate import animate_run
+        print(animate_run(Path(args.run_dir), args.solution))
+        return 0
     from .plots import make_figures
-    for p in make_figures(Path(args.run_dir), animate=args.animate, solution=args.solution):
+    for p in make_figures(Path(args.run_dir)):
         print(p)
     return 0
 
@@ -298,6 +285,7 @@ def build_parser() -> argparse.ArgumentParser:
         "arms of any number of revolute joints (a URDF or a DH table): time, energy, "
         "obstacle penalty, jerk, acceleration and manipulability, under joint, torque and "
         "grasp-force limits.", epilog=EPILOG)
+    ap.add_argument("--version", action="version", version=f"motplan {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     p = sub.add_parser("run", help="plan a motion (NSGA-II and MODE, fuzzy pick, refinement)",
@@ -321,8 +309,13 @@ def build_parser() -> argparse.ArgumentParser:
                    "measurement: the best front per second) or 'paper' (the paper's section-5 "
                    "setup, to reproduce Tables IV-VI); keys the scenario sets still override "
                    "it (default: the scenario's algorithms.profile, else 'default')")
-    p.add_argument("--out", help="run folder to write (default: runs/<name>-seed<N>)")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--out", help="run folder to write (default: runs/<name>-seed<N>; if that "
+                   "exists, the first free runs/<name>-seed<N>-2, -3, ..., named in a note on "
+                   "stderr)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress output (by default on stderr: a bar per algorithm on a "
+                   "terminal, else a plain line every few seconds and at each algorithm's end; "
+                   "and the stage lines)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--no-report", action="store_true",
                    help="skip report.html (the interactive report, motplan report)")
@@ -360,12 +353,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plot", help="draw the figures of a run folder into RUN_DIR/figures",
                        description="(Re)draw the figures of a run folder into RUN_DIR/figures: "
                        "tool path, joint motions and clearances of every pick and refinement, "
-                       "fronts, picks, grasp forces, convergence; with --animate also a GIF of "
-                       "the arm along one motion (20 frames per second of motion time; a "
-                       "15 s motion takes a few seconds to draw, so `motplan run` does not).")
+                       "fronts, picks, grasp forces, convergence; with --animate instead only "
+                       "a GIF of the arm along one motion (1280 x 720 px, 20 frames per second "
+                       "of motion time; a 15 s motion takes a few seconds to draw, so "
+                       "`motplan run` does not).")
     p.add_argument("run_dir")
     p.add_argument("--animate", action="store_true",
-                   help="also write figures/animation_<alg>_<which>.gif")
+                   help="write only figures/animation_<alg>_<which>.gif (the other figures "
+                   "are left as they are)")
     p.add_argument("--solution", metavar="NAME",
                    help="the motion to animate, ALG:WHICH, e.g. nsga2:pick or mode:refined "
                    "(default: feasible first, then the highest mu_avg)")
@@ -426,7 +421,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "if any constraint is violated anywhere.")
     p.add_argument("run_dir")
     p.add_argument("--factor", type=_number(int, 1), default=20,
-                   help="density: FACTOR x the search's intervals per knot span (default 20)")
+                   help="density: FACTOR x the search's intervals per knot span, + 1 samples "
+                   "per span (default 20: 101 samples per span for 6 nodes), then a zoom on "
+                   "each constraint's peak")
     p.set_defaults(func=cmd_verify)
     from .campaign_cli import add_parser as add_campaign_parser
     add_campaign_parser(sub)

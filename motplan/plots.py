@@ -271,7 +271,8 @@ def make_figures(run_dir, workers: int | None = None, animate: bool = False,
                  solution: str | None = None) -> list[Path]:
     """Draw every figure of a run folder into ``run_dir/figures/``; returns their paths.
 
-    The one entry point to the figures (``motplan run`` and ``motplan plot`` call it).
+    The one entry point to the figures (``motplan run`` and ``motplan plot`` call it;
+    ``motplan plot --animate`` calls :func:`motplan.animate.animate_run` alone).
     Figures are drawn by ``workers`` forked processes (default: the CPU count, at most
     4); drawing the 4x6 motion grids dominates the time and is independent per figure.
     With ``animate``, also the GIF of one solution (``solution`` = ``"alg:which"``,

@@ -132,6 +132,7 @@ class _SideRun:
         ctx = mp.get_context("fork")
         self.name, self.problem = name, problem
         self.recv, send = ctx.Pipe(duplex=False)
+        self.pending = None  # ("done" | "error" | "eof", payload) once it has come
         self.proc = ctx.Process(target=self._child, args=(problem, scenario, opts, name, send,
                                                           os.getpid()), daemon=True)
         self.proc.start()
@@ -158,6 +159,7 @@ class _SideRun:
         try:
             from evolution.checkpoint import dumps
             res, hist = _search(problem, scenario, opts, name, None, [], callback)
+            send.send(("progress", _final_progress(res)))  # its end, whenever the last was
             # the checkpoint format (exact arrays, the generator's state): the engine's
             # state refers to the problem, which does not pickle
             send.send(("done", dumps({"results": {name: (res, hist)}})))
@@ -173,26 +175,39 @@ class _SideRun:
             from types import SimpleNamespace
             opts.progress(self.name, SimpleNamespace(**message))
 
+    def _read(self, opts, timeout: float):
+        """Read one message if one comes within ``timeout`` s: a progress report is
+        passed on, the result (or error, or the pipe's end) kept as ``pending``."""
+        if self.pending is None and self.recv.poll(timeout):
+            try:
+                kind, payload = self.recv.recv()
+            except EOFError:
+                kind, payload = "eof", None
+            if kind == "progress":
+                self._progress(opts, payload)
+            else:
+                self.pending = (kind, payload)
+            return True
+        return False
+
+    def poll(self, opts):
+        """Pass on the progress reports that have come (without waiting): the side run's
+        bar moves while this process searches."""
+        while self.pending is None and self._read(opts, 0.0):
+            pass
+
     def wait(self, opts, signals):
         """``(result, history)`` of the side run, or None if a signal came first."""
-        pending = None
-        while pending is None:
+        while self.pending is None:
             if signals.caught is not None:
                 self.stop()
                 return None
-            if self.recv.poll(0.1):
-                try:
-                    kind, payload = self.recv.recv()
-                except EOFError:
-                    self.proc.join()
-                    raise RuntimeError(f"the {self.name} search process ended without a result "
-                                       f"(exit code {self.proc.exitcode})") from None
-                if kind == "progress":
-                    self._progress(opts, payload)
-                else:
-                    pending = (kind, payload)
+            self._read(opts, 0.1)
         self.proc.join()
-        kind, payload = pending
+        kind, payload = self.pending
+        if kind == "eof":
+            raise RuntimeError(f"the {self.name} search process ended without a result "
+                               f"(exit code {self.proc.exitcode})")
         if kind == "error":
             raise payload
         from evolution.checkpoint import loads
@@ -202,6 +217,20 @@ class _SideRun:
         if self.proc.is_alive():
             self.proc.kill()
         self.proc.join()
+
+
+def _final_progress(res) -> dict:
+    """The progress report of a finished search (what its last generation's callback saw)."""
+    return {"n_gen": res.n_gen, "n_eval": res.n_eval,
+            "n_feasible": int(np.count_nonzero(res.pop_cv <= 0.0)),
+            "n_nondominated": int(np.count_nonzero(res.pop_rank == 0)),
+            "time_total": res.time_total}
+
+
+def _ended(opts, name):
+    """Tell the progress display that ``name``'s search is over (``progress.end``)."""
+    if hasattr(opts.progress, "end"):
+        opts.progress.end(name)
 
 
 def _search(problem, scenario, opts, name, state, hist, callback):
@@ -247,6 +276,7 @@ def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals, start_threa
                     return out, name
                 done[name] = got
                 out[name] = (alg, *got)
+                _ended(opts, name)
                 if ckpt is not None:
                     ckpt.write(results=done, current=None, state=None, history=[])
                 continue
@@ -259,6 +289,8 @@ def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals, start_threa
                 hist.append(history_entry(info.state))
                 if opts.progress is not None:
                     opts.progress(name, info)
+                    if side is not None:
+                        side.poll(opts)
                 if signals.caught is not None:
                     return True
                 if ckpt is not None and ckpt.due(info.n_gen):
@@ -273,6 +305,7 @@ def _run_algorithms(problem, scenario, opts, ckpt, resumed, signals, start_threa
                 return out, name
             done[name] = (res, hist)
             out[name] = (alg, res, hist)
+            _ended(opts, name)
             if ckpt is not None:
                 ckpt.write(results=done, current=None, state=None, history=[])
         return out, None

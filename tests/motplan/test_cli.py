@@ -15,6 +15,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import re
 import select
 import shutil
 import signal
@@ -50,11 +51,33 @@ def _solutions(result, polish=True):
             yield "polish", str(j), sol
 
 
+# progress on stderr when it is not a terminal (motplan.progress, mode "lines")
+PROGRESS_LINE = re.compile(r"(?P<alg>nsga2|mode) gen (?P<gen>\d+)/(?P<total>\d+) evals "
+                           r"(?P<evals>\d+) feasible \d+ non-dominated \d+ \d+\.\d s")
+STAGE_LINE = re.compile(r"refining the picks of [a-z0-9, ]+ with IPOPT \.\.\.")
+
+
+def _progress(stderr: str) -> list:
+    """The progress lines of ``stderr``, which must hold nothing else."""
+    lines = stderr.splitlines()
+    bad = [ln for ln in lines if not (PROGRESS_LINE.fullmatch(ln) or STAGE_LINE.fullmatch(ln))]
+    assert not bad, stderr
+    return lines
+
+
 # ---------------------------------------------------------------------- run
 def test_run_prints_the_tables_and_writes_the_run_folder(cli_run):
     proc, out = cli_run.proc, cli_run.path
-    # not a terminal: no progress output at all, and nothing else on stderr either
-    assert proc.stderr == ""
+    # stderr a pipe, not a terminal: plain progress lines and nothing else; each
+    # algorithm's last line at its end (its generations and evaluations as recorded),
+    # then the refinement's stage line
+    lines = _progress(proc.stderr)
+    for alg in ALGS:
+        rec = cli_run.result["algorithms"][alg]
+        last = [m for m in map(PROGRESS_LINE.fullmatch, lines) if m and m["alg"] == alg][-1]
+        assert (int(last["gen"]), int(last["total"]), int(last["evals"])) == \
+            (rec["n_gen"], 5, rec["n_eval"]), proc.stderr
+    assert STAGE_LINE.fullmatch(lines[-1]) and "3 front members" in lines[-1], proc.stderr
     for heading in ("# motplan run: cli_small", "## Objectives (Table IV)",
                     "## Algorithm effort (Table V)", "## Performance metrics (Table VI)"):
         assert heading in proc.stdout
@@ -399,9 +422,37 @@ def test_progress_bar_only_on_a_terminal_without_quiet(cli, cli_small_toml, tmp_
     assert "## Objectives (Table IV)" in stdout and "| NSGA-II refined" in stdout
     if quiet:  # neither the bar nor the refinement stage's line
         assert term == ""
-    else:  # the control: the same run on a terminal does draw its bar
-        assert "nsga2" in term and "gen    5/5" in term and "#" in term and "\r" in term
-        assert "IPOPT" in term
+    else:  # the control: the same run on a terminal draws its tqdm bar, redrawn in place
+        assert "nsga2" in term and "100%|" in term and "gen 5/5, evals " in term
+        assert "\r" in term and "non-dominated" in term
+        assert not PROGRESS_LINE.search(term)  # the bar, not the plain lines
+        assert "refining the picks of nsga2 with IPOPT ..." in term
+
+
+def test_progress_lines_in_a_log_file_and_a_note_for_a_taken_folder(cli, cli_small_toml,
+                                                                     tmp_path):
+    # `motplan run ... > log 2>&1` without --out, runs/cli_small-seed1 taken: the log
+    # has the note naming the folder chosen, the progress as plain lines (the end of
+    # NSGA-II's search, the stage line), then the summary
+    (tmp_path / "runs" / "cli_small-seed1").mkdir(parents=True)
+    log = tmp_path / "log"
+    with open(log, "w") as f:
+        rc = subprocess.run(cli.cmd("run", cli_small_toml, "--algorithm", "nsga2", "--no-plots",
+                                    "--no-report"), cwd=tmp_path, env=cli.env(),
+                            stdin=subprocess.DEVNULL, stdout=f, stderr=subprocess.STDOUT,
+                            timeout=300).returncode
+    text = log.read_text()
+    assert rc == 0, text
+    chosen = Path("runs") / "cli_small-seed1-2"
+    assert (tmp_path / chosen / "result.json").is_file()
+    assert not any((tmp_path / "runs" / "cli_small-seed1").iterdir())
+    lines = text.splitlines()
+    assert lines[0] == (f"motplan: note: {Path('runs') / 'cli_small-seed1'} exists; writing this "
+                        f"run to {chosen} (--out names the folder)")
+    progress = [ln for ln in lines if PROGRESS_LINE.fullmatch(ln)]
+    assert progress and progress[-1].startswith("nsga2 gen 5/5 evals "), text
+    stage = lines.index("refining the picks of nsga2 with IPOPT ...")
+    assert lines.index(progress[-1]) < stage < lines.index("## Objectives (Table IV)")
 
 
 # ---------------------------------------------------------------------- interruption
@@ -470,8 +521,10 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(cli, long_toml, lon
     if sig == signal.SIGINT:
         assert p.returncode == 130, (stdout, stderr)
         assert stdout == "" and "Traceback" not in stderr
-        assert stderr == (f"motplan: interrupted by signal {int(sig)}; resume with "
-                          f"`motplan run --resume {out}`\n")
+        *lines, last = stderr.splitlines()  # (a progress line if it ran 5 s before)
+        assert last == f"motplan: interrupted by signal {int(sig)}; resume with " \
+                       f"`motplan run --resume {out}`" and stderr.endswith("\n")
+        _progress("\n".join(lines))
         part = json.loads((out / "result.json").read_text())
         assert part["format_version"] == FORMAT_VERSION and part["complete"] is False
         intr = part["interrupted"]
@@ -485,8 +538,11 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(cli, long_toml, lon
         assert not (out / "result.json").exists()  # nothing but the checkpoint was written
     proc = cli.run("run", "--resume", out, "--no-plots")
     cli.assert_ok(proc)
-    assert proc.stderr == "" and "## Objectives (Table IV)" in proc.stdout
+    assert "## Objectives (Table IV)" in proc.stdout
     done = json.loads((out / "result.json").read_text())
+    end = PROGRESS_LINE.fullmatch(_progress(proc.stderr)[-1])  # the end of MODE's search
+    rec = done["algorithms"]["mode"]
+    assert (end["alg"], int(end["gen"]), int(end["evals"])) == ("mode", rec["n_gen"], rec["n_eval"])
     assert done["complete"] is True and "interrupted" not in done
     assert list(done["algorithms"]) == ["mode"] and done["algorithms"]["mode"]["refined"] is None
     _same_outcome(done, long_reference)

@@ -83,6 +83,7 @@ def test_the_record_is_the_bottom():
     ("summary", {"runner", "plots", "export", "verify", "cli"}),
     ("animate", {"runner", "plots", "export", "verify", "cli", "campaign"}),
     ("axis_scale", set(MODULES) - {"axis_scale"}),
+    ("progress", set(MODULES) - {"progress"}),  # the run's progress output: tqdm alone
     ("report", {"runner", "plots", "export", "verify", "cli", "campaign", "members"}),
     ("report_data", set(MODULES) - {"record", "report_data"}),
     ("search", {"runner", "plots", "export", "verify", "cli", "campaign", "summary", "report",

@@ -3,7 +3,8 @@ degenerate runs (one algorithm, no refinement, no obstacles, a one-point front,
 constant objectives, no convergence history); and what is on them, read from the
 matplotlib Axes (collections, patches, lines, labels) rather than from the PNG: the
 shading beyond the limits and a marked overshoot, the clearance curves, the scale of an
-axis with an outlier. The animation: a GIF with 20 frames per second of motion time."""
+axis with an outlier. The animation: a GIF of 1280 x 720 px with 20 frames per second of
+motion time, drawn alone by ``motplan plot --animate``."""
 from __future__ import annotations
 
 import json
@@ -200,7 +201,7 @@ def test_parallel_coordinates_keep_fronts_readable_with_one_huge_value(tmp_path,
 def test_animation_has_20_frames_per_second_of_motion(tmp_path):
     from PIL import Image
 
-    from motplan.animate import FPS, animate_run, default_solution, solution_names
+    from motplan.animate import FPS, PIXELS, animate_run, default_solution, solution_names
     from motplan.record import load_run
     folder = make_run(tmp_path / "run", durations=(2.0, 2.5, 3.0))
     res = json.loads((folder / "result.json").read_text())
@@ -212,12 +213,13 @@ def test_animation_has_20_frames_per_second_of_motion(tmp_path):
     T = res["algorithms"]["mode"]["pick"]["trajectory"]["duration"]
     with Image.open(path) as im:
         assert im.format == "GIF"
+        assert im.size == PIXELS == (1280, 720)  # a 16:9 slide's frame
         assert im.n_frames == round(T * FPS) + 1
         assert im.info["duration"] == 1000 // FPS
         first = np.asarray(im.convert("RGB"))
         im.seek(im.n_frames - 1)
         last = np.asarray(im.convert("RGB"))
-    assert first.shape[0] > 200 and np.any(first != last)  # the arm moved
+    assert first.shape == (720, 1280, 3) and np.any(first != last)  # the arm moved
     assert not list((folder / "figures").glob(".*"))
     with pytest.raises(ValueError, match="nsga2:best.*it has: nsga2:pick"):
         animate_run(folder, "nsga2:best")
@@ -228,7 +230,9 @@ def test_plot_animate_through_the_command_line(cli, tmp_path):
     proc = cli.run("plot", folder, "--animate", "--solution", "nsga2:refined")
     cli.assert_ok(proc)
     gif = folder / "figures" / "animation_nsga2_refined.gif"
-    assert str(gif) in proc.stdout.splitlines() and gif.read_bytes()[:6] == b"GIF89a"
+    # the animation alone: the other figures are not drawn again
+    assert proc.stdout.splitlines() == [str(gif)] and gif.read_bytes()[:6] == b"GIF89a"
+    assert [p.name for p in (folder / "figures").iterdir()] == [gif.name]
     before = cli.tree(folder)
     cli.assert_user_error(cli.run("plot", folder, "--animate", "--solution", "cmaes:pick"),
                           "--solution: 'cmaes:pick' is not in this run", "nsga2:pick")
