@@ -176,9 +176,13 @@ def verify(run_dir, factor: int = 20) -> dict:
 
 
 def export(run_dir, path=None, *, algorithm: str | None = None, which: str = "refined",
-           member: str | None = None, rate: float = 1000.0):
-    """``motplan export``: the chosen motion at ``rate`` [Hz] as CSV (``t, q.., qd..,
-    qdd..``); returns :class:`motplan.export.Exported` (its ``path``, what was exported
-    and why in ``note``)."""
+           member: str | None = None, rate: float | None = None, format: str = "csv",
+           digits: int = 17, topic: str | None = None):
+    """``motplan export``: the chosen motion at ``rate`` [Hz] (default 1000 for csv, 100
+    for ros and rosbag) as CSV (``t, q.., qd.., qdd..``), a ROS 2
+    ``trajectory_msgs/JointTrajectory`` YAML (``format="ros"``) or a ROS 2 bag
+    (``"rosbag"``); returns :class:`motplan.export.Exported` (its ``path``, the motion
+    chosen and why). Parameters as :func:`motplan.export.export_trajectory`."""
     from .export import export_trajectory
-    return export_trajectory(run_dir, path, algorithm, which, rate, member=member)
+    return export_trajectory(run_dir, path, algorithm, which, rate, member=member,
+                             format=format, digits=digits, topic=topic)
