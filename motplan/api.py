@@ -134,7 +134,9 @@ class Motion:
     def at(self, t) -> MotionSample:
         """The motion at times ``t`` [s] (clipped to [0, T]), evaluated with the numpy
         model (:func:`symbolic.numeric.physics_np`: the same physics as the compiled
-        model the run optimised, written independently of it)."""
+        model the run optimised, written independently of it). A cubic's jerk steps at
+        an interior knot: there ``jerk`` is the next span's (the right limit;
+        ``samples.npz`` holds both sides, a span's end and the next one's start)."""
         from symbolic.numeric import fk_np, physics_np
         t = np.clip(np.atleast_1d(np.asarray(t, float)), 0.0, self.duration)
         ph = physics_np(self.task, self.trajectory.to_json(), t)

@@ -31,7 +31,7 @@ def test_the_readme_example_runs_as_written(tmp_path, monkeypatch, cli_run):
     text = out.getvalue()
     assert re.search(r"^5 generations; \d+ members feasible at every instant$", text, re.M), text
     assert "verify: OK" in text and "finger forces within [0, 60] N: True" in text
-    assert re.search(r"refinement: (ACCEPTED|KEPT)_[A-Z_]+ - ", text), text
+    assert re.search(r"refinement: (accepted|kept)_[a-z_]+ - ", text), text
     csv = tmp_path / "runs" / "api-demo" / "nsga2.csv"
     assert csv.is_file() and f"exported: {Path('runs/api-demo/nsga2.csv')}" in text
     run = mp.load_run(tmp_path / "runs" / "api-demo")
@@ -48,11 +48,23 @@ def test_a_motion_at_the_nodes_is_what_the_run_sampled(fake):
     model's samples of the same motion in samples.npz (fake_run: the in-memory model)."""
     run, samples = mp.load_run(fake), mp.load_samples(fake)
     for which, sol in run.algorithms["nsga2"].solutions():
-        s = mp.motion(run, sol).at(samples[f"nsga2_{which}_t"])
-        for k in ("q", "qd", "qdd", "jerk", "tau", "forces", "tool", "manip"):
+        t = samples[f"nsga2_{which}_t"]
+        s = mp.motion(run, sol).at(t)
+        for k in ("q", "qd", "qdd", "tau", "forces", "tool", "manip"):
             ref = samples[f"nsga2_{which}_{k}"]
             np.testing.assert_allclose(getattr(s, k), ref, rtol=1e-9,
                                        atol=1e-9 * max(1.0, np.abs(ref).max()), err_msg=k)
+        # the samples hold each interior knot twice, a span's end then the next span's
+        # start; the jerk steps there and Motion.at gives the right limit, the second
+        left = np.flatnonzero(np.diff(t) == 0)
+        assert len(left) == len(np.unique(sol.trajectory.knots)) - 2  # interior knots
+        right = np.setdiff1d(np.arange(len(t)), left)
+        ref = samples[f"nsga2_{which}_jerk"]
+        np.testing.assert_allclose(s.jerk[right], ref[right], rtol=1e-9,
+                                   atol=1e-9 * max(1.0, np.abs(ref).max()))
+        np.testing.assert_allclose(s.jerk[left], ref[left + 1], rtol=1e-9,
+                                   atol=1e-9 * max(1.0, np.abs(ref).max()))
+        assert np.abs(ref[left] - ref[left + 1]).max() > 1e-6  # the step is there to see
         # the tool point is the flange pose applied to the tool offset
         tool = s.flange[:, :3, :3] @ run.task.tool_offset + s.flange[:, :3, 3]
         np.testing.assert_allclose(tool, s.tool, atol=1e-12)

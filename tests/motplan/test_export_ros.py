@@ -58,7 +58,10 @@ def _expected(record, rate, which="refined"):
 # ---------------------------------------------------------------------- layout
 def _msg_type(node, name=None):
     """A rosbags field definition in .msg notation (``float64[]``, ``std_msgs/msg/Header``)."""
-    from rosbags.typesys.msg import Nodetype
+    try:
+        from rosbags.interfaces import Nodetype  # rosbags >= 0.11.x
+    except ImportError:
+        from rosbags.typesys.msg import Nodetype
     kind, arg = node
     if kind == Nodetype.BASE:
         return arg[0]
@@ -215,7 +218,7 @@ def test_csv_ticks_uniform_and_the_final_state_exact(run, record, tmp_path):
     for k, ref in ((slice(1, 7), m["q"]), (slice(7, 13), m["qd"]), (slice(13, 19), m["qdd"])):
         ref = np.where(np.abs(ref) < 1e-12, 0.0, ref)
         np.testing.assert_array_equal(data[:, k], ref)
-    assert rows[1][1] == repr(m["q"][1, 0])
+    assert rows[1][1] == repr(float(m["q"][1, 0]))  # numpy 2 reprs np.float64(...)
     # the last row: the rest state at the goal, at the first tick after T
     assert t[-2] < T < t[-1] < T + 1e-3 and rows[-1][0] == f"{t[-1]:.3f}"
     np.testing.assert_array_equal(data[-1, 1:7], motion_from_record(rec, [T])["q"][0])
