@@ -63,7 +63,11 @@ certified feasible at every instant):
   (``[refine] segments = 32`` asks for them). The paper profile refines in the search's
   own space (None).
 
-A scenario's own ``[trajectory]`` ``segments``/``weights`` and ``[algorithms] seeds``
+The duration's lower bound: the paper's 3 s in the paper profile; in the default one,
+without ``duration_min`` in the file, 0.95 x the task's kinematic lower bound
+(:mod:`motplan.scenario.trajectory`).
+
+A scenario's own ``[trajectory]`` ``segments``/``weights``/``duration_min`` and ``[algorithms] seeds``
 override the profile's, like its algorithm keys.
 """
 from __future__ import annotations
@@ -76,7 +80,7 @@ PROFILES = {
         "stop": {"hv_stagnation": False, "window": 50, "tol": 0.002, "max_time": None},
         "polish": {"members": 0, "min_time_starts": 0, "ends": False, "max_iter": 200,
                    "pick_max_iter": 200, "segments_factor": None},
-        "trajectory": {"segments": 8, "weights": (1.0, 2.0, 2.0, 1.0)},
+        "trajectory": {"segments": 8, "weights": (1.0, 2.0, 2.0, 1.0), "duration_min": 3.0},
         "seeds": False,
     },
     "default": {
@@ -86,7 +90,7 @@ PROFILES = {
         "stop": {"hv_stagnation": True, "window": 50, "tol": 0.002, "max_time": None},
         "polish": {"members": 6, "min_time_starts": 2, "ends": False, "max_iter": 60,
                    "pick_max_iter": 200, "segments_factor": 2},
-        "trajectory": {"segments": 8, "weights": (1.0,)},
+        "trajectory": {"segments": 8, "weights": (1.0,), "duration_min": None},
         "seeds": True,
     },
 }

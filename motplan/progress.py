@@ -33,10 +33,13 @@ def progress_text(name: str, info, total: int) -> str:
             f"non-dominated {info.n_nondominated} {info.time_total:.1f} s")
 
 
-def _columns(stream, fallback: int = 100) -> int:
-    """The terminal's width (a pseudo-terminal may report 0: ``fallback``)."""
+def _size(stream, fallback=(100, 24)) -> tuple:
+    """The terminal's ``(columns, rows)``; a pseudo-terminal of unset size (``docker run
+    -t``, a test's pty) reports 0, read as ``fallback`` (tqdm 4.70 hides every bar on a
+    terminal of no rows)."""
     try:
-        return os.get_terminal_size(stream.fileno()).columns or fallback
+        size = os.get_terminal_size(stream.fileno())
+        return size.columns or fallback[0], size.lines or fallback[1]
     except (AttributeError, OSError, ValueError):
         return fallback
 
@@ -118,8 +121,9 @@ class Progress:
     def _bar(self, name, info):
         bar = self.bars.get(name)
         if bar is None:
+            cols, rows = _size(self._out)
             bar = _bar_class()(total=self._total(name), desc=f"{name:<6}", file=self._out,
-                       position=len(self.bars), leave=True, ncols=min(_columns(self._out), 120),
+                       position=len(self.bars), leave=True, ncols=min(cols, 120), nrows=rows,
                        bar_format="{desc} {percentage:3.0f}%|{bar}| gen {n_fmt}/{total_fmt}"
                                   "{postfix}", mininterval=0.2)
             self.bars[name] = bar

@@ -2,7 +2,7 @@
 where the file sets none, :data:`motplan.profiles.PROFILES`), the quadrature and check
 nodes and the duration bounds, as a :class:`symbolic.task.TrajectorySpec`.
 
-Without ``duration_min`` the lower bound of T comes from the task
+Without ``duration_min`` (in the file, or the profile's: the paper's 3 s in ``paper``) the lower bound of T comes from the task
 (:func:`duration_min_of`): :data:`DURATION_MIN_FACTOR` times the shortest duration the
 joints' velocity, acceleration and jerk limits allow
 (:func:`symbolic.preflight.duration_lower_bound`), so that the bound excludes no motion
@@ -25,12 +25,14 @@ def read_trajectory(top: _Table, profile: str):
                                  "duration_max"))
     d = TrajectorySpec()  # defaults live in symbolic.task, the representation in the profile
     rep = PROFILES[profile]["trajectory"]
-    from_task = not t.has("duration_min")  # resolved by duration_min_of once the task is known
+    # without one in the file or the profile, resolved by duration_min_of once the task is known
+    from_task = not t.has("duration_min") and rep["duration_min"] is None
+    dmin = float(d.t_bounds[0]) if rep["duration_min"] is None else float(rep["duration_min"])
     raw = {"segments": t.integer("segments", rep["segments"], ge=4),
            "weights": t.array("weights", (None,), rep["weights"], gt=0.0).tolist(),
            "nodes": t.integer("nodes", d.nodes, ge=3),
            "check_nodes": t.integer("check_nodes", d.check_nodes, ge=3),
-           "duration_min": t.number("duration_min", float(d.t_bounds[0]), gt=0.0),
+           "duration_min": t.number("duration_min", dmin, gt=0.0),
            "duration_max": t.number("duration_max", float(d.t_bounds[1]), gt=0.0)}
     if raw["duration_min"] >= raw["duration_max"]:
         raise t.error("duration_min", f"must be < duration_max ({raw['duration_max']:g} s), "

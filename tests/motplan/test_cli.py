@@ -29,6 +29,7 @@ import pytest
 from motplan.record import FORMAT_VERSION
 from motplan.checkpoints import CHECKPOINT
 from motplan.scenario import load_scenario
+from refine.polish import END_OBJECTIVES
 from symbolic.grid import lobatto_grid
 from symbolic.model import CONSTRAINTS, OBJECTIVES
 from symbolic.trajectory import Parameterisation, fine_task, motion_from_record
@@ -54,6 +55,7 @@ def _solutions(result, polish=True):
 # progress on stderr when it is not a terminal (motplan.progress, mode "lines")
 PROGRESS_LINE = re.compile(r"(?P<alg>nsga2|mode) gen (?P<gen>\d+)/(?P<total>\d+) evals "
                            r"(?P<evals>\d+) feasible \d+ non-dominated \d+ \d+\.\d s")
+N_POLISH = 3 + 1 + len(END_OBJECTIVES)  # SMALL's polishing: members, minimum-time, ends
 STAGE_LINE = re.compile(r"refining the picks of [a-z0-9, ]+ with IPOPT \.\.\.")
 
 
@@ -77,7 +79,7 @@ def test_run_prints_the_tables_and_writes_the_run_folder(cli_run):
         last = [m for m in map(PROGRESS_LINE.fullmatch, lines) if m and m["alg"] == alg][-1]
         assert (int(last["gen"]), int(last["total"]), int(last["evals"])) == \
             (rec["n_gen"], 5, rec["n_eval"]), proc.stderr
-    assert STAGE_LINE.fullmatch(lines[-1]) and "3 front members" in lines[-1], proc.stderr
+    assert STAGE_LINE.fullmatch(lines[-1]) and f" {N_POLISH} front members" in lines[-1], proc.stderr
     for heading in ("# motplan run: cli_small", "## Objectives (Table IV)",
                     "## Algorithm effort (Table V)", "## Performance metrics (Table VI)"):
         assert heading in proc.stdout
@@ -426,7 +428,7 @@ def test_progress_bar_only_on_a_terminal_without_quiet(cli, cli_small_toml, tmp_
         assert "nsga2" in term and "100%|" in term and "gen 5/5, evals " in term
         assert "\r" in term and "non-dominated" in term
         assert not PROGRESS_LINE.search(term)  # the bar, not the plain lines
-        assert "refining the picks of nsga2 with IPOPT ..." in term
+        assert f"refining the picks of nsga2 and {N_POLISH} front members with IPOPT ..." in term
 
 
 def test_progress_lines_in_a_log_file_and_a_note_for_a_taken_folder(cli, cli_small_toml,
@@ -451,7 +453,7 @@ def test_progress_lines_in_a_log_file_and_a_note_for_a_taken_folder(cli, cli_sma
                         f"run to {chosen} (--out names the folder)")
     progress = [ln for ln in lines if PROGRESS_LINE.fullmatch(ln)]
     assert progress and progress[-1].startswith("nsga2 gen 5/5 evals "), text
-    stage = lines.index("refining the picks of nsga2 with IPOPT ...")
+    stage = lines.index(f"refining the picks of nsga2 and {N_POLISH} front members with IPOPT ...")
     assert lines.index(progress[-1]) < stage < lines.index("## Objectives (Table IV)")
 
 

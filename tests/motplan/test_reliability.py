@@ -134,10 +134,22 @@ def test_a_signal_while_the_side_process_searches_stops_it_and_resumes(
             box["signals"] = self
             return super().__enter__()
 
-    def on_mode(name, info):  # MODE's progress reaches this process only from the side run
-        if name == "mode":
-            seen.append(info.n_gen)
-            box["signals"].caught = signal.SIGINT
+    class OnMode:
+        """SIGINT once NSGA-II's search is over (its ``end``): the run then waits on the
+        side process (MODE's reports also come while NSGA-II searches, passed on by
+        NSGA-II's callback: a signal then would stop NSGA-II)."""
+        nsga2_done = False
+
+        def __call__(self, name, info):
+            if name == "mode":
+                seen.append(info.n_gen)
+
+        def end(self, name):
+            if name == "nsga2":
+                self.nsga2_done = True
+                box["signals"].caught = signal.SIGINT
+
+    on_mode = OnMode()
 
     monkeypatch.setattr(runner, "_Signals", Capture)
     out = tmp_path / "cut"
@@ -145,6 +157,7 @@ def test_a_signal_while_the_side_process_searches_stops_it_and_resumes(
         execute_run(small_scenario, out, RunOptions(refine=False, seed=4, progress=on_mode),
                     plots=False, problem=small_problem)
     assert seen, "the side process sent no progress"
+    assert on_mode.nsga2_done
     partial = json.loads((out / "result.json").read_text())
     assert partial["interrupted"]["algorithm"] == "mode" and partial["interrupted"]["n_gen"] is None
     monkeypatch.setattr(runner, "_Signals", real)

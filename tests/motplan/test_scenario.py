@@ -23,6 +23,8 @@ except ModuleNotFoundError:  # Python 3.10
 from motplan.errors import UserError, did_you_mean
 from motplan.scenario import (BUILTIN, _convert, load_scenario, scenario_from_dict,
                               tasks_equal)
+from motplan.scenario.trajectory import DURATION_MIN_FACTOR
+from symbolic.preflight import duration_lower_bound
 from symbolic.robot import puma560
 from symbolic.task import paper_task
 
@@ -188,7 +190,11 @@ def test_defaults_are_the_papers():
                                 "task": {"start": ref.start.tolist(), "goal": ref.goal.tolist()}},
                                "min.toml", profile="paper")
     assert tasks_equal(paper.task, replace(ref, obstacles=()))
-    uniform = replace(ref.trajectory, weight_pattern=(1.0,))
+    # the default profile: uniform weights, and without duration_min the duration's lower
+    # bound from the task (0.95 x its kinematic lower bound, 3.885 s on the paper task)
+    lo = DURATION_MIN_FACTOR * duration_lower_bound(ref)
+    assert 3.69 < lo < 3.70
+    uniform = replace(ref.trajectory, weight_pattern=(1.0,), t_bounds=(lo, ref.trajectory.t_bounds[1]))
     assert tasks_equal(sc.task, replace(ref, obstacles=(), trajectory=uniform))
     assert sc.algorithms == load_scenario(None).algorithms
     assert sc.raw["robot"]["preset"] == "puma560"
