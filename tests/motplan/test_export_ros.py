@@ -19,9 +19,9 @@ import pytest
 import yaml
 from fake_run import make_run, small_task
 
-from motplan.export import (controller_ticks, export_trajectory, number_text, select_member,
-                            select_solution)
+from motplan.export import export_trajectory, select_member, select_solution
 from motplan.record import load_run
+from motplan.ticks import controller_ticks, number_text
 from motplan.ros import DEFAULT_TOPIC, LAYOUT, MESSAGE
 from symbolic.numeric import physics_np
 from symbolic.trajectory import Parameterisation, motion_from_record

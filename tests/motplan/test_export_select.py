@@ -15,9 +15,10 @@ import pytest
 from fake_run import (MOTION_KEYS, make_run, member_refinement_record, polish_record,
                       refinement_record)
 
-from motplan.export import (REST_EPS, ExportNote, controller_times, export_csv, export_trajectory,
-                            select_member, select_solution)
+from motplan.export import (REST_EPS, ExportNote, export_csv, export_trajectory, select_member,
+                            select_solution)
 from motplan.record import RunFolderError, RunRecord, load_run
+from motplan.ticks import controller_times
 
 
 @pytest.fixture(scope="module")
