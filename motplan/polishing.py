@@ -60,14 +60,31 @@ def evolutionary_front(algorithms: dict) -> tuple[np.ndarray, np.ndarray, list]:
     return F[keep], X[keep], [origin[i] for i in keep]
 
 
+Z3 = OBJECTIVES.index("z3_obstacle")
+
+
+def start_pool(F: np.ndarray) -> np.ndarray:
+    """The rows of front ``F`` a minimum-time or end refinement may start from: those
+    clear of every obstacle (z3 = 0) when there are any, else all. Every refinement
+    keeps the motion clear of the obstacles (:func:`refine.stage._re_lower_bounds`), so
+    from a member that passes through one it must first be pushed out: on the Panda
+    shelf (seed 1) the two fastest members (1.606 and 1.639 s) touch the bottle and
+    their minimum-time refinements ended at 3.089 and 7.877 s, slower than the fastest
+    clear member (2.267 s). On the paper task no member is clear (its start and goal lie
+    in obstacles): all are candidates, as before."""
+    clear = np.flatnonzero(F[:, Z3] <= 0.0)
+    return clear if len(clear) else np.arange(len(F))
+
+
 def polish_plan(algorithms: dict, base, members: int, min_time_starts: int,
                 ends: bool = False) -> PolishPlan | None:
     """The polishing jobs for the run's algorithm records: ``members``
     representative members of the evolutionary front (:func:`refine.polish.representative`,
     away from the fuzzy picks) polished in place, minimum-time refinements from the
     ``min_time_starts`` fastest members and, with ``ends``, one end refinement per
-    objective of :data:`refine.polish.END_OBJECTIVES` from the member best on it; None
-    when there is nothing to polish."""
+    objective of :data:`refine.polish.END_OBJECTIVES` from the member best on it (both
+    among the members clear of the obstacles when there are any: :func:`start_pool`);
+    None when there is nothing to polish."""
     if members <= 0 and min_time_starts <= 0 and not ends:
         return None
     F, X, origin = evolutionary_front(algorithms)
@@ -77,11 +94,12 @@ def polish_plan(algorithms: dict, base, members: int, min_time_starts: int,
     plan = PolishPlan(F, X, origin, F.min(axis=0), F.max(axis=0), int(members),
                       int(min_time_starts), ends=bool(ends))
     rows = [("member", k, None) for k in representative(F, members, avoid=picks)]
-    rows += [("min_time", int(k), None)
-             for k in np.argsort(F[:, 0], kind="stable")[:min_time_starts]]
+    pool = start_pool(F)
+    rows += [("min_time", int(pool[k]), None)
+             for k in np.argsort(F[pool, 0], kind="stable")[:min_time_starts]]
     if ends:
         sign = np.where(np.asarray(MAXIMIZE), -1.0, 1.0)
-        rows += [("end", int(np.argsort(sign[i] * F[:, i], kind="stable")[0]), i)
+        rows += [("end", int(pool[np.argsort(sign[i] * F[pool, i], kind="stable")[0]]), i)
                  for i in END_OBJECTIVES]
     for j, (kind, k, i) in enumerate(rows):
         opts = member_options(base, F[k]) if kind == "member" else \
@@ -99,8 +117,9 @@ def polish_record(problem, plan: PolishPlan, refs: dict, algorithms: dict, bound
     sols, new_f, new_origin = [], [], []
     for j, (kind, k) in enumerate(plan.kinds):
         ref = refs[f"polish:{j}"]
+        # a front member's refinement: when it is not accepted, the member is kept
         rec = Refinement.of(problem, ref, plan.zmin, plan.zmax, with_solution=bool(ref.accepted),
-                            method=False)
+                            method=False, reason=ref.reason_for("member"))
         sols.append(PolishSolution(kind, plan.origin[k], plan.F[k].copy(), rec,
                                    OBJECTIVES[plan.objectives[j]] if kind == "end" else None))
         if ref.accepted:

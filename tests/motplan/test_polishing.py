@@ -111,3 +111,41 @@ def test_summary_and_figure_show_both_fronts(cli_run, pol):
     assert "## Front polishing" in text
     assert f"| polished | {len(pol['front']['f'])} | {pol['front']['hypervolume']:.4f} |" in text
     assert (cli_run.path / "figures" / "front_polish.png").is_file()
+
+
+# ---------------------------------------------------------------------- start choice
+def _records(F):
+    """Algorithm records as polish_plan reads them: one feasible front ``F``."""
+    from types import SimpleNamespace
+
+    class Front(SimpleNamespace):
+        def __len__(self):
+            return len(self.f)
+    F = np.asarray(F, float)
+    front = Front(f=F, x=np.arange(len(F), dtype=float)[:, None])
+    return {"nsga2": SimpleNamespace(feasible=True, front=front, pick=SimpleNamespace(f=F[-1]))}
+
+
+def _row(t, z3, z2=100.0):
+    return [t, z2, z3, 1.0, 1.0, 0.05]
+
+
+def test_minimum_time_and_end_refinements_start_from_clear_members():
+    """Every refinement keeps the obstacles' clearance, so the fastest member that
+    collides (z3 > 0) is no start for a minimum-time refinement while a clear one
+    exists (the Panda shelf: its colliding fastest members refined to 3.1 and 7.9 s,
+    above its fastest clear member's 2.3 s); with none clear, the fastest of all."""
+    from motplan.polishing import polish_plan, start_pool
+    from refine.stage import RefineOptions
+    F = [_row(1.6, 5.0, 90.0), _row(1.7, 2.0), _row(2.3, 0.0), _row(2.9, 0.0, 80.0), _row(4.0, 0.0)]
+    assert start_pool(np.asarray(F)).tolist() == [2, 3, 4]
+    plan = polish_plan(_records(F), RefineOptions(), 0, 2, ends=True)
+    starts = [k for kind, k in plan.kinds if kind == "min_time"]
+    assert starts == [2, 3]  # the two fastest clear members, fastest first
+    ends = dict(zip(plan.objectives, (k for kind, k in plan.kinds)))
+    assert ends[1] == 3  # the lowest energy among the clear (row 0 is lower, and collides)
+    # none clear: the fastest of all, as on the paper task
+    F = [_row(1.6, 5.0), _row(1.7, 2.0), _row(2.3, 1.0)]
+    assert start_pool(np.asarray(F)).tolist() == [0, 1, 2]
+    plan = polish_plan(_records(F), RefineOptions(), 0, 2)
+    assert [k for kind, k in plan.kinds if kind == "min_time"] == [0, 1]
