@@ -119,14 +119,25 @@ def test_the_side_process_gives_the_serial_result(tmp_path, small_scenario, smal
             assert par["algorithms"][a][key] == ser["algorithms"][a][key], (a, key)
 
 
+@pytest.fixture(scope="module")
+def slow_mode_scenario(small_scenario):
+    """small_scenario with MODE's budget 40 x NSGA-II's (its stagnation stop off), so
+    that MODE still searches in the side process when NSGA-II's search is over."""
+    raw = json.loads(json.dumps(small_scenario.raw))
+    raw["algorithms"]["mode"].update(n_gen=320)
+    raw["algorithms"]["stop"] = {**raw["algorithms"].get("stop", {}), "hv_stagnation": False}
+    return scenario_from_dict(raw, "<small test scenario, slow MODE>")
+
+
 def test_a_signal_while_the_side_process_searches_stops_it_and_resumes(
-        tmp_path, small_scenario, small_problem, monkeypatch, two_cores):
-    """SIGINT while MODE searches in the side process: the side process is killed, the
-    checkpoint holds NSGA-II's finished search, and --resume (MODE afresh) gives the
-    uninterrupted result."""
+        tmp_path, slow_mode_scenario, small_problem, monkeypatch, two_cores):
+    """SIGINT while MODE searches in the side process, once NSGA-II's search is over:
+    the side process is killed, the checkpoint holds NSGA-II's finished search, and
+    --resume (MODE afresh) gives the uninterrupted result."""
     import motplan.runner as runner
+    sc = slow_mode_scenario
     opts = RunOptions(refine=False, seed=4)
-    ref = _json_run(small_scenario, tmp_path / "ref", opts, plots=False, problem=small_problem)
+    ref = _json_run(sc, tmp_path / "ref", opts, plots=False, problem=small_problem)
     box, real, seen = {}, runner._Signals, []
 
     class Capture(real):
@@ -135,33 +146,37 @@ def test_a_signal_while_the_side_process_searches_stops_it_and_resumes(
             return super().__enter__()
 
     class OnMode:
-        """SIGINT once NSGA-II's search is over (its ``end``): the run then waits on the
-        side process (MODE's reports also come while NSGA-II searches, passed on by
-        NSGA-II's callback: a signal then would stop NSGA-II)."""
+        """SIGINT once NSGA-II's search is over (its ``end``) and MODE has reported: the
+        run then waits on the side process (MODE's reports also come while NSGA-II
+        searches, passed on by NSGA-II's callback: a signal then would stop NSGA-II)."""
         nsga2_done = False
+
+        def _signal(self):
+            if self.nsga2_done and seen:
+                box["signals"].caught = signal.SIGINT
 
         def __call__(self, name, info):
             if name == "mode":
                 seen.append(info.n_gen)
+                self._signal()
 
         def end(self, name):
             if name == "nsga2":
                 self.nsga2_done = True
-                box["signals"].caught = signal.SIGINT
+                self._signal()
 
     on_mode = OnMode()
-
     monkeypatch.setattr(runner, "_Signals", Capture)
     out = tmp_path / "cut"
     with pytest.raises(Interrupted):
-        execute_run(small_scenario, out, RunOptions(refine=False, seed=4, progress=on_mode),
+        execute_run(sc, out, RunOptions(refine=False, seed=4, progress=on_mode),
                     plots=False, problem=small_problem)
     assert seen, "the side process sent no progress"
-    assert on_mode.nsga2_done
+    assert on_mode.nsga2_done and max(seen) < ref["algorithms"]["mode"]["n_gen"]
     partial = json.loads((out / "result.json").read_text())
     assert partial["interrupted"]["algorithm"] == "mode" and partial["interrupted"]["n_gen"] is None
     monkeypatch.setattr(runner, "_Signals", real)
-    done = _json_run(small_scenario, out, opts, resume=True, plots=False, problem=small_problem)
+    done = _json_run(sc, out, opts, resume=True, plots=False, problem=small_problem)
     assert _fronts(done) == _fronts(ref)
 
 
