@@ -21,7 +21,8 @@ _CHAIN_ARRAYS = ("origins", "axes", "tip", "mass", "com", "inertia", "motor_iner
 _CHAIN = ("origins", "axes", "tip", "joint_names", "urdf_source")
 _ROBOT_FORMS = {  # the [robot] keys of each way to describe the robot
     "dh": ("preset", "name", "gravity", "limits", *_DESCRIPTION),
-    "urdf": ("urdf", "base_link", "tip_link", "name", "gravity", "limits", "motor_inertia", "fc", "fd"),
+    "urdf": ("urdf", "base_link", "tip_link", "attached", "locked", "name", "gravity", "limits",
+             "motor_inertia", "fc", "fd"),
     "origins": ("name", "gravity", "limits", *_CHAIN_ARRAYS, "joint_names", "urdf_source"),
 }
 _ROBOT_KEYS = tuple(dict.fromkeys(k for keys in _ROBOT_FORMS.values() for k in keys))
@@ -124,11 +125,15 @@ def _robot_urdf(t: _Table, lim: _Table):
     rel = t.text("urdf")
     path = Path(rel) if t.file.startswith("<") else Path(t.file).parent / rel
     base_link, tip_link = t.text("base_link", None), t.text("tip_link", None)
+    attached = t.flag("attached", True)
+    locked = _locked(t) if t.has("locked") else {}
     try:
-        chain = read_urdf(path, base_link, tip_link)
+        chain = read_urdf(path, base_link, tip_link, attached=attached, locked=locked)
     except UrdfError as exc:
-        key = next((f"robot.{k}" for k in ("base_link", "tip_link")
-                    if (exc.element or "").startswith(k)), t.used.get("urdf", t.sub("urdf")))
+        el = exc.element or ""
+        key = (f"robot.locked.{el.split(chr(34))[1]}" if el.startswith("locked joint") else
+               next((f"robot.{k}" for k in ("base_link", "tip_link") if el.startswith(k)),
+                    t.used.get("urdf", t.sub("urdf"))))
         raise UserError(t.file, key, str(exc)) from None
     n = chain.n_joints
     missing = [k for k in ("qdd_max", "jerk_max") if not lim.has(k)]
@@ -154,8 +159,27 @@ def _robot_urdf(t: _Table, lim: _Table):
     raw = {"name": name, "gravity": gravity, "joint_names": list(robot.joint_names),
            **{k: getattr(robot, k).tolist() for k in _CHAIN_ARRAYS},
            "urdf_source": {"path": str(Path(path).resolve()), "base_link": chain.base_link,
-                           "tip_link": chain.tip_link}}
+                           "tip_link": chain.tip_link,
+                           # what the chain's last bodies carry (the arrays above hold it)
+                           **({"attached": ", ".join(chain.attached),
+                               "locked": ", ".join(f"{j} = {q:g}" for j, q in chain.locked)}
+                              if chain.attached else {})}}
     return robot, raw
+
+
+def _locked(t: _Table) -> dict:
+    """``[robot] locked``: ``{joint name: position}`` (rad, or m for a prismatic joint)."""
+    v = t.data["locked"]
+    if not isinstance(v, dict):
+        raise t.error("locked", "expected a table of joint names and positions "
+                                "(locked = { finger_joint = 0.02 })")
+    out = {}
+    for name, q in v.items():
+        if isinstance(q, bool) or not isinstance(q, (int, float)) or not np.isfinite(q):
+            raise UserError(t.file, f"{t.sub('locked')}.{name}", f"expected a number (rad, or m "
+                                                                 f"for a prismatic joint), got {q!r}")
+        out[name] = float(q)
+    return out
 
 
 def _robot_chain(t: _Table, lim: _Table):

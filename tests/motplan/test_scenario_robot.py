@@ -84,6 +84,49 @@ def test_urdf_echo_is_json_and_round_trips(cell, tmp_path):
     assert scenario_from_dict(raw, "echo") == sc
 
 
+PANDA = ROOT / "examples" / "robots" / "panda" / "panda.urdf"
+
+
+def panda_dict(**robot):
+    return {"robot": {"urdf": str(PANDA), "tip_link": "panda_hand_tcp",
+                      "limits": {"qdd_max": [5.0] * 7, "jerk_max": [50.0] * 7}, **robot},
+            "task": {"start": [0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8],
+                     "goal": [0.8, -0.3, 0.2, -1.8, 0.1, 1.7, 0.6]}}
+
+
+def test_urdf_attached_bodies_and_locked_joints(tmp_path):
+    """[robot] attached (default true) and locked map onto symbolic.urdf.load_urdf's; the
+    echo says what the last body carries and reads back without the file."""
+    sc = scenario_from_dict(panda_dict(locked={"panda_finger_joint1": 0.03}), str(tmp_path / "p.toml"))
+    lim = {"qdd_max": np.full(7, 5.0), "jerk_max": np.full(7, 50.0)}
+    assert sc.task.robot == load_urdf(PANDA, tip_link="panda_hand_tcp",
+                                      locked={"panda_finger_joint1": 0.03}, **lim)
+    src = sc.raw["robot"]["urdf_source"]
+    assert src["attached"] == "panda_leftfinger, panda_rightfinger"
+    assert src["locked"] == "panda_finger_joint1 = 0.03, panda_finger_joint2 = 0.03"
+    assert scenario_from_dict(json.loads(json.dumps(sc.raw)), "echo") == sc
+    off = scenario_from_dict(panda_dict(attached=False), str(tmp_path / "p.toml"))
+    assert off.task.robot == load_urdf(PANDA, tip_link="panda_hand_tcp", attached=False, **lim)
+    assert off.task.robot.mass[-1] < sc.task.robot.mass[-1]
+    assert "attached" not in off.raw["robot"]["urdf_source"]
+
+
+@pytest.mark.parametrize("locked, key, fragment", [
+    ({"panda_finger_joint3": 0.0}, "robot.locked.panda_finger_joint3",
+     'no such joint (did you mean "panda_finger_joint2"?)'),
+    ({"panda_finger_joint1": 0.5}, "robot.locked.panda_finger_joint1", "is outside its range [0, 0.04]"),
+    ({"panda_finger_joint2": 0.01}, "robot.locked.panda_finger_joint2",
+     'follows joint "panda_finger_joint1" (<mimic>): lock that one'),
+    ({"panda_joint3": 0.0}, "robot.locked.panda_joint3", "is on the chain: it moves"),
+    ({"panda_finger_joint1": "open"}, "robot.locked.panda_finger_joint1", "expected a number"),
+    ([0.0], "robot.locked", "expected a table of joint names"),
+])
+def test_urdf_bad_locked_joints(tmp_path, locked, key, fragment):
+    with pytest.raises(UserError) as info:
+        scenario_from_dict(panda_dict(locked=locked), str(tmp_path / "p.toml"))
+    assert info.value.key == key and fragment in info.value.reason, str(info.value)
+
+
 def test_urdf_needs_acceleration_and_jerk_limits(cell):
     d = ur5_dict()
     del d["robot"]["limits"]

@@ -127,10 +127,24 @@ def _panda_without_fingers() -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def locked_model(model, locked: dict):
+    """pinocchio's own reduced model: ``model`` with the joints ``{name: position}``
+    locked (``buildReducedModel``, which merges their bodies into their parents)."""
+    ids = [model.getJointId(name) for name in locked]
+    q_ref = pin.neutral(model)
+    for name, q in locked.items():
+        q_ref[model.joints[model.getJointId(name)].idx_q] = q
+    return pin.buildReducedModel(model, ids, q_ref)
+
+
+PANDA_FINGERS = {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
+
+
 @pytest.mark.parametrize("payload", [False, True])
 def test_panda_against_pinocchio(payload):
+    """The whole URDF, the fingers locked at 0 (symbolic.urdf attaches them)."""
     robot = load_urdf(PANDA, tip_link="panda_hand_tcp", motor_inertia=np.full(7, 0.1), **_limits(7))
-    model = pin.buildModelFromXML(_panda_without_fingers())
+    model = locked_model(pin.buildModelFromUrdf(str(PANDA)), PANDA_FINGERS)
     model.armature[:] = 0.1
     assert robot.n_joints == model.nq == 7
     if payload:
@@ -140,9 +154,25 @@ def test_panda_against_pinocchio(payload):
     compare(robot, model, "panda_hand_tcp", seed=41 + payload)
 
 
-def test_panda_to_flange_ignores_the_hand():
-    """tip_link = panda_link8 (the flange): the hand below it is not part of the chain."""
-    robot = load_urdf(PANDA, tip_link="panda_link8", **_limits(7))
+def test_panda_without_attached_bodies_against_pinocchio_without_fingers():
+    """attached=False: the chain's links only (the fingers' branches left out)."""
+    robot = load_urdf(PANDA, tip_link="panda_hand_tcp", attached=False, **_limits(7))
+    compare(robot, pin.buildModelFromXML(_panda_without_fingers()), "panda_hand_tcp", seed=44)
+
+
+def test_panda_to_flange_carries_the_hand_and_the_fingers():
+    """tip_link = panda_link8 (the flange): the hand and the fingers (locked at 0.03 m
+    and, by its mimic, 0.03 m) hang on it; the tool frame is still the flange."""
+    locked = {"panda_finger_joint1": 0.03}
+    robot = load_urdf(PANDA, tip_link="panda_link8", locked=locked, **_limits(7))
+    model = locked_model(pin.buildModelFromUrdf(str(PANDA)),
+                         {"panda_finger_joint1": 0.03, "panda_finger_joint2": 0.03})
+    compare(robot, model, "panda_link8", seed=45)
+
+
+def test_panda_to_flange_without_attached_ignores_the_hand():
+    """tip_link = panda_link8, attached=False: the hand below it is not part of the chain."""
+    robot = load_urdf(PANDA, tip_link="panda_link8", attached=False, **_limits(7))
     root = ET.parse(PANDA).getroot()
     for el in list(root):
         if el.get("name") not in [f"panda_link{i}" for i in range(9)] + \
@@ -197,7 +227,7 @@ def test_worst_differences_are_rounding(capsys):
     add_payload(model, "tool0", *PAYLOAD)
     out["ur5"] = compare(robot, model, "tool0", seed=61)
     robot = load_urdf(PANDA, tip_link="panda_hand_tcp", **_limits(7)).with_payload(*PAYLOAD)
-    model = pin.buildModelFromXML(_panda_without_fingers())
+    model = locked_model(pin.buildModelFromUrdf(str(PANDA)), PANDA_FINGERS)
     add_payload(model, "panda_hand_tcp", *PAYLOAD)
     out["panda"] = compare(robot, model, "panda_hand_tcp", seed=62)
     out["puma560"] = compare(puma560().with_payload(*PAYLOAD), puma_in_pinocchio(PAYLOAD),
@@ -296,3 +326,45 @@ def test_small_urdf_merged_inertial_by_hand(tmp_path):
     # joint 2 sits 0.1 m along the bracket's x axis, behind the fixed joint's origin
     np.testing.assert_allclose(robot.origins[1][:3, 3], np.array([0.02, 0, 0.3]) + Rb @ [0.1, 0, 0],
                                rtol=0, atol=1e-15)
+
+
+# --- bodies past the tip: a gripper on the small arm's tool frame ----------------------
+
+GRIPPER = """
+  <link name="gripper"><inertial><origin xyz="0.01 0 0.04" rpy="0 0 0"/><mass value="0.53"/>
+    <inertia ixx="4e-4" ixy="0" ixz="0" iyy="5e-4" iyz="0" izz="3e-4"/></inertial></link>
+  <joint name="gripper_mount" type="fixed"><parent link="tool"/><child link="gripper"/>
+    <origin xyz="0 0 0.02" rpy="0 0 0.7"/></joint>
+  <link name="finger"><inertial><origin xyz="0 0.03 0.05" rpy="0.3 0 0"/><mass value="0.28"/>
+    <inertia ixx="2e-4" ixy="1e-5" ixz="0" iyy="1e-4" iyz="0" izz="2e-4"/></inertial></link>
+  <joint name="finger_joint" type="revolute"><parent link="gripper"/><child link="finger"/>
+    <origin xyz="0.02 0 0.08" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-0.2" upper="0.9" velocity="1.0" effort="5"/></joint>
+</robot>
+"""
+
+
+def test_a_gripper_past_the_tip_counts_in_the_dynamics(tmp_path, capsys):
+    """A 0.53 kg gripper body fixed on the tool frame and a 0.28 kg finger on it by a
+    revolute joint (the issue-24 case): with the finger locked (at 0, and at 0.6 rad)
+    the chain's torques, tool pose and Jacobian are pinocchio's for the whole URDF with
+    the finger joint locked; without attached they are not (the gap is printed)."""
+    path = tmp_path / "gripper.urdf"
+    path.write_text(SMALL.replace("</robot>", GRIPPER))
+    full = pin.buildModelFromUrdf(str(path))
+    for q_finger in (None, 0.6):
+        locked = {} if q_finger is None else {"finger_joint": q_finger}
+        robot = load_urdf(path, tip_link="tool", locked=locked, **_limits(3))
+        assert robot.mass[-1] == pytest.approx(0.5 + 0.53 + 0.28, abs=1e-15)
+        compare(robot, locked_model(full, {"finger_joint": q_finger or 0.0}), "tool", seed=81)
+    # the chain's links alone: the gripper's weight and inertia are missing
+    old = load_urdf(path, tip_link="tool", attached=False, **_limits(3))
+    model = locked_model(full, {"finger_joint": 0.0})
+    data = model.createData()
+    Q, QD, QDD = states(3, seed=82)
+    gap = max(float(np.abs(rnea_np(old, Q[k:k + 1], QD[k:k + 1], QDD[k:k + 1], friction=False)[0]
+                           - pin.rnea(model, data, pin.integrate(model, pin.neutral(model), Q[k]),
+                                      QD[k], QDD[k])).max()) for k in range(N_STATES))
+    with capsys.disabled():
+        print(f"\nwithout the bodies past the tip: torques off pinocchio's by up to {gap:.2f} N m")
+    assert gap > 0.5

@@ -132,7 +132,7 @@ def test_reference_against_pinocchio_torques_and_object_acceleration():
 def test_reference_against_pinocchio_on_the_urdf_arms(arm):
     """Torques of the URDF arms with a payload, pinocchio reading the same files itself
     (test_pinocchio.py's loaders: the UR5's quarter turns at full precision, the Panda
-    without its finger joints); the reference takes the payload as its own body."""
+    its finger joints locked at 0); the reference takes the payload as its own body."""
     pin = pytest.importorskip("pinocchio")  # an optional third-party reference (test extra)
     import test_pinocchio as tp
     from symbolic.urdf import load_urdf
@@ -142,7 +142,8 @@ def test_reference_against_pinocchio_on_the_urdf_arms(arm):
     else:
         robot = load_urdf(tp.PANDA, tip_link="panda_hand_tcp", motor_inertia=np.full(7, 0.1),
                           **tp._limits(7))
-        model, frame = pin.buildModelFromXML(tp._panda_without_fingers()), "panda_hand_tcp"
+        model = tp.locked_model(pin.buildModelFromUrdf(str(tp.PANDA)), tp.PANDA_FINGERS)
+        frame = "panda_hand_tcp"
         model.armature[:] = 0.1
     tp.add_payload(model, frame, *tp.PAYLOAD)
     data = model.createData()

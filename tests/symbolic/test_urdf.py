@@ -60,20 +60,46 @@ def test_ur5_chain():
     assert robot.name == "ur5" and np.all(robot.motor_inertia == 0) and np.all(robot.fc == 0)
 
 
-def test_panda_chain_one_sided_ranges_and_ignored_fingers():
+def test_panda_chain_one_sided_ranges_and_attached_fingers():
     c = read_urdf(PANDA, tip_link="panda_hand_tcp")
     assert c.n_joints == 7 and c.base_link == "panda_link0"
     np.testing.assert_array_equal(c.q_lower[[3, 5]], [-3.0718, -0.0175])
     np.testing.assert_array_equal(c.q_upper[[3, 5]], [-0.0698, 3.7525])
-    # link 7 carries the hand (fixed joints), not the fingers (prismatic branches)
-    assert c.mass[-1] == pytest.approx(0.735522 + 0.73, abs=1e-15)
+    # link 7 carries the hand (fixed joints) and the fingers (prismatic branches, locked
+    # at 0; the second follows the first by its <mimic>): the URDF's masses
+    assert c.mass[-1] == pytest.approx(0.735522 + 0.73 + 2 * 0.015, abs=1e-15)
+    assert c.attached == ("panda_leftfinger", "panda_rightfinger")
+    assert c.locked == (("panda_finger_joint1", 0.0), ("panda_finger_joint2", 0.0))
+    # without attached: the chain's own links only (the model before issue 24)
+    old = read_urdf(PANDA, tip_link="panda_hand_tcp", attached=False)
+    assert old.mass[-1] == pytest.approx(0.735522 + 0.73, abs=1e-15)
+    assert old.attached == () and old.locked == ()
     np.testing.assert_array_equal(c.fd, [0.003] * 7)
     np.testing.assert_allclose(c.tip[:3, 3], [0, 0, 0.107 + 0.1034], rtol=0, atol=1e-15)
     r = c.robot(**LIM)
     np.testing.assert_allclose(r.q_mid[3], (-3.0718 - 0.0698) / 2, rtol=0, atol=1e-15)
     with pytest.raises(ValueError, match="not symmetric"):
         r.q_max  # noqa: B018 (the back-compatibility bound refuses one-sided ranges)
-    assert read_urdf(PANDA, tip_link="panda_link8").mass[-1] == 0.735522  # hand past the tip
+    # the hand and fingers past the tip are carried by link 7; without attached not
+    assert read_urdf(PANDA, tip_link="panda_link8").mass[-1] == \
+        pytest.approx(0.735522 + 0.73 + 2 * 0.015, abs=1e-15)
+    assert read_urdf(PANDA, tip_link="panda_link8", attached=False).mass[-1] == 0.735522
+
+
+def test_locked_finger_default_given_and_without_attached(tmp_path):
+    """A finger hung on the last link by a revolute joint (range [-1, 1]): merged into
+    link 2, locked at 0 by default or where given; attached=False leaves it out."""
+    path = write(tmp_path, _finger())
+    c = read_urdf(path, tip_link="t")
+    assert c.attached == ("f",) and c.locked == (("finger", 0.0),) and c.mass[-1] == 2.0
+    given = read_urdf(path, tip_link="t", locked={"finger": 0.5})
+    assert given.locked == (("finger", 0.5),) and given.mass[-1] == 2.0
+    assert read_urdf(path, tip_link="t", attached=False).mass[-1] == 1.0
+    # a range without 0: locked at its nearest end
+    p2 = write(tmp_path, _finger().replace('lower="-1" upper="1" velocity="1" effort="10"/></joint><link name="t"',
+                                           'lower="0.2" upper="1" velocity="1" effort="10"/></joint><link name="t"'),
+               "arm2.urdf")
+    assert read_urdf(p2, tip_link="t").locked == (("finger", 0.2),)
 
 
 def test_default_base_and_tip(tmp_path):
@@ -130,6 +156,13 @@ def _loop(d):
     return arm(("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c"), ("j3", "revolute", "a", "c"))
 
 
+def _finger():
+    """TWO with a tool frame t on c (fixed) and a finger f hung on c by a revolute joint."""
+    return arm(("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c"), ("finger", "revolute", "c", "f"),
+               links=("a", "b", "c", "f"),
+               extra='<link name="t"/><joint name="tcp" type="fixed"><parent link="c"/><child link="t"/></joint>')
+
+
 BAD = {
     "missing file": (None, None, {}, "no such file"),
     "malformed XML": ('<robot name="x"><link name="a"></robot>', "line 1", {}, "malformed XML (mismatched tag"),
@@ -171,6 +204,15 @@ BAD = {
     "missing inertia attribute": (TWO.replace(' izz="0.1"', ""), 'link "b" <inertial> <inertia>', {},
                                   'has no "izz" attribute'),
     "duplicate link": (TWO.replace("</robot>", '<link name="a"/></robot>'), 'link "a"', {}, "defined twice"),
+    # locked joints (bodies off the chain): a finger f on link c, beside the tip link t
+    "locked: no such joint": (_finger(), 'locked joint "fingr"', {"tip_link": "t", "locked": {"fingr": 0.1}},
+                              'no such joint (did you mean "finger"?)'),
+    "locked: a joint of the chain": (_finger(), 'locked joint "j2"', {"tip_link": "t", "locked": {"j2": 0.1}},
+                                     "is on the chain: it moves"),
+    "locked: outside its range": (_finger(), 'locked joint "finger"',
+                                  {"tip_link": "t", "locked": {"finger": 1.5}}, "1.5 is outside its range [-1, 1]"),
+    "locked: a fixed joint": (_finger(), 'locked joint "tcp"', {"tip_link": "t", "locked": {"tcp": 0.0}},
+                              "is not a moving joint hung on the chain"),
 }
 
 
