@@ -182,14 +182,17 @@ def summary_markdown(record: RunRecord) -> str:
 
 def verdict_lines(record: RunRecord) -> list[str]:
     """One line per reported motion: its dense certificate's verdict, worst constraint
-    and where (:meth:`symbolic.certify.Certificate.line`)."""
+    and where (:meth:`symbolic.certify.Certificate.line`), and with obstacles whether it
+    is collision-free (:func:`motplan.collision_text.collision_phrase`)."""
+    from .collision_text import collision_phrase
     out = []
     for name, rec in record.algorithms.items():
         for which, sol in rec.solutions():
             label = f"{LABELS.get(name, name)} {which}"
             if which == "refined" and not rec.refined.accepted:
                 label += " (not accepted, the pick is kept)"
-            out.append(f"{label}: {sol.certificate.line()}")
+            clear = collision_phrase(record.task, sol.certificate, sol.trajectory.duration)
+            out.append(f"{label}: {sol.certificate.line()}" + (f"; {clear}" if clear else ""))
     sols = [s for _, s in record.polish.accepted()] if record.polish is not None else []
     if sols:
         certs = [s.refinement.solution.certificate for s in sols]
@@ -198,10 +201,15 @@ def verdict_lines(record: RunRecord) -> list[str]:
         name, v, t = certs[j].worst
         start = sols[j].start_member
         head = f"polished front: {len(sols)} refined motions"
-        out.append(f"{head}, {bad} NOT FEASIBLE at every instant" if bad else
-                   f"{head}, each feasible at every instant (closest to a limit: {name} "
-                   f"{v:+.3g} at t = {t:.3f} s, in the {sols[j].kind.replace('_', '-')} "
-                   f"refinement from {start.algorithm} member {start.index})")
+        line = (f"{head}, {bad} NOT FEASIBLE at every instant" if bad else
+                f"{head}, each feasible at every instant (closest to a limit: {name} "
+                f"{v:+.3g} at t = {t:.3f} s, in the {sols[j].kind.replace('_', '-')} "
+                f"refinement from {start.algorithm} member {start.index})")
+        if record.task.obstacles:
+            inside = sum(1 for c in certs if np.any(np.asarray(c.re_min) <= 1.0))
+            line += (f"; {inside} of them INSIDE an obstacle" if inside else
+                     "; each collision-free")
+        out.append(line)
     from .bounds import bound_lines
     out += [f"on a decision bound: {line}" for line in bound_lines(record)]
     return out

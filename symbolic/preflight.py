@@ -40,7 +40,7 @@ def _at_rest(task: Task, q: np.ndarray) -> dict:
     return {"tau": tau, "forces": np.array(f, float)}
 
 
-def _points(task: Task, q: np.ndarray) -> np.ndarray:
+def points_at(task: Task, q: np.ndarray) -> np.ndarray:
     """Base-frame positions (n_points, 3) of the collision points at ``q``."""
     frames = link_frames_np(task.robot, q)
     return np.array([frames[i, :3, :3] @ off + frames[i, :3, 3]
@@ -51,7 +51,7 @@ def _points(task: Task, q: np.ndarray) -> np.ndarray:
 def _inside(task: Task, q, times, margin: float) -> list[tuple[str, float]]:
     """``(obstacle, clearance)`` of every obstacle the configuration ``q`` is within
     ``margin`` of at all of ``times``."""
-    pts = _points(task, q)
+    pts = points_at(task, q)
     out = []
     for obs in task.obstacles:
         need = (1.0 + margin / float(np.min(obs.semi_axes))) ** 2
