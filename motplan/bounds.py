@@ -8,21 +8,26 @@ import numpy as np
 
 from .record import RunRecord, Solution
 
-REL = 1e-9  # relative to the bound's size: on the bound
+REL = 1e-4  # of the bound's range: on the bound (an interior-point solve stops short of it)
 
 
 def touches(task, sol: Solution) -> list[str]:
-    """What ``sol`` touches, one phrase each (empty: no bound)."""
+    """What ``sol`` touches, one phrase each (empty: no bound). Within :data:`REL` of
+    the range counts as on the bound: IPOPT, an interior-point method, ends a solve
+    held by a bound a little inside it (a Panda minimum-time refinement stopped by
+    duration_min = 2.5 s ended at 2.50004 s)."""
     out = []
     T = float(sol.trajectory.duration)
     lo, hi = (float(v) for v in task.trajectory.t_bounds)
     for name, b in (("duration_min", lo), ("duration_max", hi)):
-        if abs(T - b) <= REL * max(1.0, b):
+        if T == b:
             out.append(f"T = {T:.6g} s at {name}")
+        elif abs(T - b) <= REL * (hi - lo):
+            out.append(f"T = {T:.6g} s at {name} (within {REL:.0e} of its range)")
     V = np.asarray(sol.trajectory.control_points)[3:-3]  # the free control points
     if V.size:
         ql, qu = task.robot.q_lower, task.robot.q_upper
-        tol = REL * np.maximum(1.0, np.abs(np.concatenate([ql, qu]))).max()
+        tol = REL * (qu - ql)
         at = (np.abs(V - ql) <= tol) | (np.abs(V - qu) <= tol)
         for j in np.flatnonzero(at.any(axis=0)):
             out.append(f"a control point of joint {j + 1} at its range limit")

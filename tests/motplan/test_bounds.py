@@ -32,9 +32,14 @@ def test_a_motion_on_a_bound_is_named(fake):
     lo, hi = run.task.trajectory.t_bounds
     assert touches(run.task, pick) == [] and bound_lines(run) == []
     assert touches(run.task, _on(pick, duration=lo)) == [f"T = {lo:.6g} s at duration_min"]
-    assert touches(run.task, _on(pick, duration=hi * (1 + 1e-12))) == [
-        f"T = {hi * (1 + 1e-12):.6g} s at duration_max"]
-    assert touches(run.task, _on(pick, duration=lo * (1 + 1e-6))) == []  # near is not on
+    # within 1e-4 of the range: on it (IPOPT's interior point ends short of a bound that
+    # holds it: 2.50004 s for duration_min = 2.5 s on a Panda run); 1e-3 away is not
+    near = lo + 0.5e-4 * (hi - lo)
+    assert touches(run.task, _on(pick, duration=near)) == [
+        f"T = {near:.6g} s at duration_min (within 1e-04 of its range)"]
+    assert touches(run.task, _on(pick, duration=hi - 0.9e-4 * (hi - lo))) == [
+        f"T = {hi - 0.9e-4 * (hi - lo):.6g} s at duration_max (within 1e-04 of its range)"]
+    assert touches(run.task, _on(pick, duration=lo + 1e-3 * (hi - lo))) == []
     V = pick.trajectory.control_points.copy()
     V[4, 1] = run.task.robot.q_upper[1]  # a free control point of joint 2 on its range
     assert touches(run.task, _on(pick, control_points=V)) == [
