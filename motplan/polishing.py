@@ -68,9 +68,10 @@ def start_pool(F: np.ndarray) -> np.ndarray:
     clear of every obstacle (z3 = 0) when there are any, else all. Every refinement
     keeps the motion clear of the obstacles (:func:`refine.stage._re_lower_bounds`), so
     from a member that passes through one it must first be pushed out: on the Panda
-    shelf (seed 1) the two fastest members (1.606 and 1.639 s) touch the bottle and
-    their minimum-time refinements ended at 3.089 and 7.877 s, slower than the fastest
-    clear member (2.267 s). On the paper task no member is clear (its start and goal lie
+    shelf without its duration_min (seed 1, before its fingers were attached) the two
+    fastest members (1.606 and 1.639 s) touch the bottle and their minimum-time
+    refinements ended at 3.089 and 7.877 s, slower than the fastest clear member
+    (2.267 s). On the paper task no member is clear (its start and goal lie
     in obstacles): all are candidates, as before."""
     clear = np.flatnonzero(F[:, Z3] <= 0.0)
     return clear if len(clear) else np.arange(len(F))
