@@ -12,6 +12,8 @@ TRAJECTORY_KEYS = ("segments", "degree", "weight_pattern", "nodes", "check_nodes
 
 
 def _plain(v):
+    """Arrays, tuples and numpy scalars as plain lists and numbers (JSON-serialisable;
+    also the scenario echo's, :mod:`motplan.scenario.tables`)."""
     if isinstance(v, np.ndarray):
         return v.tolist()
     if isinstance(v, (tuple, list)):

@@ -11,7 +11,8 @@ from symbolic.robot import GRAVITY, Robot, puma560_table
 from symbolic.urdf import UrdfError, read_urdf
 
 from ..errors import UserError
-from .tables import _build, _depth, _plain, _Table
+from ..record.task import _plain
+from .tables import _build, _depth, _Table
 
 PRESETS = {"puma560": puma560_table}  # name -> Robot.from_dh keywords (DH-frame inertials)
 _DESCRIPTION = ("a", "alpha", "d", "theta", "mass", "com", "inertia", "motor_inertia", "fc", "fd")

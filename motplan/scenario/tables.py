@@ -3,7 +3,7 @@ rejected up front, ``k`` or ``k_deg``, typed getters that raise :class:`UserErro
 the file, the key and the reason), the array checks behind it, the mapping of a
 :mod:`symbolic` dataclass's ``ValueError`` to the key the user wrote (:func:`_build`),
 the retired keys, and the conversions of values for the echo (:func:`_floats`,
-:func:`_plain`)."""
+:func:`motplan.record.task._plain`)."""
 from __future__ import annotations
 
 import math
@@ -15,17 +15,6 @@ import numpy as np
 from ..errors import UserError, did_you_mean, kind_of
 
 _REQUIRED = object()
-
-
-def _plain(v):
-    """Arrays, tuples and numpy scalars as plain lists and numbers (JSON-serialisable)."""
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, (tuple, list)):
-        return [_plain(x) for x in v]
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
 
 
 # ---------------------------------------------------------------------- reading tables
