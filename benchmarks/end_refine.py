@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     ref = refine_pick(fine, lift(prob.param, fine.param, X[k]), F.min(0), F.max(0), opts)
     after = f"{ref.f[i]:.6g}" if ref.accepted else "kept"
-    print(f"{OBJECTIVES[i]}: {F[k, i]:.6g} -> {after}; {ref.status}; {ref.reason}; "
+    print(f"{OBJECTIVES[i]}: {F[k, i]:.6g} -> {after}; {ref.status}; {ref.reason_for('member')}; "
           f"{ref.iterations} iterations, {time.perf_counter() - t0:.1f} s")
     return 0
 
