@@ -67,9 +67,7 @@ def frame_times(duration: float, fps: int = FPS) -> np.ndarray:
 def _wire(obs, t: float, n_u: int = 13, n_v: int = 7) -> list:
     """Wireframe segments of the obstacle at time ``t``: meridians and parallels, each
     an (k, 3) array [m] (c(t) = c0 + v t, R(t) = Rz(spin t), DESIGN section 2)."""
-    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u), np.linspace(0, np.pi, n_v))
-    a = obs.semi_axes
-    P = np.stack([a[0] * np.cos(u) * np.sin(v), a[1] * np.sin(u) * np.sin(v), a[2] * np.cos(v)])
+    P = obs.surface(n_u, n_v)  # an ellipsoid's, or a box's, plane's, capsule's, cylinder's
     c, R = obs.pose(t)
     P = np.einsum("ij,jkl->ikl", R, P) + c[:, None, None]
     P = np.moveaxis(P, 0, -1)  # (n_v, n_u, 3)

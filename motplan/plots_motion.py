@@ -21,9 +21,9 @@ from .plots_style import (BEYOND_ALPHA, JOINT_COLOURS, MOTION_ROWS, OBSTACLE_COL
 
 # ---------------------------------------------------------------------- Fig. 8
 def _ellipsoid(obs, t: float, n_u: int = 24, n_v: int = 12):
-    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u), np.linspace(0, np.pi, n_v))
-    a = obs.semi_axes
-    P = np.stack([a[0] * np.cos(u) * np.sin(v), a[1] * np.sin(u) * np.sin(v), a[2] * np.cos(v)])
+    """The obstacle's surface grid (3, n_v, n_u) at time ``t`` (an ellipsoid's, or a
+    box's, plane's, capsule's, cylinder's: :meth:`symbolic.task.Obstacle.surface`)."""
+    P = obs.surface(n_u, n_v)
     c, R = obs.pose(t)  # c(t) = c0 + v t, R(t) = Rz(spin t)
     P = np.einsum("ij,jkl->ikl", R, P) + c[:, None, None]
     return P

@@ -115,6 +115,17 @@ def scenario_lines(record: RunRecord, task) -> list[str]:
     return lines
 
 
+def _obstacle_data(o) -> dict:
+    """What the page draws of an obstacle: its record, and for a box, plane, capsule or
+    cylinder its surface grid in the body frame (``surface``, (n_v, n_u, 3), rounded to
+    0.1 mm), which the page moves as it moves an ellipsoid's."""
+    from .record.task import obstacle_to_json
+    d = obstacle_to_json(o)
+    if o.kind != "ellipsoid":
+        d["surface"] = np.round(np.moveaxis(o.surface(), 0, -1), 4).tolist()
+    return d
+
+
 def verdicts(record: RunRecord) -> list[dict]:
     """Each reported motion's dense verdict (its certificate, DESIGN 4): label, feasible,
     the constraint closest to its limit, its value and time."""
@@ -182,8 +193,7 @@ def report_data(run_dir, record: RunRecord | None = None) -> dict:
         "polished_label": "on the polished front" if record.polish is not None
         else "non-dominated (all fronts)",
         "objectives": _axes(F),
-        "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
-                       "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
+        "obstacles": [_obstacle_data(o) for o in task.obstacles],
         "margin": record.collision_margin,
         "f_range": [task.gripper.f_min, task.gripper.f_max],
         "n_joints": robot.n_joints,

@@ -54,8 +54,9 @@ def _same(a, b) -> bool:
 
 def _geometry(obstacles) -> list:
     """Obstacles without their names, in a fixed order."""
-    return sorted(({"center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
-                    "velocity": o.velocity.tolist(), "spin": o.spin} for o in obstacles), key=repr)
+    from .record.task import obstacle_to_json
+    return sorted(({k: v for k, v in obstacle_to_json(o).items() if k != "name"}
+                   for o in obstacles), key=repr)
 
 
 def _task_value(task, key: str):

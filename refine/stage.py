@@ -236,7 +236,7 @@ def _re_lower_bounds(problem, x0, margin):
     re = problem.sample(x0)["re"]  # (N, n_obs * n_pts); the ends are the start and goal
     lb, needs = [], []
     for o, obs in enumerate(task.obstacles):
-        need = (1.0 + margin / float(np.min(obs.semi_axes))) ** 2
+        need = (1.0 + margin / obs.scale) ** 2
         for k in range(n_pts):
             col = re[:, o * n_pts + k]
             lb.append(min(need, col[0], col[-1]))

@@ -13,6 +13,15 @@ floored at 1e-6), otherwise 0. The smooth signed clearance used by the refinemen
 bound on the distance outside (the gap between the ellipsoid and its scaled copy
 through the point) and negative inside.
 
+The other obstacle kinds (box, half-space ``plane``, capsule, cylinder: issue 24) enter
+the same machinery through ``r_e = max(1 + d / s, 0)^2``, ``d`` the exact signed
+distance of :mod:`symbolic.shapes` and ``s`` the deepest a point can be inside
+(:attr:`symbolic.task.Obstacle.scale`; 1 m for a plane): ``r_e > 1`` iff the point is
+outside, ``clearance = (sqrt(r_e) - 1) s = d`` exactly outside and to ``-s`` inside (a
+plane's depth beyond 1 m reads as 1 m), the penalty of eqs. (22)/(24) becomes
+``1 / (1 + d / s)^4`` inside, and the certification bounds r_e between samples as for
+the ellipsoids. The paper's ellipsoids are computed exactly as before.
+
 Functions take an array module ``xp`` so the same formulas serve numpy and CasADi.
 """
 from __future__ import annotations
@@ -22,15 +31,33 @@ import numpy as np
 RE_FLOOR = 1e-6
 
 
-def eccentricity(obs, p, t, cos=np.cos, sin=np.sin):
+def eccentricity(obs, p, t, cos=np.cos, sin=np.sin, xp=None):
     """``r_e`` of point(s) ``p`` (3, ...) at time(s) ``t`` for obstacle ``obs`` (its pose:
-    :meth:`symbolic.task.Obstacle.motion`)."""
+    :meth:`symbolic.task.Obstacle.motion`): eq. (23) for an ellipsoid; for the other
+    kinds ``max(1 + d / s, 0)^2`` with ``d`` the point's signed distance to the solid
+    (:func:`symbolic.shapes.signed_distance`) and ``s`` = :attr:`Obstacle.scale` (module
+    docstring). ``xp``: the array module of ``p`` (numpy, or ``casadi`` for SX; by
+    default casadi when ``cos`` is ``casadi.cos``)."""
     c, ct, st = obs.motion(t, cos, sin)
     d = [p[k] - c[k] for k in range(3)]
     if obs.spin != 0.0:  # R(t)^T d
         d = [ct * d[0] + st * d[1], -st * d[0] + ct * d[1], d[2]]
-    ax = obs.semi_axes
-    return (d[0] / ax[0]) ** 2 + (d[1] / ax[1]) ** 2 + (d[2] / ax[2]) ** 2
+    if obs.kind == "ellipsoid":
+        ax = obs.semi_axes
+        return (d[0] / ax[0]) ** 2 + (d[1] / ax[1]) ** 2 + (d[2] / ax[2]) ** 2
+    if xp is None:
+        xp = np if cos is np.cos else __import__("casadi")
+    R0 = obs.rotation
+    if R0 is not None:  # R0^T d: into the solid's own frame
+        d = [R0[0, k] * d[0] + R0[1, k] * d[1] + R0[2, k] * d[2] for k in range(3)]
+    from .shapes import signed_distance
+    if xp is np:
+        local = np.stack([np.asarray(v, float) for v in d])
+    else:
+        local = xp.vertcat(*d)
+    sd = signed_distance(obs.solid, local, xp)
+    g = xp.fmax(1.0 + sd / obs.scale, 0.0)
+    return g * g
 
 
 def penalty_numpy(re_min) -> np.ndarray:
@@ -40,8 +67,10 @@ def penalty_numpy(re_min) -> np.ndarray:
 
 
 def clearance(obs, re, sqrt=np.sqrt):
-    """Smooth signed clearance [m] (see module docstring)."""
-    return (sqrt(re) - 1.0) * float(np.min(obs.semi_axes))
+    """Smooth signed clearance [m] (see module docstring; ``obs.scale`` is the smallest
+    semi-axis of an ellipsoid, for which this is the paper's, and makes it the exact
+    signed distance of the other kinds outside)."""
+    return (sqrt(re) - 1.0) * obs.scale
 
 
 def collision_offsets(robot, tool_offset, mode: str) -> list:

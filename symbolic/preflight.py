@@ -54,7 +54,7 @@ def _inside(task: Task, q, times, margin: float) -> list[tuple[str, float]]:
     pts = points_at(task, q)
     out = []
     for obs in task.obstacles:
-        need = (1.0 + margin / float(np.min(obs.semi_axes))) ** 2
+        need = (1.0 + margin / obs.scale) ** 2
         re = np.array([[obstacles.eccentricity(obs, p, t) for p in pts] for t in times])
         if np.all(re.min(axis=1) < need):
             out.append((obs.name, float(obstacles.clearance(obs, re.min()))))

@@ -259,16 +259,49 @@ def squeeze_distance(r_g, tool) -> float:
 
 # ---------------------------------------------------------------------- obstacles
 def eccentricity(obs, p, t) -> np.ndarray:
-    """Eq. (23) for points ``p`` (M, 3) at times ``t`` (M,): ``r_e`` (M,)."""
+    """Eq. (23) for points ``p`` (M, 3) at times ``t`` (M,): ``r_e`` (M,); for a box,
+    plane, capsule or cylinder ``max(1 + d / s, 0)^2`` with the signed distance ``d``
+    of :func:`signed_distance_by_projection` (not :mod:`symbolic.shapes`' formulas)."""
     centre, Rz = obs.pose(np.asarray(t, float))  # c0 + v t, Rz(omega t) (M, 3), (M, 3, 3)
     d = np.asarray(p, float) - centre
     local = np.einsum("mji,mj->mi", Rz, d)  # the body frame sees R^T d
-    return np.sum((local / obs.semi_axes) ** 2, axis=1)
+    if obs.kind == "ellipsoid":
+        return np.sum((local / obs.semi_axes) ** 2, axis=1)
+    if obs.rotation is not None:
+        local = local @ obs.rotation  # R0^T x for each row x
+    g = np.maximum(1.0 + signed_distance_by_projection(obs.kind, obs.size, local) / obs.scale, 0.0)
+    return g * g
+
+
+def signed_distance_by_projection(kind: str, size, x) -> np.ndarray:
+    """Signed distance [m] of points ``x`` (M, 3), in the solid's frame, to a ``box``
+    (half-extents), ``plane`` (z <= 0), ``capsule`` or ``cylinder`` ((radius,
+    half_length) about z): outside, the distance to the closest point of the solid
+    (found by clipping, not by :mod:`symbolic.shapes`' branch-free formula); inside,
+    minus the distance to the closest boundary piece (each face, the side, each cap)."""
+    x = np.asarray(x, float)
+    if kind == "plane":
+        return x[:, 2].copy()
+    if kind == "box":
+        h = np.asarray(size, float)
+        out = np.linalg.norm(x - np.clip(x, -h, h), axis=1)
+        depth = np.min(h - np.abs(x), axis=1)
+        return np.where(out > 0, out, -np.maximum(depth, 0.0))
+    r, L = size
+    if kind == "capsule":
+        z = np.clip(x[:, 2], -L, L)
+        return np.linalg.norm(x - np.stack([0 * z, 0 * z, z], axis=1), axis=1) - r
+    rho = np.hypot(x[:, 0], x[:, 1])  # cylinder
+    cr, cz = np.minimum(rho, r), np.clip(x[:, 2], -L, L)
+    out = np.hypot(rho - cr, x[:, 2] - cz)
+    depth = np.minimum(r - rho, L - np.abs(x[:, 2]))
+    return np.where(out > 0, out, -np.maximum(depth, 0.0))
 
 
 def clearance(obs, re) -> np.ndarray:
-    """Signed clearance [m]: ``(sqrt(r_e) - 1) min(axes)``."""
-    return (np.sqrt(re) - 1.0) * np.min(obs.semi_axes)
+    """Signed clearance [m]: ``(sqrt(r_e) - 1) s``, ``s`` the smallest semi-axis of an
+    ellipsoid (:attr:`symbolic.task.Obstacle.scale` for the other kinds)."""
+    return (np.sqrt(re) - 1.0) * obs.scale
 
 
 def penalty(re_min) -> np.ndarray:

@@ -14,10 +14,17 @@ from .robot import Robot, puma560
 
 @dataclass(frozen=True)
 class Obstacle:
-    """An ellipsoid (a sphere when all semi-axes are equal), fixed or moving.
+    """An ellipsoid (a sphere when all semi-axes are equal), or a box, half-space
+    (``plane``), capsule or cylinder (:mod:`symbolic.shapes`), fixed or moving.
 
-    Centre ``c(t) = center + velocity t`` [m]; orientation ``R(t) = Rz(spin t)``
-    [rad/s] about the base z axis (DESIGN section 2).
+    Centre ``c(t) = center + velocity t`` [m]; orientation ``R(t) = Rz(spin t) R0``
+    [rad/s] about the base z axis (DESIGN section 2), ``R0`` = ``rotation`` (identity by
+    default; the shape's own frame in the base frame). ``kind`` ``"ellipsoid"`` keeps the
+    paper's obstacle exactly (``semi_axes``); the other kinds take ``size``: a box its
+    half-extents (3), a capsule or cylinder ``(radius, half_length)`` along its z axis,
+    a plane nothing (the half-space below the xy plane of its frame, z its outward
+    normal); their ``semi_axes`` are the half-sizes of the shape's bounding box in its
+    frame (1 m for a plane), used only to draw a marker (:meth:`from_solid`).
     """
 
     name: str
@@ -25,6 +32,11 @@ class Obstacle:
     semi_axes: np.ndarray
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     spin: float = 0.0
+    kind: str = "ellipsoid"
+    size: tuple = ()
+    rotation: np.ndarray | None = None
+
+    KINDS = ("ellipsoid", "box", "plane", "capsule", "cylinder")
 
     def __post_init__(self):
         for k in ("center", "semi_axes", "velocity"):
@@ -37,10 +49,68 @@ class Obstacle:
         if not np.isfinite(self.spin):
             raise ValueError(f"obstacle '{self.name}' field 'spin': must be finite")
         object.__setattr__(self, "spin", float(self.spin))
+        if self.kind not in self.KINDS:
+            raise ValueError(f"obstacle '{self.name}' field 'kind': one of {', '.join(self.KINDS)}, "
+                             f"got {self.kind!r}")
+        if self.rotation is not None:
+            R = np.asarray(self.rotation, float)
+            if R.shape != (3, 3) or not np.all(np.isfinite(R)) or \
+                    np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+                raise ValueError(f"obstacle '{self.name}' field 'rotation': expected a 3 x 3 "
+                                 "rotation matrix")
+            object.__setattr__(self, "rotation", None if np.array_equal(R, np.eye(3)) else R)
+        object.__setattr__(self, "size", tuple(float(v) for v in np.asarray(self.size, float).reshape(-1)))
+        try:
+            self.solid  # noqa: B018 (validates the size of the kind)
+        except ValueError as exc:
+            raise ValueError(f"obstacle '{self.name}' field 'size': {exc}") from None
+
+    @classmethod
+    def from_solid(cls, name, kind: str, size, center, rotation=None, velocity=(0, 0, 0),
+                   spin=0.0) -> "Obstacle":
+        """A box, plane, capsule or cylinder (``size`` as the class docstring says)."""
+        size = tuple(float(v) for v in np.asarray(size, float).reshape(-1))
+        need = {"box": 3, "plane": 0, "capsule": 2, "cylinder": 2}.get(kind)
+        if need is not None and len(size) != need:
+            raise ValueError(f"obstacle '{name}' field 'size': a {kind} takes {need} numbers, "
+                             f"got {len(size)}")
+        half = {"box": lambda: size, "plane": lambda: (1.0, 1.0, 1.0),
+                "capsule": lambda: (size[0], size[0], size[1] + size[0]),
+                "cylinder": lambda: (size[0], size[0], size[1])}
+        if kind not in half:
+            raise ValueError(f"obstacle '{name}' field 'kind': one of {', '.join(half)}, got {kind!r}")
+        try:
+            axes = np.asarray(half[kind](), float)
+        except IndexError:
+            raise ValueError(f"obstacle '{name}' field 'size': too few numbers for a {kind}") from None
+        return cls(name, center, np.where(axes > 0, axes, 1.0), velocity, spin, kind, size, rotation)
+
+    @property
+    def solid(self):
+        """The :mod:`symbolic.shapes` solid of a non-ellipsoid kind (None: an ellipsoid)."""
+        from . import shapes
+        k, s = self.kind, self.size
+        if k == "ellipsoid":
+            return None
+        need = {"box": 3, "plane": 0, "capsule": 2, "cylinder": 2}[k]
+        if len(s) != need:
+            raise ValueError(f"a {k} takes {need} numbers, got {len(s)}")
+        return {"box": lambda: shapes.Box(s), "plane": lambda: shapes.Plane(),
+                "capsule": lambda: shapes.Capsule(*s), "cylinder": lambda: shapes.Cylinder(*s)}[k]()
+
+    @property
+    def scale(self) -> float:
+        """The length [m] that turns r_e into metres (:func:`symbolic.obstacles.clearance`):
+        an ellipsoid's smallest semi-axis; for the other kinds the deepest a point can be
+        inside (a box's smallest half-extent, a capsule's radius, a cylinder's smaller of
+        radius and half-length), 1 m for a plane."""
+        k, s = self.kind, self.size
+        return {"ellipsoid": lambda: float(np.min(self.semi_axes)), "box": lambda: min(s),
+                "plane": lambda: 1.0, "capsule": lambda: s[0], "cylinder": lambda: min(s)}[k]()
 
     @property
     def is_sphere(self) -> bool:
-        return bool(np.all(self.semi_axes == self.semi_axes[0]))
+        return self.kind == "ellipsoid" and bool(np.all(self.semi_axes == self.semi_axes[0]))
 
     def motion(self, t, cos=np.cos, sin=np.sin):
         """The pose at time(s) ``t`` [s] in parts, for numpy (a float or an array of times)
@@ -53,13 +123,64 @@ class Obstacle:
 
     def pose(self, t):
         """``(c(t), R(t))`` in numpy at time(s) ``t`` [s] (a float or an array of shape
-        S): the centre (S + (3,)) [m] and the orientation ``Rz(spin t)`` (S + (3, 3)),
-        which turns the obstacle's body frame into the base frame."""
+        S): the centre (S + (3,)) [m] and the spin ``Rz(spin t)`` (S + (3, 3)), which
+        turns the obstacle's body frame (its :meth:`surface` coordinates, ``R0``
+        applied) into the base frame."""
         t = np.asarray(t, float)
         c, co, si = self.motion(t)
         R = np.zeros(t.shape + (3, 3))
         R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = co, -si, si, co, 1.0
         return np.stack(c, axis=-1), R
+
+    def surface(self, n_u: int = 24, n_v: int = 12, plane_half: float = 0.6) -> np.ndarray:
+        """A (3, n_v, n_u) grid [m] of the surface in the body frame (``R0`` applied;
+        :meth:`pose` moves it), for drawing: an ellipsoid's meridians and parallels; a
+        box, capsule or cylinder as rings around its z axis (a box's through its
+        corners) from the bottom centre up the side to the top centre; a plane as a
+        square of half-side ``plane_half`` in its xy plane."""
+        u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u), np.linspace(0, np.pi, n_v))
+        if self.kind == "ellipsoid":
+            a = self.semi_axes
+            return np.stack([a[0] * np.cos(u) * np.sin(v), a[1] * np.sin(u) * np.sin(v),
+                             a[2] * np.cos(v)])
+        if self.kind == "plane":
+            x, y = np.meshgrid(np.linspace(-plane_half, plane_half, n_u),
+                               np.linspace(-plane_half, plane_half, n_v))
+            P = np.stack([x, y, np.zeros_like(x)])
+        else:
+            ring, rows = self._rings(n_u, n_v)
+            P = np.stack([rows[:, :1] * ring[0][None, :], rows[:, :1] * ring[1][None, :],
+                          np.broadcast_to(rows[:, 1:], (n_v, n_u))])
+        return P if self.rotation is None else np.einsum("ij,jkl->ikl", self.rotation, P)
+
+    def _rings(self, n_u: int, n_v: int):
+        """(ring (2, n_u): the outline of the cross-section at scale 1, rows (n_v, 2):
+        each row's scale of the ring and height z) of a box, capsule or cylinder."""
+        if self.kind == "box":
+            hx, hy, hz = self.size
+            corners = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy], [hx, hy]])
+            per = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(corners, axis=0), axis=1))])
+            s = np.linspace(0.0, per[-1], n_u)
+            for c in per[1:-1]:  # the corners on the ring: the nearest samples moved there
+                s[int(np.argmin(np.abs(s - c)))] = c
+            ring = np.stack([np.interp(s, per, corners[:, 0]), np.interp(s, per, corners[:, 1])])
+            k = max(1, n_v // 4)
+            z = np.concatenate([np.full(k, -hz), np.linspace(-hz, hz, n_v - 2 * k), np.full(k, hz)])
+            scale = np.concatenate([np.linspace(0, 1, k, endpoint=False), np.ones(n_v - 2 * k),
+                                    np.linspace(1, 0, k + 1)[1:]])
+            return ring, np.stack([scale, z], axis=1)
+        r, L = self.size
+        ang = np.linspace(0, 2 * np.pi, n_u)
+        ring = np.stack([r * np.cos(ang), r * np.sin(ang)])
+        if self.kind == "cylinder":
+            k = max(1, n_v // 4)
+            z = np.concatenate([np.full(k, -L), np.linspace(-L, L, n_v - 2 * k), np.full(k, L)])
+            scale = np.concatenate([np.linspace(0, 1, k, endpoint=False), np.ones(n_v - 2 * k),
+                                    np.linspace(1, 0, k + 1)[1:]])
+            return ring, np.stack([scale, z], axis=1)
+        phi = np.linspace(np.pi, 0.0, n_v)  # capsule: bottom pole, side, top pole
+        z = r * np.cos(phi) + np.where(phi > np.pi / 2, -L, L)
+        return ring, np.stack([np.sin(phi), z], axis=1)
 
     @classmethod
     def sphere(cls, name, center, radius, velocity=(0, 0, 0)):

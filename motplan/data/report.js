@@ -285,14 +285,17 @@
     return Plotly.react("fig-motion", traces, layout, { displaylogo: false });
   }
   function ellipsoid(o, t) {
-    const nu = 24, nv = 12, X = [], Y = [], Z = [];
+    // an ellipsoid's meridians and parallels, or the surface grid the record gives
+    // (o.surface: a box, plane, capsule or cylinder, in its body frame)
+    const S = o.surface, nu = S ? S[0].length : 24, nv = S ? S.length : 12, X = [], Y = [], Z = [];
     const c = Math.cos(o.spin * t), s = Math.sin(o.spin * t);
     for (let a = 0; a < nv; a++) {
       const v = Math.PI * a / (nv - 1), rx = [], ry = [], rz = [];
       for (let b = 0; b < nu; b++) {
         const u = 2 * Math.PI * b / (nu - 1);
-        const px = o.semi_axes[0] * Math.cos(u) * Math.sin(v), py = o.semi_axes[1] * Math.sin(u) * Math.sin(v);
-        const pz = o.semi_axes[2] * Math.cos(v);
+        const px = S ? S[a][b][0] : o.semi_axes[0] * Math.cos(u) * Math.sin(v);
+        const py = S ? S[a][b][1] : o.semi_axes[1] * Math.sin(u) * Math.sin(v);
+        const pz = S ? S[a][b][2] : o.semi_axes[2] * Math.cos(v);
         rx.push(c * px - s * py + o.center[0] + o.velocity[0] * t);
         ry.push(s * px + c * py + o.center[1] + o.velocity[1] * t);
         rz.push(pz + o.center[2] + o.velocity[2] * t);

@@ -23,6 +23,26 @@ def _plain(v):
     return v
 
 
+def obstacle_to_json(o: Obstacle) -> dict:
+    """An obstacle's record: name, centre, semi-axes, velocity, spin; a box, plane,
+    capsule or cylinder also its ``kind``, ``size`` and ``rotation`` (3 x 3, when not
+    the identity). An ellipsoid's record is the format-3 one of earlier versions."""
+    out = {"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
+           "velocity": o.velocity.tolist(), "spin": o.spin}
+    if o.kind != "ellipsoid":
+        out.update(kind=o.kind, size=list(o.size))
+        if o.rotation is not None:
+            out["rotation"] = o.rotation.tolist()
+    return out
+
+
+def obstacle_from_json(o: dict) -> Obstacle:
+    """The inverse of :func:`obstacle_to_json`."""
+    return Obstacle(o["name"], o["center"], o["semi_axes"], o.get("velocity", (0, 0, 0)),
+                    o.get("spin", 0.0), o.get("kind", "ellipsoid"), tuple(o.get("size", ())),
+                    o.get("rotation"))
+
+
 def task_to_json(task: Task, n_samples: bool = True) -> dict:
     """Everything in ``task`` as JSON values (robot, motion, payload, gripper,
     obstacles, trajectory settings) and, with ``n_samples``, the search grid's size."""
@@ -33,8 +53,7 @@ def task_to_json(task: Task, n_samples: bool = True) -> dict:
         "payload_in_dynamics": bool(task.payload_in_dynamics),
         "tool_offset": task.tool_offset.tolist(),
         "gripper": {k: _plain(getattr(task.gripper, k)) for k in GRIPPER_KEYS},
-        "obstacles": [{"name": o.name, "center": o.center.tolist(), "semi_axes": o.semi_axes.tolist(),
-                       "velocity": o.velocity.tolist(), "spin": o.spin} for o in task.obstacles],
+        "obstacles": [obstacle_to_json(o) for o in task.obstacles],
         "trajectory": {k: _plain(getattr(task.trajectory, k)) for k in TRAJECTORY_KEYS},
         "collision_points": task.collision_points,
     }
@@ -53,8 +72,7 @@ def task_from_json(d: dict, where: str, payload_in_dynamics: bool = True) -> Tas
         g = d.get("gripper", {})
         gripper = Gripper(**{k: tuple(v) if isinstance(v, list) else v for k, v in g.items()
                              if k in GRIPPER_KEYS})
-        obs = tuple(Obstacle(o["name"], o["center"], o["semi_axes"], o.get("velocity", (0, 0, 0)),
-                             o.get("spin", 0.0)) for o in d.get("obstacles", []))
+        obs = tuple(obstacle_from_json(o) for o in d.get("obstacles", []))
         pid = d.get("payload_in_dynamics", payload_in_dynamics)
         tr = d["trajectory"]
         spec = TrajectorySpec(segments=int(tr["segments"]),

@@ -44,8 +44,9 @@ Rules (``examples/README.md`` and the example files show the schema):
   ``tau_max``.
 - ``[[obstacles]]``: a sphere (``radius``) or ellipsoid (``semi_axes``) around
   ``center``, or the sphere/ellipsoid circumscribing a box ``box_min``/``box_max``
-  (DESIGN section 2), moving with ``velocity`` [m/s] and spinning about the base z
-  axis with ``spin`` [rad/s] (geometrically void for a sphere, but kept).
+  (DESIGN section 2), or a box, plane, capsule or cylinder as itself
+  (:mod:`motplan.scenario.obstacles`), moving with ``velocity`` [m/s] and spinning about
+  the base z axis with ``spin`` [rad/s] (geometrically void for a sphere, but kept).
 - ``collision.margin`` [m], the clearance the refinement keeps, is passed on as
   ``Scenario.refine.margin``.
 - ``codegen.flags`` always end up containing ``-fPIC``, ``-shared`` (a shared library

@@ -1,5 +1,6 @@
-"""``[[obstacles]]`` (spheres, ellipsoids, boxes circumscribed; moving and spinning) as
-:class:`symbolic.task.Obstacle`, and ``[collision]`` as a :class:`CollisionSection`."""
+"""``[[obstacles]]`` (spheres, ellipsoids, boxes circumscribed; boxes, planes, capsules
+and cylinders as themselves; moving and spinning) as :class:`symbolic.task.Obstacle`,
+and ``[collision]`` as a :class:`CollisionSection`."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -53,18 +54,29 @@ def read_obstacles(data, file: str):
     for i, d in enumerate(data):
         t = _Table(d, f"obstacles[{i}]", file,
                    ("name", "shape", "center", "radius", "semi_axes", "box_min", "box_max",
-                    "velocity"), ("spin",))
+                    "velocity", "half_extents", "length", "normal", "axis", "quaternion",
+                    "rotation"), ("spin", "rpy"))
         name = t.text("name", f"obstacle{i + 1}")
         if name in names:
             raise t.error("name", f'duplicate obstacle name "{name}"')
         names.add(name)
+        if t.has("shape"):  # an unknown shape named before what its keys would be
+            t.text("shape", _REQUIRED, ("sphere", "ellipsoid") + SOLIDS)
+        if isinstance(d, dict) and d.get("shape") in SOLIDS:
+            obs, r = _solid(t, name, file)
+            out.append(obs)
+            raw.append(r)
+            continue
+        for k in _SOLID_KEYS:
+            if t.has(k):
+                raise t.error(k, f"only used with shape = {' / '.join(repr(x) for x in SOLIDS)}")
         sizes = [k for k in ("radius", "semi_axes") if t.has(k)]
         box = [k for k in ("box_min", "box_max") if t.has(k)]
         if len(sizes) + bool(box) != 1:
             raise t.error("shape", "give exactly one of 'radius' (sphere), 'semi_axes' "
                                    "(ellipsoid) or 'box_min' and 'box_max' (a box to circumscribe)")
         implied = {"radius": "sphere", "semi_axes": "ellipsoid"}.get(sizes[0] if sizes else "", "sphere")
-        shape = t.text("shape", implied, ("sphere", "ellipsoid"))
+        shape = t.text("shape", implied, ("sphere", "ellipsoid") + SOLIDS)
         if sizes and shape != implied:
             article = "a sphere" if implied == "sphere" else "an ellipsoid"
             raise t.error(sizes[0], f"'{sizes[0]}' describes {article}, but shape is \"{shape}\"")
@@ -99,3 +111,86 @@ def read_obstacles(data, file: str):
         r.update({"velocity": obs.velocity.tolist(), "spin": obs.spin})
         raw.append(r)
     return tuple(out), raw
+
+
+SOLIDS = ("box", "plane", "capsule", "cylinder")  # the kinds of symbolic.shapes
+_SOLID_KEYS = ("half_extents", "length", "normal", "axis", "quaternion", "rotation", "rpy")
+_SOLID_ALLOWED = {  # beside name, shape, velocity, spin
+    "box": ("center", "half_extents", "box_min", "box_max", "rpy", "quaternion", "rotation"),
+    "plane": ("center", "normal", "rpy", "quaternion", "rotation"),
+    "capsule": ("center", "radius", "length", "axis", "rpy", "quaternion", "rotation"),
+    "cylinder": ("center", "radius", "length", "axis", "rpy", "quaternion", "rotation"),
+}
+
+
+def _solid(t: _Table, name: str, file: str):
+    """``(obstacle, raw)`` of a box, plane, capsule or cylinder (README "Describing the
+    cell"): its centre, size and orientation (one of ``rpy`` fixed-axis roll-pitch-yaw as
+    in URDF, ``quaternion`` [x, y, z, w], a ``rotation`` matrix, or for a plane its
+    outward ``normal`` and for a capsule or cylinder its ``axis``; default: the base
+    frame's axes)."""
+    shape = t.data["shape"]
+    for k in t.data:
+        base = k[:-4] if k.endswith("_deg") else k
+        if base not in ("name", "shape", "velocity", "spin") + _SOLID_ALLOWED[shape]:
+            raise t.error(k, f"not used with shape = \"{shape}\"")
+    velocity = t.array("velocity", (3,), (0.0, 0.0, 0.0))
+    spin = t.number("spin", 0.0)
+    orient = [k for k in ("rpy", "quaternion", "rotation", "normal", "axis") if t.has(k)]
+    if len(orient) > 1:
+        raise t.error(orient[1], f"give one orientation, not both '{orient[0]}' and '{orient[1]}'")
+    R = _orientation(t, orient[0]) if orient else None
+    if shape == "box" and (t.has("box_min") or t.has("box_max")):
+        if t.has("center") or t.has("half_extents") or orient:
+            raise t.error("box_min", "box_min/box_max give an axis-aligned box: no center, "
+                                     "half_extents or orientation with them")
+        lo, hi = t.array("box_min", (3,)), t.array("box_max", (3,))
+        if np.any(hi <= lo):
+            j = int(np.argmax(hi <= lo))
+            raise t.error("box_max", f"box_max[{j}] must exceed box_min[{j}] ({hi[j]:g} <= {lo[j]:g})")
+        center, size = (lo + hi) / 2, (hi - lo) / 2
+    else:
+        center = t.array("center", (3,))
+        size = {"box": lambda: t.array("half_extents", (3,), gt=0.0),
+                "plane": lambda: np.zeros(0),
+                "capsule": lambda: np.array([t.number("radius", _REQUIRED, gt=0.0),
+                                             t.number("length", _REQUIRED, gt=0.0) / 2]),
+                "cylinder": lambda: np.array([t.number("radius", _REQUIRED, gt=0.0),
+                                              t.number("length", _REQUIRED, gt=0.0) / 2])}[shape]()
+    keys = {"center": t.sub("center"), "velocity": t.sub("velocity"),
+            "spin": t.used.get("spin", t.sub("spin")), "size": t.sub("half_extents"),
+            "rotation": t.used.get(orient[0], t.sub(orient[0])) if orient else t.sub("rotation")}
+    obs = _build(Obstacle.from_solid, file, keys, t.key, name, shape, size, center, R,
+                 velocity, spin)
+    r = {"name": name, "shape": shape, "center": obs.center.tolist()}
+    if shape == "box":
+        r["half_extents"] = list(obs.size)
+    elif shape in ("capsule", "cylinder"):
+        r.update(radius=obs.size[0], length=2 * obs.size[1])
+    if obs.rotation is not None:
+        r["rotation"] = obs.rotation.tolist()
+    r.update({"velocity": obs.velocity.tolist(), "spin": obs.spin})
+    return obs, r
+
+
+def _orientation(t: _Table, key: str) -> np.ndarray:
+    """The rotation matrix (solid frame -> base frame) that ``key`` of ``t`` describes."""
+    from symbolic.robot import rot_x, rot_y, rot_z, z_to
+    if key == "rpy":
+        r, p, y = t.array("rpy", (3,))  # (in rad; rpy_deg converted by the table)
+        return rot_z(y) @ rot_y(p) @ rot_x(r)
+    if key == "rotation":
+        R = t.array("rotation", (3, 3))
+        if np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+            raise t.error("rotation", "not a rotation matrix (orthonormal, determinant 1)")
+        return R
+    v = t.array(key, (4,) if key == "quaternion" else (3,))
+    n = float(np.linalg.norm(v))
+    if not n > 1e-12:
+        raise t.error(key, "must not be zero")
+    if key == "quaternion":
+        x, y, z, w = v / n
+        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return z_to(v / n)  # normal (plane) or axis (capsule, cylinder): the solid's z
