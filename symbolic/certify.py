@@ -168,6 +168,30 @@ def _worst_place(model, c: int, va, vb, da, db, h) -> float:
     return float(SUB[int(np.argmax(np.abs(F)))])
 
 
+def _dense_re_min(problem, x, o: int, ta: float, tb: float, rounds: int = 3) -> float:
+    """Obstacle ``o``'s smallest r_e over the collision points near the check interval
+    ``[ta, tb]`` (and its neighbours), by the numpy model (:func:`symbolic.numeric.
+    physics_np`) on 101 instants, zoomed ``rounds`` times around the smallest. For a box,
+    capsule or cylinder: inside the solid its r_e has kinks (the medial surfaces, where
+    two faces are equally near), where the check grid's cubic interpolants miss the
+    minimum either way: on a UR5 bin cell they put a pick's z3 1.6 % below the dense
+    value, at a box corner 0.3 % above. The paper's ellipsoids have a smooth r_e and
+    keep the interpolated minimum."""
+    from .numeric import physics_np
+    npts = len(problem.model.points)
+    T, h = float(x[0]), tb - ta
+    rec = problem.param.to_record(x)
+    lo, hi, best = max(0.0, ta - h), min(T, tb + h), math.inf
+    for _ in range(rounds):
+        tt = np.linspace(lo, hi, 101)
+        re = physics_np(problem.task, rec, tt)["re"][:, o * npts:(o + 1) * npts].min(axis=1)
+        k = int(np.argmin(re))
+        best = min(best, float(re[k]))
+        w = (hi - lo) / 100
+        lo, hi = max(0.0, tt[k] - w), min(T, tt[k] + w)
+    return max(best, 0.0)
+
+
 def certificate(problem, x, re_lower=None, per_constraint: int = 2):
     """The :class:`Certificate` of decision vector ``x`` and the instants to add to a
     refinement: ``(certificate, points)``, ``points`` a list of ``(u, span)`` at the
@@ -210,6 +234,10 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
     npts = len(model.points)
     n_obs = model.n_obs
     hmin = [max(float(Rh[o * npts:(o + 1) * npts].min()), 0.0) for o in range(n_obs)]
+    for o, obs in enumerate(model.task.obstacles):
+        if hmin[o] <= 1.0 and obs.kind != "ellipsoid":  # a penalty from a kinked r_e
+            i, k = np.unravel_index(int(np.argmin(Rh[o * npts:(o + 1) * npts])), Rh[0:npts].shape)
+            hmin[o] = _dense_re_min(problem, x, o, t[a[k]], t[b[k]])
     z3 = float(np.sum(obstacles.penalty_numpy(hmin))) if n_obs else 0.0
     re_min, re_time = np.empty(n_obs), np.empty(n_obs)
     for o in range(n_obs):

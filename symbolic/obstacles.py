@@ -15,8 +15,8 @@ through the point) and negative inside.
 
 The other obstacle kinds (box, half-space ``plane``, capsule, cylinder: issue 24) enter
 the same machinery through ``r_e = max(1 + d / s, 0)^2``, ``d`` the exact signed
-distance of :mod:`symbolic.shapes` and ``s`` the deepest a point can be inside
-(:attr:`symbolic.task.Obstacle.scale`; 1 m for a plane): ``r_e > 1`` iff the point is
+distance of :mod:`symbolic.shapes` and ``s`` the deepest a point can be inside, at
+least 0.1 m (:attr:`symbolic.task.Obstacle.scale`; 1 m for a plane): ``r_e > 1`` iff the point is
 outside, ``clearance = (sqrt(r_e) - 1) s = d`` exactly outside and to ``-s`` inside (a
 plane's depth beyond 1 m reads as 1 m), the penalty of eqs. (22)/(24) becomes
 ``1 / (1 + d / s)^4`` inside, and the certification bounds r_e between samples as for

@@ -98,15 +98,23 @@ class Obstacle:
         return {"box": lambda: shapes.Box(s), "plane": lambda: shapes.Plane(),
                 "capsule": lambda: shapes.Capsule(*s), "cylinder": lambda: shapes.Cylinder(*s)}[k]()
 
+    MIN_SCALE = 0.1  # [m]: the smallest scale of a box, capsule or cylinder
+
     @property
     def scale(self) -> float:
         """The length [m] that turns r_e into metres (:func:`symbolic.obstacles.clearance`):
         an ellipsoid's smallest semi-axis; for the other kinds the deepest a point can be
         inside (a box's smallest half-extent, a capsule's radius, a cylinder's smaller of
-        radius and half-length), 1 m for a plane."""
+        radius and half-length), but at least :data:`MIN_SCALE` (a 1 cm wall's r_e would
+        otherwise change by 8,000 per metre: IPOPT's refinements of a bin cell then ended
+        worse than their starts), and 1 m for a plane."""
         k, s = self.kind, self.size
-        return {"ellipsoid": lambda: float(np.min(self.semi_axes)), "box": lambda: min(s),
-                "plane": lambda: 1.0, "capsule": lambda: s[0], "cylinder": lambda: min(s)}[k]()
+        if k == "ellipsoid":
+            return float(np.min(self.semi_axes))
+        if k == "plane":
+            return 1.0
+        deepest = {"box": lambda: min(s), "capsule": lambda: s[0], "cylinder": lambda: min(s)}[k]()
+        return max(deepest, self.MIN_SCALE)
 
     @property
     def is_sphere(self) -> bool:

@@ -216,3 +216,30 @@ def test_seven_joint_arm_end_to_end(cli, tmp_path):
     assert len(runs) == 2
     for r in runs:
         assert json.loads((r / "result.json").read_text())["constraints"] == list(constraint_names(7))
+
+
+def test_the_bin_cell_is_boxes_and_planes_and_its_straight_motion_hits_the_post():
+    """examples/ur5_bin_cell.toml (issue 24): boxes and a plane only; the pre-flight
+    passes; the straight joint-space motion at T = 3 s meets every constraint but runs
+    3 cm into the fence post, passing the others by what the file's comments state
+    (clearances by reference.signed_distance_by_projection through physics_np)."""
+    sc = load_scenario(EXAMPLES / "ur5_bin_cell.toml")
+    task = sc.task
+    assert {o.kind for o in task.obstacles} == {"box", "plane"} and len(task.obstacles) == 9
+    assert task.collision_points == "arm"
+    assert preflight(task, sc.collision.margin, sc.collision.allow_ends_inside) == []
+    p = sc.problem(compiled=False)
+    x = p.param.straight_line(3.0)
+    t = np.linspace(0.0, 3.0, 20001)
+    ph = physics_np(task, p.param.to_record(x), t)
+    cl = ph["clearance"].reshape(len(t), len(task.obstacles), -1).min(axis=2)
+    names = [o.name for o in task.obstacles]
+    low = dict(zip(names, cl.min(axis=0)))
+    assert low["fence_post"] == pytest.approx(-0.028, abs=5e-4)
+    assert t[np.argmin(cl[:, names.index("fence_post")])] == pytest.approx(1.32, abs=0.01)
+    assert low["bin_wall_left"] == pytest.approx(0.045, abs=5e-4)
+    assert low["conveyor"] == pytest.approx(0.083, abs=5e-4)
+    assert min(v for k, v in low.items() if k != "fence_post") >= 0.045
+    assert cl[0].min() > sc.collision.margin and cl[-1].min() > sc.collision.margin
+    G, RE, Z3 = p.certify(x[None])
+    assert G.max() < 0 and Z3[0] > 0

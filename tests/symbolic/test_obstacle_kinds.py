@@ -120,13 +120,19 @@ def test_a_box_corner_between_the_nodes_is_caught(corner_case):
     at_nodes = p.sample(x)["re"][:, 0]
     assert at_nodes.min() > 1.0  # the search's nodes see the tool clear of the box
     cert, _ = certificate(p, x)
-    # the true smallest r_e: 1 cm inside a 2 cm half-extent, (1 - 0.01 / 0.02)^2 = 0.25
-    assert cert.re_min[0] <= 0.25 + 1e-3 and abs(cert.re_time[0] - t_star) < 0.05
+    # the true smallest r_e: 1 cm inside, (1 - 0.01 / s)^2, s = 0.1 m (Obstacle.MIN_SCALE)
+    assert p.task.obstacles[0].scale == 0.1
+    assert cert.re_min[0] <= 0.81 + 1e-3 and abs(cert.re_time[0] - t_star) < 0.05
     # the certified depth is an upper bound: 10 mm, or a little more from the hull
     assert re.match(r"INSIDE obstacle corner \(up to 1[01] mm deep", collision_phrase(p.task, cert, x[0]))
-    rep = check_solution(p.task, p.param.to_record(x), p.evaluate_one(x)[0])
+    rep = check_solution(p.task, p.param.to_record(x), p.reported_objectives(x, cert.z3))
     (c,) = rep["clearance"]
     assert c["min_clearance"] == pytest.approx(-0.01, abs=2e-4) and not rep["collision_free"]
+    # the reported z3 is the dense one (verify's 1e-3): inside, a box's r_e has a kink
+    # where faces are equally near (the corner's diagonal here), which the check grid's
+    # interpolants smooth over; the certificate refines that minimum densely
+    (z3,) = [o for o in rep["objectives"] if o["name"] == "z3_obstacle"]
+    assert z3["ok"] and z3["rel_diff"] <= 1e-3, z3
 
 
 def test_the_refinement_clears_the_corner(corner_case):
