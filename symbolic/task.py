@@ -12,6 +12,16 @@ import numpy as np
 from .robot import Robot, puma560
 
 
+def _cap_side_cap(n_v: int, half: float) -> np.ndarray:
+    """(n_v, 2) rows of (ring scale, z) of a flat-capped solid of half-height ``half``:
+    the bottom cap from its centre out, the side up, the top cap in to its centre."""
+    k = max(1, n_v // 4)
+    z = np.concatenate([np.full(k, -half), np.linspace(-half, half, n_v - 2 * k), np.full(k, half)])
+    scale = np.concatenate([np.linspace(0, 1, k, endpoint=False), np.ones(n_v - 2 * k),
+                            np.linspace(1, 0, k + 1)[1:]])
+    return np.stack([scale, z], axis=1)
+
+
 @dataclass(frozen=True)
 class Obstacle:
     """An ellipsoid (a sphere when all semi-axes are equal), or a box, half-space
@@ -172,20 +182,12 @@ class Obstacle:
             for c in per[1:-1]:  # the corners on the ring: the nearest samples moved there
                 s[int(np.argmin(np.abs(s - c)))] = c
             ring = np.stack([np.interp(s, per, corners[:, 0]), np.interp(s, per, corners[:, 1])])
-            k = max(1, n_v // 4)
-            z = np.concatenate([np.full(k, -hz), np.linspace(-hz, hz, n_v - 2 * k), np.full(k, hz)])
-            scale = np.concatenate([np.linspace(0, 1, k, endpoint=False), np.ones(n_v - 2 * k),
-                                    np.linspace(1, 0, k + 1)[1:]])
-            return ring, np.stack([scale, z], axis=1)
+            return ring, _cap_side_cap(n_v, hz)
         r, L = self.size
         ang = np.linspace(0, 2 * np.pi, n_u)
         ring = np.stack([r * np.cos(ang), r * np.sin(ang)])
         if self.kind == "cylinder":
-            k = max(1, n_v // 4)
-            z = np.concatenate([np.full(k, -L), np.linspace(-L, L, n_v - 2 * k), np.full(k, L)])
-            scale = np.concatenate([np.linspace(0, 1, k, endpoint=False), np.ones(n_v - 2 * k),
-                                    np.linspace(1, 0, k + 1)[1:]])
-            return ring, np.stack([scale, z], axis=1)
+            return ring, _cap_side_cap(n_v, L)
         phi = np.linspace(np.pi, 0.0, n_v)  # capsule: bottom pole, side, top pole
         z = r * np.cos(phi) + np.where(phi > np.pi / 2, -L, L)
         return ring, np.stack([np.sin(phi), z], axis=1)

@@ -80,3 +80,33 @@ def test_bad_obstacles_are_one_line_naming_the_key(obstacle, key, fragment):
     with pytest.raises(UserError) as info:
         _with([obstacle])
     assert info.value.key == f"obstacles[0].{key}" and fragment in info.value.reason, str(info.value)
+
+
+def test_a_run_with_a_box_reads_back_and_the_report_draws_its_surface(tmp_path):
+    """A run folder (fake_run: the in-memory model) of the paper task with a turned box
+    beside its obstacles: the record reads the box back, and the report's data carry
+    its surface grid (what report.js draws instead of an ellipsoid)."""
+    from dataclasses import replace
+
+    from fake_run import make_run, small_task
+
+    from motplan.record import load_run
+    from motplan.report import report_data
+    from symbolic.task import Obstacle
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    box = Obstacle.from_solid("crate", "box", (0.1, 0.05, 0.2), [0.4, 0.3, 0.2], R)
+    task = small_task()
+    run = make_run(tmp_path / "run", replace(task, obstacles=task.obstacles + (box,)),
+                   algorithms=("nsga2",), refined=False)
+    got = load_run(run).task.obstacles[-1]
+    assert (got.kind, got.size) == ("box", (0.1, 0.05, 0.2))
+    np.testing.assert_array_equal(got.rotation, R)
+    data = report_data(run)
+    drawn = [o for o in data["obstacles"] if o["name"] == "crate"][0]
+    S = np.asarray(drawn["surface"])
+    assert S.shape == (12, 24, 3) and "surface" not in data["obstacles"][0]  # ellipsoids: none
+    np.testing.assert_allclose(S, np.moveaxis(box.surface(), 0, -1), atol=5e-5)
+    # the grid lies on the box: |x| = 0.05 or |y| = 0.1 or |z| = 0.2 (x and y turned)
+    local = S.reshape(-1, 3) @ R
+    on = np.isclose(np.abs(local), [0.1, 0.05, 0.2], atol=1e-4).any(axis=1)
+    assert on.all()
