@@ -170,21 +170,23 @@ def _worst_place(model, c: int, va, vb, da, db, h) -> float:
 
 def _dense_re_min(problem, x, o: int, ta: float, tb: float, rounds: int = 3) -> float:
     """Obstacle ``o``'s smallest r_e over the collision points near the check interval
-    ``[ta, tb]`` (and its neighbours), by the numpy model (:func:`symbolic.numeric.
-    physics_np`) on 101 instants, zoomed ``rounds`` times around the smallest. For a box,
+    ``[ta, tb]`` (and its neighbours), by the numpy kinematics (:func:`symbolic.numeric.
+    eccentricities_np`) on 101 instants, zoomed ``rounds`` times around the smallest. For a box,
     capsule or cylinder: inside the solid its r_e has kinks (the medial surfaces, where
     two faces are equally near), where the check grid's cubic interpolants miss the
     minimum either way: on a UR5 bin cell they put a pick's z3 1.6 % below the dense
     value, at a box corner 0.3 % above. The paper's ellipsoids have a smooth r_e and
     keep the interpolated minimum."""
-    from .numeric import physics_np
+    from .numeric import eccentricities_np
+    from .trajectory import motion_from_record
     npts = len(problem.model.points)
     T, h = float(x[0]), tb - ta
     rec = problem.param.to_record(x)
     lo, hi, best = max(0.0, ta - h), min(T, tb + h), math.inf
     for _ in range(rounds):
         tt = np.linspace(lo, hi, 101)
-        re = physics_np(problem.task, rec, tt)["re"][:, o * npts:(o + 1) * npts].min(axis=1)
+        q = motion_from_record(rec, tt)["q"]
+        re = eccentricities_np(problem.task, q, tt)[1][:, o * npts:(o + 1) * npts].min(axis=1)
         k = int(np.argmin(re))
         best = min(best, float(re[k]))
         w = (hi - lo) / 100

@@ -318,22 +318,33 @@ def physics_np(task: Task, rec: dict, t, span=None) -> dict:
     f1, f2 = grasp.finger_forces(task.gripper, load.T)
     d_g = float(np.hypot(task.payload_com[0] - task.tool_offset[0],
                          task.payload_com[2] - task.tool_offset[2]))
+    pts, re, cl = eccentricities_np(task, q, m["t"])
+    m.update(tau=tau, forces=np.stack([f1, f2], axis=1), load=load,
+             grasp_torque=grasp.grasp_torque(task.gripper, f1, f2, load.T, d_g),
+             manip=manipulability_np(robot, q), tool=pts[0],
+             power_sq=np.sum((tau * qd) ** 2, axis=1), re=re, clearance=cl)
+    return m
+
+
+def eccentricities_np(task: Task, q: np.ndarray, t: np.ndarray):
+    """``(points, re, clearance)`` at configurations ``q`` (M, n) and times ``t`` (M,):
+    the collision points' positions (a list of (M, 3), the tool's first) and each
+    obstacle's r_e and clearance per point, (M, n_obstacles * n_points), obstacle-major
+    (the kinematics only: what :func:`physics_np` and the certificate's dense minimum
+    share)."""
+    robot = task.robot
     frames = link_frames_np(robot, q)
     pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3]
            for i, off in obstacles.collision_offsets(robot, task.tool_offset, task.collision_points)]
     re, cl = [], []
     for obs in task.obstacles:
         for p in pts:
-            e = obstacles.eccentricity(obs, p.T, m["t"])
+            e = obstacles.eccentricity(obs, p.T, t)
             re.append(e)
             cl.append(obstacles.clearance(obs, e))
-    n = len(m["t"])
-    stack = (lambda v: np.stack(v, axis=1)) if re else (lambda v: np.zeros((n, 0)))
-    m.update(tau=tau, forces=np.stack([f1, f2], axis=1), load=load,
-             grasp_torque=grasp.grasp_torque(task.gripper, f1, f2, load.T, d_g),
-             manip=manipulability_np(robot, q), tool=pts[0],
-             power_sq=np.sum((tau * qd) ** 2, axis=1), re=stack(re), clearance=stack(cl))
-    return m
+    if not re:
+        return pts, np.zeros((len(t), 0)), np.zeros((len(t), 0))
+    return pts, np.stack(re, axis=1), np.stack(cl, axis=1)
 
 
 def constraint_values(task: Task, ph: dict) -> np.ndarray:

@@ -26,18 +26,18 @@ Functions take an array module ``xp`` so the same formulas serve numpy and CasAD
 """
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 RE_FLOOR = 1e-6
 
 
-def eccentricity(obs, p, t, cos=np.cos, sin=np.sin, xp=None):
+def eccentricity(obs, p, t, cos=np.cos, sin=np.sin):
     """``r_e`` of point(s) ``p`` (3, ...) at time(s) ``t`` for obstacle ``obs`` (its pose:
     :meth:`symbolic.task.Obstacle.motion`): eq. (23) for an ellipsoid; for the other
     kinds ``max(1 + d / s, 0)^2`` with ``d`` the point's signed distance to the solid
-    (:func:`symbolic.shapes.signed_distance`) and ``s`` = :attr:`Obstacle.scale` (module
-    docstring). ``xp``: the array module of ``p`` (numpy, or ``casadi`` for SX; by
-    default casadi when ``cos`` is ``casadi.cos``)."""
+    (:func:`symbolic.shapes.signed_distance`, in numpy or CasADi as ``p`` is) and ``s`` =
+    :attr:`Obstacle.scale` (module docstring)."""
     c, ct, st = obs.motion(t, cos, sin)
     d = [p[k] - c[k] for k in range(3)]
     if obs.spin != 0.0:  # R(t)^T d
@@ -45,16 +45,14 @@ def eccentricity(obs, p, t, cos=np.cos, sin=np.sin, xp=None):
     if obs.kind == "ellipsoid":
         ax = obs.semi_axes
         return (d[0] / ax[0]) ** 2 + (d[1] / ax[1]) ** 2 + (d[2] / ax[2]) ** 2
-    if xp is None:
-        xp = np if cos is np.cos else __import__("casadi")
     R0 = obs.rotation
     if R0 is not None:  # R0^T d: into the solid's own frame
         d = [R0[0, k] * d[0] + R0[1, k] * d[1] + R0[2, k] * d[2] for k in range(3)]
     from .shapes import signed_distance
-    if xp is np:
-        local = np.stack([np.asarray(v, float) for v in d])
+    if isinstance(d[0], (ca.SX, ca.MX)):
+        xp, local = ca, ca.vertcat(*d)
     else:
-        local = xp.vertcat(*d)
+        xp, local = np, np.stack([np.asarray(v, float) for v in d])
     sd = signed_distance(obs.solid, local, xp)
     g = xp.fmax(1.0 + sd / obs.scale, 0.0)
     return g * g

@@ -12,6 +12,9 @@ import numpy as np
 from .robot import Robot, puma560
 
 
+_SIZE_COUNT = {"box": 3, "plane": 0, "capsule": 2, "cylinder": 2}  # numbers in Obstacle.size
+
+
 def _cap_side_cap(n_v: int, half: float) -> np.ndarray:
     """(n_v, 2) rows of (ring scale, z) of a flat-capped solid of half-height ``half``:
     the bottom cap from its centre out, the side up, the top cap in to its centre."""
@@ -80,7 +83,7 @@ class Obstacle:
                    spin=0.0) -> "Obstacle":
         """A box, plane, capsule or cylinder (``size`` as the class docstring says)."""
         size = tuple(float(v) for v in np.asarray(size, float).reshape(-1))
-        need = {"box": 3, "plane": 0, "capsule": 2, "cylinder": 2}.get(kind)
+        need = _SIZE_COUNT.get(kind)
         if need is not None and len(size) != need:
             raise ValueError(f"obstacle '{name}' field 'size': a {kind} takes {need} numbers, "
                              f"got {len(size)}")
@@ -102,7 +105,7 @@ class Obstacle:
         k, s = self.kind, self.size
         if k == "ellipsoid":
             return None
-        need = {"box": 3, "plane": 0, "capsule": 2, "cylinder": 2}[k]
+        need = _SIZE_COUNT[k]
         if len(s) != need:
             raise ValueError(f"a {k} takes {need} numbers, got {len(s)}")
         return {"box": lambda: shapes.Box(s), "plane": lambda: shapes.Plane(),

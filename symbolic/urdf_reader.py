@@ -106,6 +106,14 @@ class _Reader:
         R = snap(rot_z(y) @ rot_y(p) @ rot_x(r))  # fixed-axis roll, pitch, yaw
         return transform(R, xyz)
 
+    def _axis(self, el, where) -> np.ndarray:
+        """The unit ``<axis xyz>`` of joint element ``el`` (default x)."""
+        axis = self._numbers(el.find("axis"), "xyz", 3, where + " <axis>", (1.0, 0.0, 0.0))
+        norm = np.linalg.norm(axis)
+        if norm < 1e-12:
+            raise UrdfError(self.file, where + " <axis>", "zero vector")
+        return axis / norm
+
     def _inertial(self, link: str):
         """(mass, com (3,), inertia about the com (3, 3)) in the link frame, or None."""
         el = self.links[link].find("inertial")
@@ -188,7 +196,7 @@ class _Reader:
             if name not in self.locked:
                 why = ("is on the chain: it moves" if name in moving else
                        "is not a moving joint hung on the chain" if name in self.joints else
-                       "no such joint" + self._hint_joint(name))
+                       "no such joint" + self._hint(name, self.joints))
                 raise UrdfError(self.file, f'locked joint "{name}"', why)
         tip_T = X
         mass, com, inertia = np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3, 3))
@@ -204,11 +212,7 @@ class _Reader:
         fc, fd, continuous, axes = np.zeros(n), np.zeros(n), [], np.zeros((n, 3))
         for i, j in enumerate(moving):
             el, where = self.joints[j], f'joint "{j}"'
-            axis = self._numbers(el.find("axis"), "xyz", 3, where + " <axis>", (1.0, 0.0, 0.0))
-            norm = np.linalg.norm(axis)
-            if norm < 1e-12:
-                raise UrdfError(self.file, where + " <axis>", "zero vector")
-            axes[i] = snap(axis / norm)
+            axes[i] = snap(self._axis(el, where))
             limit = el.find("limit")
             cont = el.get("type") == "continuous"
             continuous.append(cont)
@@ -265,11 +269,7 @@ class _Reader:
         kind = el.get("type")
         if kind not in MOVING + ("prismatic",):
             raise UrdfError(self.file, where, f'type "{kind}" cannot be locked')
-        axis = self._numbers(el.find("axis"), "xyz", 3, where + " <axis>", (1.0, 0.0, 0.0))
-        norm = np.linalg.norm(axis)
-        if norm < 1e-12:
-            raise UrdfError(self.file, where + " <axis>", "zero vector")
-        axis = axis / norm
+        axis = self._axis(el, where)
         limit = el.find("limit")
         lo = -math.inf if kind == "continuous" else self._number(limit, "lower", where + " <limit>", -math.inf)
         hi = math.inf if kind == "continuous" else self._number(limit, "upper", where + " <limit>", math.inf)
@@ -330,12 +330,9 @@ class _Reader:
                                              "give tip_link")
         return leaves[0]
 
-    def _hint_joint(self, name):
-        close = difflib.get_close_matches(name, list(self.joints), n=1)
-        return f' (did you mean "{close[0]}"?)' if close else ""
-
-    def _hint(self, name):
-        close = difflib.get_close_matches(name, list(self.links), n=1)
+    def _hint(self, name, names=None):
+        """`` (did you mean "x"?)`` for the closest of ``names`` (default: the links)."""
+        close = difflib.get_close_matches(name, list(self.links if names is None else names), n=1)
         return f' (did you mean "{close[0]}"?)' if close else ""
 
 
