@@ -69,7 +69,7 @@ convex-hull property); T within [{t_lo:g}, {t_hi:g}] s is the range the planner 
 {functions}
 
 Objectives `f` (6): {objectives} (z6 is to be maximised).
-Constraints `g` ({n_constr} = 5 x {n_joints} joints + 2), each <= 0 when met: {constraints}.
+Constraints `g` ({n_constr} = 5 x {n_joints} joints + 2{n_clear_text}), each <= 0 when met: {constraints}.
 
 Every function follows CasADi's calling convention: `arg` and `res` are arrays of
 pointers to the inputs and outputs (dense, column-major: Fortran order), `iw` and `w`
@@ -111,7 +111,7 @@ EXAMPLE = r"""/* example.c: the straight joint-space motion of {name}, evaluated
 #define N_JOINTS {n_joints}
 #define N_FREE {n_free}  /* free control points */
 #define N_VAR (1 + N_JOINTS * N_FREE)
-#define N_CONSTR {n_constr}  /* 5 N_JOINTS + 2 */
+#define N_CONSTR {n_constr}  /* 5 N_JOINTS + 2{n_clear_c} */
 
 static const casadi_real start[N_JOINTS] = {{{start_c}}};  /* q_1 [rad] */
 static const casadi_real goal[N_JOINTS] = {{{goal_c}}};  /* q_m [rad] */
@@ -212,18 +212,26 @@ def _c_list(v) -> str:
     return ", ".join(repr(float(a)) for a in v)
 
 
+def _clear_count(task, fmt: str) -> str:
+    """``fmt`` with the number of clearance constraint rows, or "" without any."""
+    k = len(task.clear_rows)
+    return fmt.format(k) if k else ""
+
+
 def _texts(scenario, problem, funcs, p: str, flags) -> tuple[str, str]:
     """``(README.md, example.c)``."""
     par, task = problem.param, scenario.task
     n = task.robot.n_joints
     fmt = dict(name=scenario.name, p=p, n_free=par.n_free, T=EXAMPLE_DURATION,
                n_joints=n, n_constr=problem.n_constr,
+               n_clear_c=_clear_count(task, " + {} clearance rows"),
                start_c=_c_list(task.start), goal_c=_c_list(task.goal),
                f_names=", ".join(f'"{n}"' for n in OBJECTIVES),
                g_names=", ".join(f'"{n}"' for n in problem.constraint_names))
     example = EXAMPLE.format(**fmt)
     readme = README.format(
         **fmt, source=scenario.source, casadi=ca.__version__, flags=" ".join(flags),
+        n_clear_text=_clear_count(task, " + {} clearance rows, one per obstacle kept clear"),
         n_var=par.n_var, n_ctrl=par.n_ctrl, n_free_plus_1=par.n_free + 1,
         knots=", ".join(f"{k:g}" for k in par.knots),
         weights=", ".join(f"{w:g}" for w in par.weights),

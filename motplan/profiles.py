@@ -63,6 +63,13 @@ certified feasible at every instant):
   (``[refine] segments = 32`` asks for them). The paper profile refines in the search's
   own space (None).
 
+Collision-free means feasible (``[collision] constraint``): in the default profile each
+obstacle's clearance, at least ``collision.margin`` at every instant, is a constraint of
+the search (:func:`symbolic.preflight.clearance_margins`: an obstacle around the start
+or goal is left to the penalty z3, and a margin the ends themselves do not keep is
+halved to theirs), so the front, the picks and every polished motion are
+collision-free; the paper profile keeps the paper's formulation, obstacles only in z3.
+
 The duration's lower bound: the paper's 3 s in the paper profile; in the default one,
 without ``duration_min`` in the file, 0.95 x the task's kinematic lower bound
 (:mod:`motplan.scenario.trajectory`).
@@ -82,6 +89,7 @@ PROFILES = {
                    "pick_max_iter": 200, "segments_factor": None},
         "trajectory": {"segments": 8, "weights": (1.0, 2.0, 2.0, 1.0), "duration_min": 3.0},
         "seeds": False,
+        "collision": {"constraint": False},
     },
     "default": {
         "nsga2": {"pop_size": 300, "n_gen": 400, "crossover_prob": 0.9, "eta_c": 15.0,
@@ -92,6 +100,7 @@ PROFILES = {
                    "pick_max_iter": 200, "segments_factor": 2},
         "trajectory": {"segments": 8, "weights": (1.0,), "duration_min": None},
         "seeds": True,
+        "collision": {"constraint": True},
     },
 }
 DEFAULT = "default"

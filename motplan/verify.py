@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from symbolic.grid import lobatto_grid, uniform_grid
-from symbolic.model import MAXIMIZE, OBJECTIVES, QUANTITIES, constraint_names
+from symbolic.model import CLEAR_PREFIX, MAXIMIZE, OBJECTIVES, QUANTITIES, constraint_names
 from symbolic import reference as ref
 from symbolic.task import Task
 from symbolic.trajectory import check_nodes_on
@@ -180,8 +180,8 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
     ``samples.npz``), for the cross-check; without them only the objectives are compared.
     ``names``: the constraints' names (the run folder's; default those of the task's
     n joints, :func:`symbolic.model.constraint_names`)."""
-    names = list(constraint_names(task.robot.n_joints) if names is None else names)
-    n_c = len(names)
+    names = list(_names(task) if names is None else names)
+    n_c, n_lim = len(names), 5 * task.robot.n_joints + 2
     if isinstance(traj, dict):
         traj = Trajectory.from_json(traj, "trajectory", "trajectory", task.robot.n_joints)
     rec, T = traj.to_json(), traj.duration
@@ -193,7 +193,10 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
     S = _scores(task, ph)
     best, tbest = _zoom(task, traj, u, span, S)
     n_obs = len(task.obstacles)
-    re_min = -best[n_c:]
+    re_min = -best[n_lim:]
+    # the clearance constraints from the dense, zoomed smallest r_e (symbolic.model.clearance_row)
+    best = np.concatenate([best[:n_lim], [_clear_value(task, o, m, re_min[o]) for o, m in task.clear_rows]])
+    tbest = np.concatenate([tbest[:n_lim], [tbest[n_lim + o] for o, _ in task.clear_rows], tbest[n_lim:]])
     w = np.concatenate([_simpson(per_span) * (traj.knots[s + 1] - traj.knots[s])
                         for s in _spans(traj.knots)])
     f_d = objectives_from(task, ph, T, w, re_min)
@@ -226,12 +229,25 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
         objs.append({"name": n, "dense": _f(f_d[k]), "reported": None if not np.isfinite(f_rep[k])
                      else _f(f_rep[k]), "rel_diff": _f(rel), "judged": judged, "ok": bool(ok),
                      "maximize": MAXIMIZE[k]})
-    return {"duration": T, "n_dense": int(t.size), "per_span": per_span, "constraints": cons,
+    return {"duration": T, "n_dense": int(t.size), "per_span": per_span,
+            "n_joints": task.robot.n_joints, "constraints": cons,
             "violations": viol, "max_constraint": _f(best[:n_c].max()), "feasible": not viol,
             "certificate_ok": not unbounded, "unbounded": unbounded,
             "clearance": clear, "collision_free": all(c["min_clearance"] > 0 for c in clear),
             "objectives": objs, "objectives_ok": all(o["ok"] for o in objs),
             "manip_min": _f(ph["manip"].min()), "crosscheck": cross}
+
+
+def _names(task: Task) -> tuple:
+    """The constraints' names of ``task`` (its clearance rows included)."""
+    return constraint_names(task.robot.n_joints,
+                            tuple(task.obstacles[o].name for o, _ in task.clear_rows))
+
+
+def _clear_value(task: Task, o: int, margin: float, re_min: float) -> float:
+    """Obstacle ``o``'s clearance constraint (<= 0 met) from its dense smallest r_e:
+    ``1 - sqrt(r_e) / (1 + margin / scale)``, as :func:`symbolic.model.clearance_row`."""
+    return float(1.0 - math.sqrt(max(float(re_min), 0.0)) / (1.0 + margin / task.obstacles[o].scale))
 
 
 def _compiled_arrays(samples: dict | None, alg: str, which: str) -> dict | None:
@@ -282,7 +298,7 @@ def verify_run(run_dir, factor: int = 20) -> dict:
         raise ValueError(f"factor: must be an integer >= 1, got {factor!r}")
     record = load_run(run_dir)
     task = record.task
-    names = constraint_names(task.robot.n_joints)
+    names = _names(task)
     if len(record.constraints) == len(names):
         names = record.constraints  # what the run folder says (same order)
     samples = load_samples(run_dir)
@@ -346,13 +362,18 @@ def format_report(report: dict) -> str:
         L.append(f"  cross-check at the {cc['n_nodes']} search nodes: {phys}objectives max rel. diff "
                  f"{_g(cc['max_rel_f_diff'], '.2e')}  {'OK' if cc['ok'] else 'MISMATCH'}")
         L.append("  worst normalised constraint values (<= 0 satisfied):")
-        nj = (len(s["constraints"]) - 2) // 5  # joint-major per quantity, then F1, F2
+        nj = s.get("n_joints", (len(s["constraints"]) - 2) // 5)  # joint-major, then F1, F2
         worst = [c["worst"] for c in s["constraints"]]
         L.append("           " + "".join(f"{'joint ' + str(j + 1):>10}" for j in range(nj)))
         for r, k in enumerate(QUANTITIES):
             L.append(f"    {k:<6} " + "".join(f"{w:>+10.4f}" for w in worst[r * nj:(r + 1) * nj]))
-        L.append(f"    {'F':<6} " + "".join(f"{w:>+10.4f}" for w in worst[5 * nj:])
+        L.append(f"    {'F':<6} " + "".join(f"{w:>+10.4f}" for w in worst[5 * nj:5 * nj + 2])
                  + "   (fingers 1, 2)")
+        clear = s["constraints"][5 * nj + 2:]
+        if clear:
+            L.append(f"    {'clear':<6} " + ", ".join(
+                f"{c['name'][len(CLEAR_PREFIX):]} {c['worst']:+.4f}" for c in clear)
+                + "   (clearance kept, per obstacle)")
         if s["violations"]:
             L.append("  VIOLATIONS:")
             for v in s["violations"]:

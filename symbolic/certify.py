@@ -68,10 +68,12 @@ class Certificate:
 
     @property
     def names(self) -> tuple:
-        """The constraints' names (given, or from their number: 5 n + 2 for n joints)."""
+        """The constraints' names (given, or from their number: 5 n + 2 for n joints,
+        then clearance rows numbered, ``clear_1``, ...)."""
         if self.constraint_names is not None and len(self.constraint_names) == len(self.g):
             return tuple(self.constraint_names)
-        return constraint_names((len(self.g) - 2) // 5)
+        n = (len(self.g) - 2) // 5
+        return constraint_names(n, tuple(str(k + 1) for k in range(len(self.g) - 5 * n - 2)))
 
     @property
     def worst(self) -> tuple[str, float, float]:
@@ -168,28 +170,32 @@ def _worst_place(model, c: int, va, vb, da, db, h) -> float:
     return float(SUB[int(np.argmax(np.abs(F)))])
 
 
-def _dense_re_min(problem, x, o: int, ta: float, tb: float, rounds: int = 3) -> float:
+def _dense_re_min(problem, x, o: int, ta: float, tb: float, counts=(101, 21, 21, 21)) -> float:
     """Obstacle ``o``'s smallest r_e over the collision points near the check interval
     ``[ta, tb]`` (and its neighbours), by the numpy kinematics (:func:`symbolic.numeric.
-    eccentricities_np`) on 101 instants, zoomed ``rounds`` times around the smallest. For a box,
+    eccentricities_np`, that obstacle alone) on 101 instants, then zoomed around the
+    smallest on 21 instants each round (``counts``; each round's bracket is two of the
+    previous round's steps wide). For a box,
     capsule or cylinder: inside the solid its r_e has kinks (the medial surfaces, where
     two faces are equally near), where the check grid's cubic interpolants miss the
     minimum either way: on a UR5 bin cell they put a pick's z3 1.6 % below the dense
     value, at a box corner 0.3 % above. The paper's ellipsoids have a smooth r_e and
     keep the interpolated minimum."""
+    from dataclasses import replace
+
     from .numeric import eccentricities_np
     from .trajectory import motion_from_record
-    npts = len(problem.model.points)
+    one = replace(problem.task, obstacles=(problem.task.obstacles[o],))  # that obstacle alone
     T, h = float(x[0]), tb - ta
     rec = problem.param.to_record(x)
     lo, hi, best = max(0.0, ta - h), min(T, tb + h), math.inf
-    for _ in range(rounds):
-        tt = np.linspace(lo, hi, 101)
+    for n in counts:
+        tt = np.linspace(lo, hi, n)
         q = motion_from_record(rec, tt)["q"]
-        re = eccentricities_np(problem.task, q, tt)[1][:, o * npts:(o + 1) * npts].min(axis=1)
+        re = eccentricities_np(one, q, tt)[1].min(axis=1)
         k = int(np.argmin(re))
         best = min(best, float(re[k]))
-        w = (hi - lo) / 100
+        w = (hi - lo) / (n - 1)
         lo, hi = max(0.0, tt[k] - w), min(T, tt[k] + w)
     return max(best, 0.0)
 
@@ -216,7 +222,7 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
     for c, k in zip(*np.nonzero(W > 1.0)):  # the hull exceeds: the interpolant's own extremum
         W[c, k] = min(W[c, k], _exact(model, c, V[:, a[k]], V[:, b[k]], D[:, a[k]], D[:, b[k]], h[k]))
     g = W.max(axis=1) - 1.0 + CERT_ALLOWANCE
-    n_c, r_f = model.n_constr, 5 * model.n_joints
+    n_c, r_f = model.n_limit, 5 * model.n_joints
     names = model.constraint_names
     times, viol, points = np.empty(n_c), [], []
 
@@ -249,6 +255,7 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
         r = r_f + model.n_force_rows + o * npts + i
         H = _hermite(V[[r], a[k]], V[[r], b[k]], D[[r], a[k]], D[[r], b[k]], h[k])[0]
         re_time[o] = t[a[k]] + SUB[int(np.argmin(H))] * h[k]
+    g, times = _clearance_rows(problem, x, g, times, re_min, re_time, R, t, a, b, viol)
     if re_lower is not None and R.size:
         for row in range(R.shape[0]):
             below = np.nonzero(R[row] < re_lower[row])[0]
@@ -259,3 +266,31 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
                 points.append((grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]]),
                                int(grid.span[a[k]])))
     return Certificate(g, times, re_min, re_time, z3, viol, names), points
+
+
+def _clearance_rows(problem, x, g, times, re_min, re_time, R, t, a, b, viol):
+    """``(g, times)`` with the clearance constraints appended (:func:`symbolic.model.
+    clearance_row` of each constrained obstacle's certified smallest r_e; for a box,
+    capsule, cylinder or plane, of the smaller of that and a dense evaluation around
+    it: their r_e is C1 outside, not smooth at the edges' and faces' borders, where the
+    cubic interpolant's error bound does not hold), and their violations in ``viol``."""
+    model = problem.model
+    task = model.task
+    if not task.clear_rows:
+        return g, times
+    from .model import clearance_row
+    npts = len(model.points)
+    names = model.constraint_names
+    extra_g, extra_t = [], []
+    for c, (o, margin) in enumerate(task.clear_rows, start=model.n_limit):
+        obs, lo = task.obstacles[o], float(re_min[o])
+        block = R[o * npts:(o + 1) * npts]
+        if obs.kind != "ellipsoid" and block.size:
+            k = int(np.argmin(block.min(axis=0)))
+            lo = min(lo, _dense_re_min(problem, x, o, t[a[k]], t[b[k]]))
+        v = float(clearance_row(max(lo, 0.0), margin, obs.scale, np.sqrt)) + CERT_ALLOWANCE
+        extra_g.append(v)
+        extra_t.append(float(re_time[o]))
+        if v > 0:  # (the refinement's exchange points come from its re_lower rows)
+            viol.append({"name": names[c], "value": v, "time": float(re_time[o])})
+    return np.concatenate([g, extra_g]), np.concatenate([times, extra_t])

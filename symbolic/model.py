@@ -22,7 +22,10 @@ Objectives (minimised unless noted): z1 = T [s]; z2 = int sum (tau_i qd_i)^2 dt
 sum qdd_i^2 dt [rad^2/s^3]; z6 = time average of the manipulability sqrt(det(J J^T))
 (maximised; |det J| for n = 6).
 
-Constraints, 5 n + 2 for n joints (:func:`constraint_names`), each <= 0 when met
+Constraints, 5 n + 2 for n joints (:func:`constraint_names`; then one per obstacle
+whose clearance is a constraint, :attr:`symbolic.task.Task.clearance`: the Bezier
+hull's lower bound of its smallest ``r_e`` over the collision points and the whole
+motion, by :func:`clearance_row`), each <= 0 when met
 (joint-major within each quantity: g[0:n] = q, g[n:2n] = qd, ...): for y in q, qd, qdd,
 jerk, tau, an upper bound of ``max_t |y_j - mid_j| / half_j - 1`` over the whole motion
 (mid 0 and half the limit for the symmetric limits; the joint range's middle and
@@ -54,10 +57,24 @@ MAXIMIZE = (False, False, False, False, False, True)
 QUANTITIES = ("q", "qd", "qdd", "jerk", "tau")
 
 
-def constraint_names(n: int) -> tuple:
-    """The 5 n + 2 constraint names of an n-joint robot, in the order of ``g``:
-    ``q1..qn, qd1..qdn, qdd1.., jerk1.., tau1.., F1, F2``."""
-    return tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(n)) + ("F1", "F2")
+def constraint_names(n: int, clear: tuple = ()) -> tuple:
+    """The constraint names of an n-joint robot, in the order of ``g``:
+    ``q1..qn, qd1..qdn, qdd1.., jerk1.., tau1.., F1, F2`` (5 n + 2), then
+    ``clear_<name>`` for each obstacle named in ``clear`` whose clearance is a
+    constraint (:attr:`symbolic.task.Task.clear_rows`)."""
+    return (tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(n)) + ("F1", "F2")
+            + tuple(f"{CLEAR_PREFIX}{name}" for name in clear))
+
+
+CLEAR_PREFIX = "clear_"
+
+
+def clearance_row(re_lo, margin: float, scale: float, sqrt=ca.sqrt):
+    """The normalised clearance constraint from an obstacle's smallest ``r_e``
+    (``re_lo``): ``1 - sqrt(r_e) / (1 + margin / scale)``, <= 0 exactly when the
+    clearance (:func:`symbolic.obstacles.clearance`, the signed distance in metres for
+    the solids, the paper's measure for an ellipsoid) is at least ``margin``."""
+    return 1.0 - sqrt(re_lo) / (1.0 + margin / scale)
 
 
 # The PUMA 560's (6 joints) names, for code written before any n: a model's own names are
@@ -135,11 +152,18 @@ class TrajectoryModel:
 
     @cached_property
     def constraint_names(self) -> tuple:
-        """Names of the 5 n + 2 constraints, in the order of ``g`` (:func:`constraint_names`)."""
-        return constraint_names(self.n_joints)
+        """Names of the constraints, in the order of ``g`` (:func:`constraint_names`)."""
+        obs = self.task.obstacles
+        return constraint_names(self.n_joints, tuple(obs[o].name for o, _ in self.task.clear_rows))
 
     @property
     def n_constr(self) -> int:
+        """5 n + 2 joint and grasp rows, then the clearance rows."""
+        return 5 * self.n_joints + 2 + len(self.task.clear_rows)
+
+    @property
+    def n_limit(self) -> int:
+        """The joint and grasp rows of ``g`` (5 n + 2): those of :attr:`interval`'s ``w``."""
         return 5 * self.n_joints + 2
 
     @cached_property
@@ -333,12 +357,15 @@ class TrajectoryModel:
         rather than a bound (the hull can lie well below a deep, short dip: on the work
         cell's straight motion it made z3 49.3 instead of 30.3)."""
         W, R, Rh = self.interval_bounds(V, D, T, grid)
-        g = ca.vertcat(*[ca.mmax(W[r, :]) for r in range(self.n_constr)]) - 1.0
+        g = [ca.mmax(W[r, :]) - 1.0 for r in range(self.n_limit)]
         npts, re_min, z3 = len(self.points), [], 0.0
         for o in range(self.n_obs):
             re_min.append(ca.fmax(ca.mmin(R[o * npts:(o + 1) * npts, :]), 0.0))
             m = ca.fmax(ca.mmin(Rh[o * npts:(o + 1) * npts, :]), 0.0)
             z3 = z3 + ca.if_else(m <= 1.0, 1.0 / ca.fmax(m, obstacles.RE_FLOOR) ** 2, 0.0)
+        for o, margin in self.task.clear_rows:
+            g.append(clearance_row(re_min[o], margin, self.task.obstacles[o].scale))
+        g = ca.vertcat(*g)
         integ = ca.mtimes(I, ca.DM(grid.weights))  # int_0^1 ... du
         f = ca.vertcat(T, T * integ[0], z3, T * integ[1], T * integ[2], integ[3])
         return f, g, ca.vertcat(*re_min) if re_min else ca.MX(0, 1)

@@ -61,6 +61,35 @@ def _inside(task: Task, q, times, margin: float) -> list[tuple[str, float]]:
     return out
 
 
+def end_clearances(task: Task) -> np.ndarray:
+    """Per obstacle the smallest clearance [m] of the collision points at the start
+    (t = 0) and at the goal over every arrival time in the duration's range (a moving
+    obstacle may pass the goal at some of them): (n_obstacles,)."""
+    lo, hi = task.trajectory.t_bounds
+    out = []
+    ends = ((points_at(task, task.start), [0.0]),
+            (points_at(task, task.goal), np.linspace(lo, hi, GOAL_TIMES)))
+    for obs in task.obstacles:
+        re = min(float(obstacles.eccentricity(obs, p, t)) for pts, times in ends
+                 for t in times for p in pts)
+        out.append(float(obstacles.clearance(obs, re)))
+    return np.asarray(out)
+
+
+def clearance_margins(task: Task, margin: float) -> tuple:
+    """``(name, margin)`` per obstacle: the clearance [m] the search keeps from it at
+    every instant (the default profile's collision constraint,
+    :attr:`symbolic.task.Task.clearance`):
+    ``margin``, or half the start's or goal's own clearance where that is smaller (a
+    motion at rest at its ends cannot leave a margin its ends do not have; half, so that
+    the certified bound of the first and last instants is not at its limit); None --
+    exempt, the obstacle left to the penalty z3 -- where the start or goal lies inside
+    it (the paper's task: its start and goal are inside prism 2's sphere) or at some
+    arrival time touches it, where the clearance could only hold for some durations."""
+    return tuple((obs.name, None if cl <= 0.0 else float(min(margin, cl / 2)))
+                 for obs, cl in zip(task.obstacles, end_clearances(task)))
+
+
 def _shortest(D, v, a, j) -> np.ndarray:
     """Lower bounds on the duration of a rest-to-rest move of ``D`` under each limit
     alone: ``D / v``, ``2 sqrt(D / a)`` (bang-bang acceleration) and

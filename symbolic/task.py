@@ -326,6 +326,14 @@ class Task:
     ``payload_mass`` [kg] at ``payload_com`` (flange frame) [m]; ``tool_offset`` the tool
     centre point in the flange frame [m], checked against obstacles; ``collision_points``
     "tool" (the paper) or "arm" (tool plus points along every link).
+
+    ``clearance``: None (the paper: obstacles enter only through the penalty z3), or
+    pairs ``(obstacle name, margin)`` (or a dict): the clearance [m] every collision point
+    must keep from that obstacle at every instant, a constraint of the search
+    (``clear_<name>`` rows of ``g``, :func:`symbolic.model.constraint_names`), None for
+    an obstacle that is exempt (the start or goal lies inside it;
+    :func:`symbolic.preflight.clearance_margins`). A name the task has no obstacle of
+    is unused (``replace(task, obstacles=())`` keeps no clearance rows).
     """
 
     robot: Robot
@@ -340,6 +348,7 @@ class Task:
     trajectory: TrajectorySpec = field(default_factory=TrajectorySpec)
     collision_points: str = "tool"
     name: str = "task"
+    clearance: tuple | None = None
 
     def __post_init__(self):
         for k in ("start", "goal", "payload_com", "tool_offset"):
@@ -361,6 +370,27 @@ class Task:
         if self.collision_points not in ("tool", "arm"):
             raise ValueError("task field 'collision_points': 'tool' or 'arm'")
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        if self.clearance is not None:
+            try:
+                c = tuple((str(k), None if m is None else float(m)) for k, m in
+                          (self.clearance.items() if isinstance(self.clearance, dict) else self.clearance))
+            except (TypeError, ValueError):
+                c = None
+            if c is None or len({k for k, _ in c}) != len(c) or any(
+                    m is not None and not (m >= 0 and np.isfinite(m)) for _, m in c):
+                raise ValueError("task field 'clearance': pairs (obstacle name, margin >= 0 [m] "
+                                 "or None), one per name")
+            object.__setattr__(self, "clearance", c)
+
+    @property
+    def clear_rows(self) -> tuple:
+        """``(obstacle index, margin [m])`` of every obstacle whose clearance is a
+        constraint (``clearance``), in the order of the ``clear_<name>`` rows of ``g``."""
+        if self.clearance is None:
+            return ()
+        margins = dict(self.clearance)
+        return tuple((o, margins[obs.name]) for o, obs in enumerate(self.obstacles)
+                     if margins.get(obs.name) is not None)
 
     @property
     def dynamics_robot(self) -> Robot:

@@ -58,7 +58,7 @@ class Solution:
         if cert is None:
             cert = certificate(problem, x)[0]
         elif isinstance(cert, dict):
-            cert = Certificate.from_dict(cert)
+            cert = Certificate.from_dict(cert, problem.model.constraint_names)
         f = np.array(f, float)
         f[2] = cert.z3
         traj = problem.param.to_record(x)

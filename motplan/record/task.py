@@ -57,6 +57,8 @@ def task_to_json(task: Task, n_samples: bool = True) -> dict:
         "trajectory": {k: _plain(getattr(task.trajectory, k)) for k in TRAJECTORY_KEYS},
         "collision_points": task.collision_points,
     }
+    if task.clearance is not None:  # per obstacle name the margin kept [m], null: exempt
+        out["clearance"] = dict(task.clearance)
     if n_samples:
         out["n_samples"] = int(task.trajectory.n_samples)
     return out
@@ -84,7 +86,8 @@ def task_from_json(d: dict, where: str, payload_in_dynamics: bool = True) -> Tas
                     payload_com=d.get("payload_com", (0.0, 0.0, 0.1)),
                     payload_in_dynamics=bool(pid), tool_offset=d.get("tool_offset", (0.0, 0.0, 0.1)),
                     gripper=gripper, obstacles=obs, trajectory=spec,
-                    collision_points=d.get("collision_points", "tool"), name=d.get("name", "task"))
+                    collision_points=d.get("collision_points", "tool"), name=d.get("name", "task"),
+                    clearance=d.get("clearance"))
     except KeyError as exc:
         raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
     except (TypeError, ValueError) as exc:

@@ -211,10 +211,11 @@ class _Builder:
         algorithms, seed, raw_alg = AlgorithmsSection.read(top, self.profile)
         # the profile's representation unless the file sets its own (motplan.profiles)
         traj, raw_traj = read_trajectory(top, algorithms.profile)
-        collision, raw_coll = CollisionSection.read(top)
+        collision, raw_coll = CollisionSection.read(top, algorithms.profile)
         obstacles, raw_obs = read_obstacles(data.get("obstacles", []), self.file)
         task, raw_task = read_task(top, robot, traj, obstacles, collision.points, name)
         task, raw_traj = duration_min_of(task, raw_traj)  # the default lower bound of T
+        task = collision.apply(task)  # the clearance each obstacle keeps, if a constraint
         refine, raw_ref = RefineSection.read(top, algorithms.profile, traj.segments,
                                              collision.margin)
         codegen, raw_codegen = CodegenSection.read(top)

@@ -28,20 +28,38 @@ class CollisionSection:
     allow_ends_inside : bool
         Whether a start or goal inside an obstacle is accepted (as the paper's task
         needs); else a pre-flight error.
+    constraint : bool
+        Whether the clearance (``margin``) is a constraint of the search, so that a
+        feasible motion is collision-free (the profile's default: on in ``default``,
+        off in ``paper``; :func:`symbolic.preflight.clearance_margins`).
     """
 
     points: str
     margin: float
     allow_ends_inside: bool
+    constraint: bool = False
 
     @classmethod
-    def read(cls, top: _Table):
-        """``(section, raw)`` of the file's ``[collision]`` (``top``: the file's table)."""
-        coll = top.table("collision", ("points", "margin", "allow_ends_inside"))
+    def read(cls, top: _Table, profile: str):
+        """``(section, raw)`` of the file's ``[collision]`` (``top``: the file's table)
+        with the defaults of ``profile``."""
+        from ..profiles import PROFILES
+        coll = top.table("collision", ("points", "margin", "allow_ends_inside", "constraint"))
         raw = {"points": coll.text("points", _task_defaults()["collision_points"], ("tool", "arm")),
                "margin": coll.number("margin", 0.01, ge=0.0),
-               "allow_ends_inside": coll.flag("allow_ends_inside", False)}
+               "allow_ends_inside": coll.flag("allow_ends_inside", False),
+               "constraint": coll.flag("constraint", PROFILES[profile]["collision"]["constraint"])}
         return cls(**raw), raw
+
+    def apply(self, task):
+        """``task`` with its :attr:`symbolic.task.Task.clearance` when the clearance is a
+        constraint (and there are obstacles); else ``task`` itself."""
+        if not self.constraint or not task.obstacles:
+            return task
+        from dataclasses import replace
+
+        from symbolic.preflight import clearance_margins
+        return replace(task, clearance=clearance_margins(task, self.margin))
 
 
 def read_obstacles(data, file: str):

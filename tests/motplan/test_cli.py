@@ -109,7 +109,9 @@ def test_result_json_is_complete(cli_run):
     assert res["seed"] == 1
     assert set(res["versions"]) >= {"python", "casadi", "numpy"} and res["motplan_version"]
     assert res["objectives"] == list(OBJECTIVES) and len(res["objective_units"]) == 6
-    assert res["constraints"] == list(CONSTRAINTS) and len(res["maximize"]) == 6
+    task = load_scenario(cli_run.scenario).task  # CONSTRAINTS, then one row per obstacle kept clear
+    clear = tuple(f"clear_{task.obstacles[o].name}" for o, _ in task.clear_rows)
+    assert res["constraints"] == list(CONSTRAINTS) + list(clear) and len(res["maximize"]) == 6
     assert res["compiled"] is True and res["library"] and Path(res["library"]).is_file()
     assert Path(res["library"]).parent == Path(os.environ["MOTPLAN_CACHE"])  # the shared cache
     assert res["task"]["n_samples"] == 48 and len(res["task"]["obstacles"]) == 3
@@ -131,7 +133,7 @@ def test_result_json_is_complete(cli_run):
         assert isinstance(rec["feasible"], bool) and 0 <= rec["n_feasible"] <= 20
         X, F, G = (np.array(rec["front"][k]) for k in ("x", "f", "g"))
         k = len(X)
-        assert k >= 1 and X.shape == (k, n_var) and F.shape == (k, 6) and G.shape == (k, 32)
+        assert k >= 1 and X.shape == (k, n_var) and F.shape == (k, 6) and G.shape == (k, len(clear) + 32)
         assert np.all(np.isfinite(F)) and np.all(np.isfinite(G))
         assert np.all(X >= param.bounds[0]) and np.all(X <= param.bounds[1])
         if rec["feasible"]:  # the members certified feasible at every instant ...
@@ -157,9 +159,9 @@ def test_result_json_is_complete(cli_run):
         assert {"reason", "iterations", "time", "method", "objective_before",
                 "objective_after"} <= set(ref)
         for sol, par in ((pick, param), (ref, fine)):
-            assert len(sol["x"]) == par.n_var and len(sol["f"]) == 6 and len(sol["g"]) == 32
+            assert len(sol["x"]) == par.n_var and len(sol["f"]) == 6 and len(sol["g"]) == 32 + len(clear)
             cert = sol["certificate"]  # the dense verdict on the whole motion
-            assert len(cert["g"]) == 32 and sol["max_constraint"] == max(cert["g"])
+            assert len(cert["g"]) == 32 + len(clear) and sol["max_constraint"] == max(cert["g"])
             assert cert["feasible"] == (max(cert["g"]) <= 0) == (not cert["violations"])
             assert 0.0 <= sol["mu_avg"] <= 1.0
             # the section-3 record is exactly the decision vector's

@@ -119,7 +119,10 @@ def test_codegen_writes_sources_header_library_example_and_readme(codegen_dir, p
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no temp folder left
     readme = (out / "README.md").read_text()
     assert f"`x` has {python_problem.n_var} entries" in readme
-    assert "`cli_small_trajectory`: inputs `x` (31 x 1); outputs `f` (6 x 1), `g` (32 x 1)" in readme
+    # 32 limit rows and one per obstacle kept clear (prism 1 and the wall: the default profile)
+    assert python_problem.n_constr == 34
+    assert "`cli_small_trajectory`: inputs `x` (31 x 1); outputs `f` (6 x 1), `g` (34 x 1)" in readme
+    assert "Constraints `g` (34 = 5 x 6 joints + 2 + 2 clearance rows" in readme
     header = (out / "cli_small.h").read_text()
     for fn in ("trajectory", "evaluate", "samples"):
         assert f"int cli_small_{fn}(const casadi_real** arg, casadi_real** res" in header
@@ -140,15 +143,18 @@ def _build(cmd, cwd):
     assert res.returncode == 0, f"{' '.join(map(str, cmd))}\n{res.stderr}"
 
 
+N_G = len(CONSTRAINTS) + 2  # the small scenario's 34 constraints (its clear_prism1, clear_wall)
+
+
 def _evaluate_in_c(exe, X, tmp_path):
     xfile = tmp_path / "x.txt"
     xfile.write_text("\n".join(" ".join(f"{v:.17g}" for v in x) for x in X) + "\n")
     res = subprocess.run([str(exe), str(xfile)], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     lines = res.stdout.splitlines()
-    assert lines[0].split() == [str(X.shape[1]), str(len(OBJECTIVES)), str(len(CONSTRAINTS))]
+    assert lines[0].split() == [str(X.shape[1]), str(len(OBJECTIVES)), str(N_G)]
     out = np.array([[float(v) for v in ln.split()] for ln in lines[1:]])
-    assert out.shape == (len(X), len(OBJECTIVES) + len(CONSTRAINTS))
+    assert out.shape == (len(X), len(OBJECTIVES) + N_G)
     return out[:, :len(OBJECTIVES)], out[:, len(OBJECTIVES):]
 
 
@@ -284,7 +290,7 @@ def test_readme_program_builds_with_werror_runs_and_matches_casadi(codegen_dir, 
         np.testing.assert_allclose(x, p.param.straight_line(12.5), rtol=1e-15, atol=1e-15)
         f_ref, g_ref = (np.asarray(v).ravel() for v in traj(x))
         _assert_close([vals[n] for n in OBJECTIVES], f_ref, f"f of {line}")
-        _assert_close([vals[n] for n in CONSTRAINTS], g_ref, f"g of {line}")
+        _assert_close([vals[n] for n in p.constraint_names], g_ref, f"g of {line}")
 
 
 # ---------------------------------------------------------------------- two models, one program
@@ -295,7 +301,7 @@ TWO = r"""
 static casadi_real w1[cli_small_trajectory_SZ_W], w2[second_model_trajectory_SZ_W];
 static casadi_int iw1[1], iw2[1];
 int main(void) {
-    casadi_real x1[cli_small_trajectory_SZ_ARG > 0 ? 31 : 31], x2[31], f1[6], g1[32], f2[6], g2[32];
+    casadi_real x1[cli_small_trajectory_SZ_ARG > 0 ? 31 : 31], x2[31], f1[6], g1[34], f2[6], g2[34];
     const casadi_real* arg1[cli_small_trajectory_SZ_ARG]; casadi_real* res1[cli_small_trajectory_SZ_RES];
     const casadi_real* arg2[second_model_trajectory_SZ_ARG]; casadi_real* res2[second_model_trajectory_SZ_RES];
     int k;
@@ -306,10 +312,10 @@ int main(void) {
     if (cli_small_trajectory(arg1, res1, iw1, w1, 0)) return 1;
     if (second_model_trajectory(arg2, res2, iw2, w2, 0)) return 1;
     for (k = 0; k < 6; ++k) printf("%.17g ", f1[k]);
-    for (k = 0; k < 32; ++k) printf("%.17g ", g1[k]);
+    for (k = 0; k < 34; ++k) printf("%.17g ", g1[k]);
     printf("\n");
     for (k = 0; k < 6; ++k) printf("%.17g ", f2[k]);
-    for (k = 0; k < 32; ++k) printf("%.17g ", g2[k]);
+    for (k = 0; k < 34; ++k) printf("%.17g ", g2[k]);
     printf("\n");
     return 0;
 }

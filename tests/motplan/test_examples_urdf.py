@@ -56,7 +56,8 @@ def _dense_re(problem, x, n_t=20001):
 
 def test_example_is_a_urdf_robot_checked_whole_arm(example):
     sc, p, n, _, _ = example
-    assert sc.task.robot.n_joints == n and p.n_constr == 5 * n + 2
+    # 5 n + 2 limits and a clearance row per obstacle (the default profile's constraint)
+    assert sc.task.robot.n_joints == n and p.n_constr == 5 * n + 2 + len(sc.task.obstacles)
     assert sc.raw["robot"]["urdf_source"]["path"].endswith(".urdf")
     assert sc.task.collision_points == "arm" and len(p.model.points) > 1
     assert preflight(sc.task, sc.collision.margin, sc.collision.allow_ends_inside) == []
@@ -68,7 +69,9 @@ def test_example_straight_motion_runs_through_both_obstacles(example):
     x = p.param.straight_line(3.0)
     f, g = p.evaluate_one(x)
     G, RE, Z3 = p.certify(x[None])
-    assert g.max() < 0 and G.max() < 0  # feasible otherwise
+    lim = 5 * sc.task.robot.n_joints + 2
+    assert g[:lim].max() < 0 and G[0, :lim].max() < 0  # within every limit
+    assert np.all(g[lim:] > 0) and np.all(G[0, lim:] > 0)  # but through both: infeasible
     E, _ = _dense_re(p, x)
     for o, obs in enumerate(sc.task.obstacles):
         assert E[:, o].min() == pytest.approx(approach[obs.name], abs=5e-4), obs.name
@@ -100,9 +103,9 @@ def seven_run(tmp_path_factory):
 
 def test_seven_joint_run_verifies_and_reports_seven_columns(seven_run):
     res = json.loads((seven_run / "result.json").read_text())
-    assert res["constraints"] == list(constraint_names(7))
+    assert res["constraints"] == list(constraint_names(7, ("bottle", "carton")))
     rep = verify_run(seven_run)
-    assert [len(s["constraints"]) for s in rep["solutions"]] == [37] * 4
+    assert [len(s["constraints"]) for s in rep["solutions"]] == [39] * 4
     assert all(s["crosscheck"]["ok"] and s["certificate_ok"] for s in rep["solutions"])
     text = format_report(rep)
     assert "   joint 7" in text and "joint 8" not in text
@@ -169,7 +172,11 @@ def test_seven_joint_arm_end_to_end(cli, tmp_path):
     sc = cli.merge(load_scenario(EXAMPLES / "panda_shelf.toml").raw, {
         "name": "seven", "obstacles": [{"name": "bottle", "shape": "ellipsoid",
                                         "center": [0.56, 0.0, 0.12], "semi_axes": [0.05, 0.05, 0.12]}],
-        "collision": {"points": "tool", "margin": 0.01, "allow_ends_inside": False},
+        # the bottle in z3 only: the tiny searches below (4 generations of 12) find no
+        # motion clear of it for MODE, whose pick verify would then fail (the clearance
+        # constraint on 7 joints: seven_run above)
+        "collision": {"points": "tool", "margin": 0.01, "allow_ends_inside": False,
+                      "constraint": False},
         "trajectory": {"nodes": 6, "check_nodes": 17},
         "algorithms": {"nsga2": {"pop_size": 12, "n_gen": 4}, "mode": {"pop_size": 12, "n_gen": 4}},
         # the refinement on the search's own spans, no polishing: the 7-joint path end to
@@ -201,11 +208,12 @@ def test_seven_joint_arm_end_to_end(cli, tmp_path):
     assert build.returncode == 0, build.stderr
     run = subprocess.run([str(cg / "example"), "3.0"], capture_output=True, text=True, timeout=60)
     lines = dict(ln.split() for ln in run.stdout.splitlines())
-    assert [k for k in lines if k in constraint_names(7)] == list(constraint_names(7))
+    names = constraint_names(7)
+    assert [k for k in lines if k in names] == list(names)
     from symbolic.problem import TrajectoryProblem
     p = TrajectoryProblem(load_scenario(path).task, compiled=False)
     f, g = p.evaluate_one(p.param.straight_line(3.0))
-    np.testing.assert_allclose([float(lines[k]) for k in constraint_names(7)], g, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose([float(lines[k]) for k in names], g, rtol=1e-12, atol=1e-14)
     # a campaign of two seeds of NSGA-II on the same scenario
     spec = tmp_path / "c.toml"
     spec.write_text(f'scenarios = ["{path}"]\nseeds = [1, 2]\nrefine = false\n'
@@ -242,4 +250,7 @@ def test_the_bin_cell_is_boxes_and_planes_and_its_straight_motion_hits_the_post(
     assert min(v for k, v in low.items() if k != "fence_post") >= 0.045
     assert cl[0].min() > sc.collision.margin and cl[-1].min() > sc.collision.margin
     G, RE, Z3 = p.certify(x[None])
-    assert G.max() < 0 and Z3[0] > 0
+    lim = 5 * sc.task.robot.n_joints + 2
+    assert G[0, :lim].max() < 0 and Z3[0] > 0  # within every limit, through the post
+    over = [p.constraint_names[lim + k] for k in np.nonzero(G[0, lim:] > 0)[0]]
+    assert over == ["clear_fence_post"]  # the one obstacle it hits: infeasible

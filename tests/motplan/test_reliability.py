@@ -223,7 +223,7 @@ def test_no_compiler_falls_back_with_one_warning(tmp_path, small_scenario, monke
         p = TrajectoryProblem(small_scenario.task, cache_dir=tmp_path, cc="no-such-cc-xyz")
     assert not p.compiled
     f, g = p.evaluate(p.xl[None, :] + 0.0)
-    assert f.shape == (1, 6) and g.shape == (1, 32)
+    assert f.shape == (1, 6) and g.shape == (1, 34)  # 32 limits, 2 obstacles kept clear
 
 
 def test_result_of_another_format_version_is_refused(tmp_path, capsys):

@@ -162,7 +162,8 @@ def test_refine_flag_overrides_the_scenario(cli, refine_off_toml, tmp_path, flag
     assert res["scenario"]["refine"]["enabled"] is False
     ref = res["algorithms"]["nsga2"]["refined"]
     if flag == "--refine":
-        assert ref is not None and len(ref["f"]) == len(OBJECTIVES) and len(ref["g"]) == len(CONSTRAINTS)
+        assert ref is not None and len(ref["f"]) == len(OBJECTIVES)
+        assert len(ref["g"]) == len(CONSTRAINTS) + 2  # and prism 1's, the wall's clearance
         assert "| NSGA-II refined" in proc.stdout or "| NSGA-II refined (kept pick)" in proc.stdout
     else:
         assert ref is None

@@ -67,8 +67,12 @@ def test_builtin_is_the_paper_task(builtin):
     # the default profile: the same task on a plain cubic B-spline (motplan.profiles)
     assert builtin.task.trajectory.weight_pattern == (1.0,)
     assert not tasks_equal(builtin.task, ref)
+    # and with the clearance a constraint: 10 mm from prism 1 and the wall; prism 2 holds
+    # the start and goal (0.617 m inside its sphere, verify), so it is left to z3
     assert tasks_equal(builtin.task, replace(ref, trajectory=replace(ref.trajectory,
-                                                                      weight_pattern=(1.0,))))
+                                                                      weight_pattern=(1.0,)),
+                                             clearance={"prism1": 0.01, "prism2": None,
+                                                        "wall": 0.01}))
     # the same facts spelled out (DESIGN section 2, symbolic.task.paper_obstacles)
     t = builtin.task
     assert np.array_equal(t.start, ref.start) and np.array_equal(t.goal, ref.goal)
@@ -272,7 +276,7 @@ def test_custom_robot_builds_a_problem_that_evaluates():
     prob = sc.problem(compiled=False)
     X = np.array([prob.param.straight_line(4.0), prob.param.straight_line(8.0)])
     F, G = prob.evaluate(X)
-    assert F.shape == (2, 6) and G.shape == (2, 32)
+    assert F.shape == (2, 6) and G.shape == (2, 32 + len(sc.task.clear_rows))
     assert np.all(np.isfinite(F)) and np.all(np.isfinite(G))
     assert F[0, 0] == 4.0 and F[1, 1] < F[0, 1]  # slower motion, less energy
 
@@ -642,7 +646,9 @@ def test_workcell_straight_path_hits_obstacles_and_ends_are_clear(workcell_probl
     ref = reference.penalty(re_min).sum()
     assert f[2] == pytest.approx(ref, rel=0.02)
     assert p.certify(x[None])[2][0] == pytest.approx(ref, rel=1e-4)
-    assert g.max() <= 0  # otherwise feasible
+    assert g[:32].max() <= 0  # otherwise feasible: within every limit
+    assert p.constraint_names[32:] == ("clear_fixture", "clear_hanging_part")
+    assert np.all(g[32:] > 0)  # but not clear: in the default profile, infeasible
     re = p.sample(x)["re"]
     assert np.all(re[0] > 1.5) and np.all(re[-1] > 1.5)  # start and goal well clear
     assert np.all(re.min(axis=0) < 1)  # both obstacles are hit

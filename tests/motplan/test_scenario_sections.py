@@ -160,5 +160,25 @@ def test_codegen_and_collision_sections():
     assert sc.codegen == CodegenSection(flags=("-O2", "-fPIC", "-shared",
                                                "-fno-semantic-interposition"), compiler="cc")
     assert sc.raw["codegen"] == {"flags": list(sc.codegen.flags), "compiler": "cc"}
-    assert sc.collision == CollisionSection(points="arm", margin=0.02, allow_ends_inside=False)
+    assert sc.collision == CollisionSection(points="arm", margin=0.02, allow_ends_inside=False,
+                                            constraint=True)
     assert sc.refine.margin == sc.collision.margin and sc.task.collision_points == "arm"
+    # the clearance is a constraint of the default profile, not of the paper's; the file decides
+    paper = scenario_from_dict({**START, "algorithms": {"profile": "paper"}})
+    off = scenario_from_dict({**START, "collision": {"constraint": False}})
+    assert not paper.collision.constraint and not off.collision.constraint
+    assert paper.task.clearance is None and off.task.clearance is None
+
+
+def test_clearance_margins_of_the_paper_task():
+    """The built-in task's start and goal lie inside prism 2's sphere (verify measures the
+    start 0.617 m deep), so prism 2 is left to z3; prism 1 and the wall keep the margin,
+    as constraints named after them."""
+    sc = load_scenario(None)
+    assert sc.task.clearance == (("prism1", 0.01), ("prism2", None), ("wall", 0.01))
+    assert sc.problem(compiled=False).constraint_names[-2:] == ("clear_prism1", "clear_wall")
+    half = scenario_from_dict({**sc.raw, "collision": {**sc.raw["collision"], "margin": 5.0}})
+    from symbolic.preflight import end_clearances
+    cl = end_clearances(sc.task)
+    assert cl[1] < 0 < cl[0] < 5.0  # a margin the ends lack is halved to theirs
+    assert half.task.clearance[0][1] == pytest.approx(cl[0] / 2) and half.task.clearance[1][1] is None

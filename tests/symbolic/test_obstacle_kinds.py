@@ -146,3 +146,29 @@ def test_the_refinement_clears_the_corner(corner_case):
     rep = check_solution(p.task, p.param.to_record(ref.x), ref.f)
     (c,) = rep["clearance"]
     assert c["min_clearance"] >= 0.005 - 1e-6 and rep["collision_free"]
+
+
+def test_the_corner_is_a_violated_constraint_when_the_clearance_is_one(corner_case):
+    """With the box's clearance a constraint (the default profile's ``[collision]
+    constraint``), the same motion is not feasible: its clear_corner row is certified
+    above 0 from the check grid, and verify finds the same violation densely, by its own
+    closest-point distance: (m - d) / (s + m) with d = -1 cm, m = 5 mm, s = 0.1 m."""
+    from motplan.verify import check_solution
+    from symbolic.certify import certificate
+    from symbolic.problem import TrajectoryProblem
+    p0, x, t_star = corner_case
+    p = TrajectoryProblem(replace(p0.task, clearance={"corner": 0.005}), compiled=False)
+    assert p.constraint_names[-1] == "clear_corner" and p.n_constr == 33
+    _, g = p.evaluate_one(x)
+    np.testing.assert_array_equal(g[:32], p0.evaluate_one(x)[1])  # the other rows unchanged
+    cert, _ = certificate(p, x)
+    expect = (0.005 + 0.01) / (0.1 + 0.005)
+    before = [v["name"] for v in certificate(p0, x)[0].violations]  # (the straight line's jerk)
+    assert [v["name"] for v in cert.violations] == before + ["clear_corner"]
+    assert expect - 1e-3 <= cert.g[-1] <= expect + 0.01  # a bound: at most 1 mm deeper
+    assert abs(cert.time[-1] - t_star) < 0.05
+    rep = check_solution(p.task, p.param.to_record(x), p.reported_objectives(x, cert.z3),
+                         cert.g)
+    (v,) = [v for v in rep["violations"] if v["name"] not in before]
+    assert v["name"] == "clear_corner" and v["value"] == pytest.approx(expect, abs=3e-3)
+    assert rep["certificate_ok"]  # the certified bound is above the dense value
