@@ -1,7 +1,9 @@
 """The cost of obstacles in the compiled population evaluation (issue 24): trajectory
 evaluations per second of the UR5 bin cell's task (``examples/ur5_bin_cell.toml``,
 the whole arm checked: 13 points) with 0, 4 and 16 box obstacles, and with 4 and 16
-spheres of the same centres (the paper's kind) beside them, in one run.
+spheres of the same centres (the paper's kind) beside them, and the boxes against the
+arm covered by spheres (4 cm capsules about the links, points at most 10 cm apart, a
+5 cm sphere about the tool: 18 spheres), in one run.
 
     python benchmarks/bench_obstacles.py [--pop 300] [--reps 5]
 
@@ -69,6 +71,13 @@ def main(argv=None) -> int:
     rows = [("no obstacles", replace(base, obstacles=()))]
     rows += [(f"{n} {k}{'es' if k == 'box' else 's'}", replace(base, obstacles=obstacles(k, n)))
              for n in (4, 16) for k in ("box", "sphere")]
+    # the arm covered: 4 cm capsules about the links by spheres at most 10 cm apart, a 5 cm
+    # sphere about the tool (issue 24 item 2)
+    thick = replace(base, link_radius=0.04, link_spacing=0.1, tool_radius=0.05)
+    from symbolic.obstacles import collision_spheres
+    k = len(collision_spheres(thick))
+    rows += [(f"{n} boxes, arm covered ({k} spheres)", replace(thick, obstacles=obstacles("box", n)))
+             for n in (4, 16)]
     print(f"UR5, whole arm ({len(load_scenario(CELL).task.obstacles)} obstacles in the cell's own "
           f"file; here the ring's), population {a.pop}, best of {a.reps}")
     print("| obstacles | evaluations / s | against none |")

@@ -139,15 +139,15 @@ def member_curves(task, param: Parameterisation, records: list, n_t: int = N_T) 
     spec = grasp.object_specific_force(kin["flange_omega"], kin["flange_omegad"],
                                        kin["flange_acc"], task.payload_com, np.cross)
     f1, f2 = grasp.finger_forces(task.gripper, (task.payload_mass * spec).T)
-    offsets = obstacles.collision_offsets(task.robot, task.tool_offset, task.collision_points)
-    if all(i == n for i, _ in offsets):  # the flange's points only: no other frame needed
-        pts = [point_np(task.robot, Q, off) for _, off in offsets]
+    spheres = obstacles.collision_spheres(task)
+    if all(i == n for i, _, _ in spheres):  # the flange's points only: no other frame needed
+        pts = [point_np(task.robot, Q, off) for _, off, _ in spheres]
     else:
         frames = link_frames_np(task.robot, Q)
-        pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3] for i, off in offsets]
+        pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3] for i, off, _ in spheres]
     tt = t.reshape(-1)
-    cl = [np.min([obstacles.clearance(obs, obstacles.eccentricity(obs, p.T, tt)) for p in pts],
-                 axis=0) for obs in task.obstacles]
+    cl = [np.min([obstacles.clearance(obs, obstacles.eccentricity(obs, p.T, tt, radius=r))
+                  for p, (_, _, r) in zip(pts, spheres)], axis=0) for obs in task.obstacles]
     shape = (K, n_t)
     return {"t": t, "q": q, "qd": qd, "qdd": qdd, "jerk": jerk,
             "tool": pts[0].reshape(*shape, 3),

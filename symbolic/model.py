@@ -167,9 +167,14 @@ class TrajectoryModel:
         return 5 * self.n_joints + 2
 
     @cached_property
+    def spheres(self) -> list:
+        """``(frame, offset, radius)`` kept clear (:func:`symbolic.obstacles.collision_spheres`)."""
+        return obstacles.collision_spheres(self.task)
+
+    @cached_property
     def points(self) -> list:
-        return obstacles.collision_offsets(self.task.robot, self.task.tool_offset,
-                                           self.task.collision_points)
+        """``(frame, offset)`` of the :attr:`spheres`' centres."""
+        return [(i, off) for i, off, _ in self.spheres]
 
     @property
     def n_obs(self) -> int:
@@ -200,10 +205,11 @@ class TrajectoryModel:
         f1, f2 = grasp.finger_forces(task.gripper, [load[0], load[1], load[2]], fabs, ca.sqrt)
         n_grasp = grasp.grasp_torque(task.gripper, f1, f2, load, self.d_g)
         pts = [ca.mtimes(frames[i][:3, :3], ca.DM(off)) + frames[i][:3, 3] for i, off in self.points]
+        radii = [r for _, _, r in self.spheres]
         re, cl = [], []
         for obs in task.obstacles:
-            for p in pts:
-                e = obstacles.eccentricity(obs, p, t, ca.cos, ca.sin)
+            for p, r in zip(pts, radii):
+                e = obstacles.eccentricity(obs, p, t, ca.cos, ca.sin, r)
                 re.append(e)
                 cl.append(obstacles.clearance(obs, e, ca.sqrt))
         return {"tau": tau, "tau_s": tau_s, "forces": ca.vertcat(f1, f2), "load": load,

@@ -334,12 +334,12 @@ def eccentricities_np(task: Task, q: np.ndarray, t: np.ndarray):
     share)."""
     robot = task.robot
     frames = link_frames_np(robot, q)
-    pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3]
-           for i, off in obstacles.collision_offsets(robot, task.tool_offset, task.collision_points)]
+    spheres = obstacles.collision_spheres(task)
+    pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3] for i, off, _ in spheres]
     re, cl = [], []
     for obs in task.obstacles:
-        for p in pts:
-            e = obstacles.eccentricity(obs, p.T, t)
+        for p, (_, _, r) in zip(pts, spheres):
+            e = obstacles.eccentricity(obs, p.T, t, radius=r)
             re.append(e)
             cl.append(obstacles.clearance(obs, e))
     if not re:

@@ -22,6 +22,10 @@ plane's depth beyond 1 m reads as 1 m), the penalty of eqs. (22)/(24) becomes
 ``1 / (1 + d / s)^4`` inside, and the certification bounds r_e between samples as for
 the ellipsoids. The paper's ellipsoids are computed exactly as before.
 
+The arm may be thicker than points (:func:`collision_spheres`): each checked point a
+sphere, its radius subtracted from a solid's signed distance and added, scaled, to an
+ellipsoid's semi-axes (:func:`eccentricity`).
+
 Functions take an array module ``xp`` so the same formulas serve numpy and CasADi.
 """
 from __future__ import annotations
@@ -32,18 +36,24 @@ import numpy as np
 RE_FLOOR = 1e-6
 
 
-def eccentricity(obs, p, t, cos=np.cos, sin=np.sin):
+def eccentricity(obs, p, t, cos=np.cos, sin=np.sin, radius: float = 0.0):
     """``r_e`` of point(s) ``p`` (3, ...) at time(s) ``t`` for obstacle ``obs`` (its pose:
     :meth:`symbolic.task.Obstacle.motion`): eq. (23) for an ellipsoid; for the other
     kinds ``max(1 + d / s, 0)^2`` with ``d`` the point's signed distance to the solid
     (:func:`symbolic.shapes.signed_distance`, in numpy or CasADi as ``p`` is) and ``s`` =
-    :attr:`Obstacle.scale` (module docstring)."""
+    :attr:`Obstacle.scale` (module docstring).
+
+    A sphere of ``radius`` about ``p``: for the solids ``d - radius`` (exact); for an
+    ellipsoid eq. (23) with its semi-axes scaled by ``k = 1 + radius / min axis``, which
+    contains every point within ``radius`` of it (``k E`` holds ``E`` plus the ball of
+    radius ``(k - 1) min axis``), so ``r_e >= 1`` still means clear (conservative, exact
+    for a sphere)."""
     c, ct, st = obs.motion(t, cos, sin)
     d = [p[k] - c[k] for k in range(3)]
     if obs.spin != 0.0:  # R(t)^T d
         d = [ct * d[0] + st * d[1], -st * d[0] + ct * d[1], d[2]]
     if obs.kind == "ellipsoid":
-        ax = obs.semi_axes
+        ax = obs.semi_axes * (1.0 + radius / float(np.min(obs.semi_axes)))
         return (d[0] / ax[0]) ** 2 + (d[1] / ax[1]) ** 2 + (d[2] / ax[2]) ** 2
     R0 = obs.rotation
     if R0 is not None:  # R0^T d: into the solid's own frame
@@ -53,7 +63,7 @@ def eccentricity(obs, p, t, cos=np.cos, sin=np.sin):
         xp, local = ca, ca.vertcat(*d)
     else:
         xp, local = np, np.stack([np.asarray(v, float) for v in d])
-    sd = signed_distance(obs.solid, local, xp)
+    sd = signed_distance(obs.solid, local, xp) - radius
     g = xp.fmax(1.0 + sd / obs.scale, 0.0)
     return g * g
 
@@ -71,28 +81,53 @@ def clearance(obs, re, sqrt=np.sqrt):
     return (sqrt(re) - 1.0) * obs.scale
 
 
-def collision_offsets(robot, tool_offset, mode: str) -> list:
+def collision_spheres(task) -> list:
+    """The spheres kept clear of the obstacles, ``(frame index, offset, radius)``: the
+    points of :func:`collision_offsets` (``task.link_spacing`` apart along the links at
+    most), the tool's with ``task.tool_radius`` (the tool and the held object inside
+    it), each arm point's with the radius that makes the spheres of a link cover the
+    capsule of ``task.link_radius`` around it: ``sqrt(r^2 + (delta / 2)^2)`` for points
+    ``delta`` apart (0 when ``link_radius`` is 0: points, as the paper's)."""
+    pts = collision_offsets(task.robot, task.tool_offset, task.collision_points, task.link_spacing)
+    out = [(pts[0][0], pts[0][1], float(task.tool_radius))]
+    r = float(task.link_radius)
+    for i, off, delta in _arm_points(task.robot, task.collision_points, task.link_spacing):
+        out.append((i, off, float(np.hypot(r, delta / 2)) if r > 0 else 0.0))
+    return out
+
+
+def collision_offsets(robot, tool_offset, mode: str, spacing: float | None = None) -> list:
     """Points checked for collision, as ``(frame index, offset in that frame)``, frames
     as in :func:`symbolic.kinematics.link_frames` (axis frames 0..n-1, then the flange,
     index n; for a DH robot the DH frames 0..n).
 
     ``"tool"``: the tool centre point only (paper). ``"arm"``: also every frame origin
-    1..n and the midpoint between it and the previous frame's origin, for each pair
-    more than 1e-9 m apart (whole-arm check). Frame i's origin lies on joint i-1's axis,
-    so the previous origin is fixed in frame i: ``-R^T p`` for the fixed transform
-    ``(R, p)`` from link i-1's frame to frame i (for DH, ``[a, d sin(alpha), d cos(alpha)]``
-    with the sign flipped).
+    1..n and points between it and the previous frame's origin, for each pair more
+    than 1e-9 m apart (whole-arm check): the midpoint, or with ``spacing`` [m] the
+    ``k - 1`` points that cut the segment into ``k = ceil(length / spacing)`` (at
+    least 2) equal pieces, from this origin backwards. Frame i's origin lies on joint
+    i-1's axis, so the previous origin is fixed in frame i: ``-R^T p`` for the fixed
+    transform ``(R, p)`` from link i-1's frame to frame i (for DH, ``[a, d sin(alpha),
+    d cos(alpha)]`` with the sign flipped).
     """
-    n = robot.n_joints
-    pts = [(n, np.asarray(tool_offset, float))]
-    if mode == "arm":
-        for i in range(n):
-            F = robot.origins[i + 1] @ _axis_offset(robot, i + 1) if i + 1 < n else robot.tip
-            p = F[:3, :3].T @ F[:3, 3]  # previous origin -> this origin, in this frame
-            if np.linalg.norm(p) > 1e-9:
-                pts.append((i + 1, np.zeros(3)))
-                pts.append((i + 1, -p / 2))
-    return pts
+    pts = [(robot.n_joints, np.asarray(tool_offset, float))]
+    return pts + [(i, off) for i, off, _ in _arm_points(robot, mode, spacing)]
+
+
+def _arm_points(robot, mode: str, spacing: float | None) -> list:
+    """``(frame, offset, delta)`` of :func:`collision_offsets`' arm points, ``delta`` the
+    distance between neighbouring points of that link [m]."""
+    n, out = robot.n_joints, []
+    if mode != "arm":
+        return out
+    for i in range(n):
+        F = robot.origins[i + 1] @ _axis_offset(robot, i + 1) if i + 1 < n else robot.tip
+        p = F[:3, :3].T @ F[:3, 3]  # previous origin -> this origin, in this frame
+        length = float(np.linalg.norm(p))
+        if length > 1e-9:
+            k = 2 if spacing is None else max(2, int(np.ceil(length / spacing - 1e-9)))
+            out += [(i + 1, -p * j / k, length / k) for j in range(k)]
+    return out
 
 
 def _axis_offset(robot, i: int) -> np.ndarray:

@@ -44,8 +44,11 @@ def points_at(task: Task, q: np.ndarray) -> np.ndarray:
     """Base-frame positions (n_points, 3) of the collision points at ``q``."""
     frames = link_frames_np(task.robot, q)
     return np.array([frames[i, :3, :3] @ off + frames[i, :3, 3]
-                     for i, off in obstacles.collision_offsets(task.robot, task.tool_offset,
-                                                               task.collision_points)])
+                     for i, off, _ in obstacles.collision_spheres(task)])
+
+
+def _radii(task: Task) -> list:
+    return [r for _, _, r in obstacles.collision_spheres(task)]
 
 
 def _inside(task: Task, q, times, margin: float) -> list[tuple[str, float]]:
@@ -55,7 +58,8 @@ def _inside(task: Task, q, times, margin: float) -> list[tuple[str, float]]:
     out = []
     for obs in task.obstacles:
         need = (1.0 + margin / obs.scale) ** 2
-        re = np.array([[obstacles.eccentricity(obs, p, t) for p in pts] for t in times])
+        re = np.array([[obstacles.eccentricity(obs, p, t, radius=r) for p, r in zip(pts, _radii(task))]
+                       for t in times])
         if np.all(re.min(axis=1) < need):
             out.append((obs.name, float(obstacles.clearance(obs, re.min()))))
     return out
@@ -70,8 +74,8 @@ def end_clearances(task: Task) -> np.ndarray:
     ends = ((points_at(task, task.start), [0.0]),
             (points_at(task, task.goal), np.linspace(lo, hi, GOAL_TIMES)))
     for obs in task.obstacles:
-        re = min(float(obstacles.eccentricity(obs, p, t)) for pts, times in ends
-                 for t in times for p in pts)
+        re = min(float(obstacles.eccentricity(obs, p, t, radius=r)) for pts, times in ends
+                 for t in times for p, r in zip(pts, _radii(task)))
         out.append(float(obstacles.clearance(obs, re)))
     return np.asarray(out)
 

@@ -45,6 +45,8 @@ differ from the model's, it does, so that the two agreeing means something:
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.interpolate import BSpline, PPoly
 from scipy.spatial.transform import Rotation
@@ -258,18 +260,22 @@ def squeeze_distance(r_g, tool) -> float:
 
 
 # ---------------------------------------------------------------------- obstacles
-def eccentricity(obs, p, t) -> np.ndarray:
+def eccentricity(obs, p, t, radius: float = 0.0) -> np.ndarray:
     """Eq. (23) for points ``p`` (M, 3) at times ``t`` (M,): ``r_e`` (M,); for a box,
     plane, capsule or cylinder ``max(1 + d / s, 0)^2`` with the signed distance ``d``
-    of :func:`signed_distance_by_projection` (not :mod:`symbolic.shapes`' formulas)."""
+    of :func:`signed_distance_by_projection` (not :mod:`symbolic.shapes`' formulas).
+    For a sphere of ``radius`` about each point: ``d - radius``; an ellipsoid grown by
+    the factor ``(min axis + radius) / min axis`` (docs/design.md 4.7)."""
     centre, Rz = obs.pose(np.asarray(t, float))  # c0 + v t, Rz(omega t) (M, 3), (M, 3, 3)
     d = np.asarray(p, float) - centre
     local = np.einsum("mji,mj->mi", Rz, d)  # the body frame sees R^T d
     if obs.kind == "ellipsoid":
-        return np.sum((local / obs.semi_axes) ** 2, axis=1)
+        a = np.asarray(obs.semi_axes, float)
+        return np.sum((local / (a * (a.min() + radius) / a.min())) ** 2, axis=1)
     if obs.rotation is not None:
         local = local @ obs.rotation  # R0^T x for each row x
-    g = np.maximum(1.0 + signed_distance_by_projection(obs.kind, obs.size, local) / obs.scale, 0.0)
+    dist = signed_distance_by_projection(obs.kind, obs.size, local) - radius
+    g = np.maximum(1.0 + dist / obs.scale, 0.0)
     return g * g
 
 
@@ -310,20 +316,40 @@ def penalty(re_min) -> np.ndarray:
     return np.where(re_min <= 1.0, 1.0 / np.maximum(re_min, RE_FLOOR) ** 2, 0.0)
 
 
-def collision_points(robot, q, tool_offset, mode: str) -> list:
+def collision_points(robot, q, tool_offset, mode: str, spacing=None) -> list:
     """Base-frame points (M, 3) checked against obstacles (module docstring), in the
     order: tool centre point, then per joint origin 1..n-1 and the flange (index n):
-    the origin, then the midpoint towards the previous one."""
+    the origin, then the points towards the previous one that cut the segment into
+    ``k`` equal pieces (``k = 2``, the midpoint; with ``spacing``, ``ceil(length /
+    spacing)``, at least 2)."""
+    return [p for p, _ in _point_pieces(robot, q, tool_offset, mode, spacing)]
+
+
+def _point_pieces(robot, q, tool_offset, mode, spacing) -> list:
+    """``(point (M, 3), piece length)`` of :func:`collision_points` (0 for the tool)."""
     Rs, ps, _, Rf, pf = _chain(robot, np.atleast_2d(q))
-    pts = [pf + Rf @ np.asarray(tool_offset, float)]
+    out = [(pf + Rf @ np.asarray(tool_offset, float), 0.0)]
     if mode == "arm":
         n = robot.n_joints
         origins = [ps[:, i] for i in range(n)] + [pf]
         for i in range(1, n + 1):
             step = origins[i] - origins[i - 1]
-            if np.linalg.norm(step[0]) > 1e-9:  # fixed geometry: the same at every sample
-                pts += [origins[i], origins[i] - step / 2]
-    return pts
+            length = float(np.linalg.norm(step[0]))  # fixed geometry: the same at every sample
+            if length > 1e-9:
+                k = 2 if spacing is None else max(2, math.ceil(length / spacing - 1e-9))
+                out += [(origins[i] - step * j / k, length / k) for j in range(k)]
+    return out
+
+
+def collision_radii(task) -> list:
+    """The radius of the sphere about each point of :func:`collision_points`: the tool's
+    ``tool_radius``; an arm point's ``sqrt(link_radius^2 + (piece / 2)^2)`` (the spheres
+    cover the capsule of ``link_radius`` about the link), 0 without a link radius."""
+    q = np.atleast_2d(task.start)
+    pieces = _point_pieces(task.robot, q, task.tool_offset, task.collision_points, task.link_spacing)
+    r = task.link_radius
+    return [task.tool_radius] + [math.sqrt(r * r + (h / 2) ** 2) if r > 0 else 0.0
+                                 for _, h in pieces[1:]]
 
 
 # ---------------------------------------------------------------------- a task's trajectory
@@ -353,11 +379,12 @@ def state_physics(task, q, qd, qdd, t) -> dict:
         newton_euler(robot, q, qd, qdd, payload=obj, friction=False)["spec_G"]
     load = task.payload_mass * spec
     forces = finger_forces(task.gripper, load)
-    pts = collision_points(robot, q, task.tool_offset, task.collision_points)
+    pts = collision_points(robot, q, task.tool_offset, task.collision_points, task.link_spacing)
+    radii = collision_radii(task)
     re, cl = [], []
     for obs in task.obstacles:
-        for p in pts:
-            e = eccentricity(obs, p, t)
+        for p, r in zip(pts, radii):
+            e = eccentricity(obs, p, t, r)
             re.append(e)
             cl.append(clearance(obs, e))
     stack = (lambda v: np.stack(v, axis=1)) if re else (lambda v: np.zeros((len(q), 0)))

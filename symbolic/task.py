@@ -325,7 +325,11 @@ class Task:
     ``start``/``goal`` joint angles (n,) [rad], within the joint ranges;
     ``payload_mass`` [kg] at ``payload_com`` (flange frame) [m]; ``tool_offset`` the tool
     centre point in the flange frame [m], checked against obstacles; ``collision_points``
-    "tool" (the paper) or "arm" (tool plus points along every link).
+    "tool" (the paper) or "arm" (tool plus points along every link, at most
+    ``link_spacing`` [m] apart if given, else each link's ends and midpoint);
+    ``tool_radius`` [m] a sphere about the tool point (the tool and the held object),
+    ``link_radius`` [m] a capsule about every link, covered by the arm points' spheres
+    (:func:`symbolic.obstacles.collision_spheres`); 0: points, as the paper's.
 
     ``clearance``: None (the paper: obstacles enter only through the penalty z3), or
     pairs ``(obstacle name, margin)`` (or a dict): the clearance [m] every collision point
@@ -349,6 +353,9 @@ class Task:
     collision_points: str = "tool"
     name: str = "task"
     clearance: tuple | None = None
+    tool_radius: float = 0.0
+    link_radius: float = 0.0
+    link_spacing: float | None = None
 
     def __post_init__(self):
         for k in ("start", "goal", "payload_com", "tool_offset"):
@@ -369,6 +376,16 @@ class Task:
             raise ValueError("task field 'payload_mass': must be > 0")
         if self.collision_points not in ("tool", "arm"):
             raise ValueError("task field 'collision_points': 'tool' or 'arm'")
+        for k in ("tool_radius", "link_radius"):
+            v = float(getattr(self, k))
+            if not (v >= 0 and np.isfinite(v)):
+                raise ValueError(f"task field '{k}': must be >= 0 [m]")
+            object.__setattr__(self, k, v)
+        if self.link_spacing is not None:
+            v = float(self.link_spacing)
+            if not (v > 0 and np.isfinite(v)):
+                raise ValueError("task field 'link_spacing': must be > 0 [m]")
+            object.__setattr__(self, "link_spacing", v)
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         if self.clearance is not None:
             try:

@@ -57,6 +57,9 @@ def task_to_json(task: Task, n_samples: bool = True) -> dict:
         "trajectory": {k: _plain(getattr(task.trajectory, k)) for k in TRAJECTORY_KEYS},
         "collision_points": task.collision_points,
     }
+    if task.tool_radius or task.link_radius or task.link_spacing is not None:
+        out.update(tool_radius=task.tool_radius, link_radius=task.link_radius,
+                   link_spacing=task.link_spacing)
     if task.clearance is not None:  # per obstacle name the margin kept [m], null: exempt
         out["clearance"] = dict(task.clearance)
     if n_samples:
@@ -87,7 +90,8 @@ def task_from_json(d: dict, where: str, payload_in_dynamics: bool = True) -> Tas
                     payload_in_dynamics=bool(pid), tool_offset=d.get("tool_offset", (0.0, 0.0, 0.1)),
                     gripper=gripper, obstacles=obs, trajectory=spec,
                     collision_points=d.get("collision_points", "tool"), name=d.get("name", "task"),
-                    clearance=d.get("clearance"))
+                    clearance=d.get("clearance"), tool_radius=float(d.get("tool_radius", 0.0)),
+                    link_radius=float(d.get("link_radius", 0.0)), link_spacing=d.get("link_spacing"))
     except KeyError as exc:
         raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
     except (TypeError, ValueError) as exc:

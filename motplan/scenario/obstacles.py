@@ -32,32 +32,51 @@ class CollisionSection:
         Whether the clearance (``margin``) is a constraint of the search, so that a
         feasible motion is collision-free (the profile's default: on in ``default``,
         off in ``paper``; :func:`symbolic.preflight.clearance_margins`).
+    tool_radius, link_radius : float
+        [m] a sphere about the tool point (the tool and the held object), a capsule
+        about every link ("arm"); 0: points (:attr:`symbolic.task.Task.tool_radius`).
+    spacing : float or None
+        [m] the largest distance between neighbouring arm points (None: each link's
+        ends and midpoint).
     """
 
     points: str
     margin: float
     allow_ends_inside: bool
     constraint: bool = False
+    tool_radius: float = 0.0
+    link_radius: float = 0.0
+    spacing: float | None = None
 
     @classmethod
     def read(cls, top: _Table, profile: str):
         """``(section, raw)`` of the file's ``[collision]`` (``top``: the file's table)
         with the defaults of ``profile``."""
         from ..profiles import PROFILES
-        coll = top.table("collision", ("points", "margin", "allow_ends_inside", "constraint"))
+        coll = top.table("collision", ("points", "margin", "allow_ends_inside", "constraint",
+                                       "tool_radius", "link_radius", "spacing"))
         raw = {"points": coll.text("points", _task_defaults()["collision_points"], ("tool", "arm")),
                "margin": coll.number("margin", 0.01, ge=0.0),
                "allow_ends_inside": coll.flag("allow_ends_inside", False),
-               "constraint": coll.flag("constraint", PROFILES[profile]["collision"]["constraint"])}
+               "constraint": coll.flag("constraint", PROFILES[profile]["collision"]["constraint"]),
+               "tool_radius": coll.number("tool_radius", 0.0, ge=0.0),
+               "link_radius": coll.number("link_radius", 0.0, ge=0.0)}
+        if coll.has("spacing"):
+            raw["spacing"] = coll.number("spacing", None, gt=0.0)
+        for k in ("link_radius", "spacing"):
+            if raw.get(k) and raw["points"] != "arm":
+                raise coll.error(k, 'only used with points = "arm" (the links\' points)')
         return cls(**raw), raw
 
     def apply(self, task):
-        """``task`` with its :attr:`symbolic.task.Task.clearance` when the clearance is a
-        constraint (and there are obstacles); else ``task`` itself."""
+        """``task`` with the section's sphere radii and arm-point spacing, and its
+        :attr:`symbolic.task.Task.clearance` when the clearance is a constraint (and
+        there are obstacles)."""
+        from dataclasses import replace
+        task = replace(task, tool_radius=self.tool_radius, link_radius=self.link_radius,
+                       link_spacing=self.spacing)
         if not self.constraint or not task.obstacles:
             return task
-        from dataclasses import replace
-
         from symbolic.preflight import clearance_margins
         return replace(task, clearance=clearance_margins(task, self.margin))
 

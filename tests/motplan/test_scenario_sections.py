@@ -12,6 +12,7 @@ import pickle
 import pytest
 
 from motplan.campaign_spec import ALGORITHM_PARAMS
+from motplan.errors import UserError
 from motplan.scenario import (AlgorithmsSection, CodegenSection, CollisionSection, MODEParams,
                               NSGA2Params, RefineSection, StopSection, load_scenario,
                               scenario_from_dict)
@@ -182,3 +183,15 @@ def test_clearance_margins_of_the_paper_task():
     cl = end_clearances(sc.task)
     assert cl[1] < 0 < cl[0] < 5.0  # a margin the ends lack is halved to theirs
     assert half.task.clearance[0][1] == pytest.approx(cl[0] / 2) and half.task.clearance[1][1] is None
+
+
+def test_collision_radii_and_spacing_keys():
+    sc = scenario_from_dict({**START, "collision": {"points": "arm", "tool_radius": 0.05,
+                                                    "link_radius": 0.04, "spacing": 0.1}})
+    t = sc.task
+    assert (t.tool_radius, t.link_radius, t.link_spacing) == (0.05, 0.04, 0.1)
+    assert scenario_from_dict(sc.raw, "echo") == sc  # the echo reads back
+    with pytest.raises(UserError, match=r"collision.link_radius.*only used with points = \"arm\""):
+        scenario_from_dict({**START, "collision": {"link_radius": 0.04}})
+    with pytest.raises(UserError, match=r"collision.spacing"):
+        scenario_from_dict({**START, "collision": {"points": "arm", "spacing": 0.0}})

@@ -172,3 +172,31 @@ def test_the_corner_is_a_violated_constraint_when_the_clearance_is_one(corner_ca
     (v,) = [v for v in rep["violations"] if v["name"] not in before]
     assert v["name"] == "clear_corner" and v["value"] == pytest.approx(expect, abs=3e-3)
     assert rep["certificate_ok"]  # the certified bound is above the dense value
+
+
+def test_a_thick_tool_is_caught_where_its_point_is_clear(corner_case):
+    """The same instant between the nodes, the box moved 2 cm off the tool point along
+    its corner's diagonal: the point is clear (+2 cm), a 3 cm sphere about it (the tool
+    and the held object, ``tool_radius``) is 1 cm inside, for the certificate and for
+    verify (its own projection, minus the radius)."""
+    from motplan.verify import check_solution
+    from symbolic.certify import certificate
+    from symbolic.problem import TrajectoryProblem
+    p0, x, t_star = corner_case
+    box = p0.task.obstacles[0]
+    R, h = box.rotation, box.size[0]
+    point = box.center - R @ np.full(3, h - 0.01)  # the fixture's box: the point 1 cm inside
+    moved = Obstacle.from_solid("corner", "box", (h, h, h),
+                                point + R @ np.full(3, h + 0.02 / np.sqrt(3)), R)
+    thin = TrajectoryProblem(replace(p0.task, obstacles=(moved,)), compiled=False)
+    thick = TrajectoryProblem(replace(thin.task, tool_radius=0.03), compiled=False)
+    for p, expect in ((thin, 0.02), (thick, -0.01)):
+        cert, _ = certificate(p, x)
+        rep = check_solution(p.task, p.param.to_record(x), p.reported_objectives(x, cert.z3),
+                             cert.g)
+        (c,) = rep["clearance"]
+        assert c["min_clearance"] == pytest.approx(expect, abs=3e-4)
+        assert abs(c["time"] - t_star) < 0.05
+        # the certified smallest r_e bounds verify's: (1 + d / 0.1)^2
+        assert cert.re_min[0] <= (1 + expect / 0.1) ** 2 + 1e-6
+    assert rep["collision_free"] is False and cert.z3 > 0

@@ -58,6 +58,34 @@ def varied(request):
     return _varied(task)
 
 
+def _thick(task):
+    """``task`` with a 5 cm sphere about the tool and 4 cm capsules about the links,
+    covered by points at most 10 cm apart."""
+    return replace(_varied(task), tool_radius=0.05, link_radius=0.04, link_spacing=0.1)
+
+
+@pytest.fixture(scope="module", params=["puma560", "bin_cell"])
+def thick(request):
+    task = paper_task() if request.param == "puma560" else \
+        load_scenario(EXAMPLES / "ur5_bin_cell.toml").task
+    return _thick(task)
+
+
+def test_reference_agrees_with_the_model_for_a_thick_arm(thick):
+    """Spheres about every point: the model's r_e (:func:`symbolic.obstacles.
+    collision_spheres`, shapes' signed distance) against the reference's own points,
+    radii and projections, for ellipsoids (the paper's) and boxes and a plane (the bin
+    cell); the points are those of the spacing, and each sphere covers its link's
+    capsule: sqrt(r^2 + (piece / 2)^2) >= r."""
+    test_reference_agrees_with_the_model_on_random_states(thick)
+    from symbolic.obstacles import collision_spheres
+    sp = collision_spheres(thick)
+    radii = [r for _, _, r in sp]
+    assert radii == pytest.approx(ref.collision_radii(thick), abs=1e-12)
+    assert radii[0] == 0.05 and min(radii[1:]) > 0.04 and max(radii[1:]) <= np.hypot(0.04, 0.05)
+    assert len(sp) > len(collision_spheres(replace(thick, link_spacing=None)))  # > ends, midpoints
+
+
 def test_reference_agrees_with_the_model_on_random_states(varied):
     task = varied
     n = task.robot.n_joints
