@@ -90,6 +90,8 @@ def collision_spheres(task) -> list:
     ``delta`` apart (0 when ``link_radius`` is 0: points, as the paper's)."""
     pts = collision_offsets(task.robot, task.tool_offset, task.collision_points, task.link_spacing)
     out = [(pts[0][0], pts[0][1], float(task.tool_radius))]
+    if task.collision_points == "urdf":
+        return out + [(k + 1, _in_next_frame(task.robot, k, c), r) for k, c, r in task.link_spheres]
     r = float(task.link_radius)
     for i, off, delta in _arm_points(task.robot, task.collision_points, task.link_spacing):
         out.append((i, off, float(np.hypot(r, delta / 2)) if r > 0 else 0.0))
@@ -128,6 +130,16 @@ def _arm_points(robot, mode: str, spacing: float | None) -> list:
             k = 2 if spacing is None else max(2, int(np.ceil(length / spacing - 1e-9)))
             out += [(i + 1, -p * j / k, length / k) for j in range(k)]
     return out
+
+
+def _in_next_frame(robot, k: int, c) -> np.ndarray:
+    """Point ``c`` of the link joint ``k`` turns (its URDF frame) in frame ``k + 1`` of
+    :func:`symbolic.kinematics.link_frames`, the first frame fixed to that link: axis
+    frame ``k + 1 = link k @ G`` with ``G = origins[k + 1] @ axis offset`` (the flange,
+    ``G = tip``, for the last link), so the offset is ``G^-1 c``."""
+    n = robot.n_joints
+    G = robot.origins[k + 1] @ _axis_offset(robot, k + 1) if k + 1 < n else robot.tip
+    return G[:3, :3].T @ (np.asarray(c, float) - G[:3, 3])
 
 
 def _axis_offset(robot, i: int) -> np.ndarray:

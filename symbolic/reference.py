@@ -316,19 +316,21 @@ def penalty(re_min) -> np.ndarray:
     return np.where(re_min <= 1.0, 1.0 / np.maximum(re_min, RE_FLOOR) ** 2, 0.0)
 
 
-def collision_points(robot, q, tool_offset, mode: str, spacing=None) -> list:
+def collision_points(robot, q, tool_offset, mode: str, spacing=None, link_spheres=()) -> list:
     """Base-frame points (M, 3) checked against obstacles (module docstring), in the
     order: tool centre point, then per joint origin 1..n-1 and the flange (index n):
     the origin, then the points towards the previous one that cut the segment into
     ``k`` equal pieces (``k = 2``, the midpoint; with ``spacing``, ``ceil(length /
     spacing)``, at least 2)."""
-    return [p for p, _ in _point_pieces(robot, q, tool_offset, mode, spacing)]
+    return [p for p, _ in _point_pieces(robot, q, tool_offset, mode, spacing, link_spheres)]
 
 
-def _point_pieces(robot, q, tool_offset, mode, spacing) -> list:
+def _point_pieces(robot, q, tool_offset, mode, spacing, link_spheres=()) -> list:
     """``(point (M, 3), piece length)`` of :func:`collision_points` (0 for the tool)."""
     Rs, ps, _, Rf, pf = _chain(robot, np.atleast_2d(q))
     out = [(pf + Rf @ np.asarray(tool_offset, float), 0.0)]
+    if mode == "urdf":  # spheres fixed in the link joint k turns: its origin, its rotation
+        return out + [(ps[:, k] + Rs[:, k] @ np.asarray(c, float), 0.0) for k, c, _ in link_spheres]
     if mode == "arm":
         n = robot.n_joints
         origins = [ps[:, i] for i in range(n)] + [pf]
@@ -346,6 +348,8 @@ def collision_radii(task) -> list:
     ``tool_radius``; an arm point's ``sqrt(link_radius^2 + (piece / 2)^2)`` (the spheres
     cover the capsule of ``link_radius`` about the link), 0 without a link radius."""
     q = np.atleast_2d(task.start)
+    if task.collision_points == "urdf":
+        return [task.tool_radius] + [r for _, _, r in task.link_spheres]
     pieces = _point_pieces(task.robot, q, task.tool_offset, task.collision_points, task.link_spacing)
     r = task.link_radius
     return [task.tool_radius] + [math.sqrt(r * r + (h / 2) ** 2) if r > 0 else 0.0
@@ -379,7 +383,8 @@ def state_physics(task, q, qd, qdd, t) -> dict:
         newton_euler(robot, q, qd, qdd, payload=obj, friction=False)["spec_G"]
     load = task.payload_mass * spec
     forces = finger_forces(task.gripper, load)
-    pts = collision_points(robot, q, task.tool_offset, task.collision_points, task.link_spacing)
+    pts = collision_points(robot, q, task.tool_offset, task.collision_points, task.link_spacing,
+                           task.link_spheres)
     radii = collision_radii(task)
     re, cl = [], []
     for obs in task.obstacles:

@@ -329,7 +329,10 @@ class Task:
     ``link_spacing`` [m] apart if given, else each link's ends and midpoint);
     ``tool_radius`` [m] a sphere about the tool point (the tool and the held object),
     ``link_radius`` [m] a capsule about every link, covered by the arm points' spheres
-    (:func:`symbolic.obstacles.collision_spheres`); 0: points, as the paper's.
+    (:func:`symbolic.obstacles.collision_spheres`); 0: points, as the paper's;
+    ``collision_points`` "urdf": the tool and ``link_spheres``, ``(body k, centre in
+    the frame of the link joint k turns, radius)`` (a URDF's ``<collision>`` shapes,
+    :attr:`symbolic.urdf.UrdfChain.collision`).
 
     ``clearance``: None (the paper: obstacles enter only through the penalty z3), or
     pairs ``(obstacle name, margin)`` (or a dict): the clearance [m] every collision point
@@ -356,6 +359,7 @@ class Task:
     tool_radius: float = 0.0
     link_radius: float = 0.0
     link_spacing: float | None = None
+    link_spheres: tuple = ()
 
     def __post_init__(self):
         for k in ("start", "goal", "payload_com", "tool_offset"):
@@ -374,8 +378,16 @@ class Task:
                                  f"range [{lo[j]:.4g}, {hi[j]:.4g}] rad")
         if not (self.payload_mass > 0 and np.isfinite(self.payload_mass)):
             raise ValueError("task field 'payload_mass': must be > 0")
-        if self.collision_points not in ("tool", "arm"):
-            raise ValueError("task field 'collision_points': 'tool' or 'arm'")
+        if self.collision_points not in ("tool", "arm", "urdf"):
+            raise ValueError("task field 'collision_points': 'tool', 'arm' or 'urdf'")
+        try:
+            sph = tuple((int(k), tuple(float(v) for v in c), float(r)) for k, c, r in self.link_spheres)
+        except (TypeError, ValueError):
+            sph = None
+        if sph is None or any(not 0 <= k < self.robot.n_joints or len(c) != 3 or not r > 0
+                              for k, c, r in sph):
+            raise ValueError("task field 'link_spheres': (body 0..n-1, centre (3,), radius > 0) each")
+        object.__setattr__(self, "link_spheres", sph)
         for k in ("tool_radius", "link_radius"):
             v = float(getattr(self, k))
             if not (v >= 0 and np.isfinite(v)):

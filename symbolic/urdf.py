@@ -28,6 +28,11 @@ Rules:
   its path and those hung on them by fixed joints before the tip (the model before
   issue 24: a 0.53 kg gripper on a small arm's flange then changed its torques by
   5.4 N m, uncounted).
+- ``<collision>`` (``collision``): each moving body's spheres as they are, its
+  cylinders and boxes covered by spheres along their axis (a box's longest; the
+  cross-section's half-diagonal as the radius; :func:`symbolic.urdf_reader.
+  segment_spheres`), in the body's frame. Meshes are not read (``collision_meshes``
+  names their links).
 - Ignored: the links before the first moving joint (they do not move).
 - Joint origins: ``<origin xyz rpy>``, rpy fixed-axis roll-pitch-yaw,
   ``R = Rz(yaw) Ry(pitch) Rx(roll)``; axes normalised (default x); inertials rotated
@@ -104,6 +109,8 @@ class UrdfChain:
     fd: np.ndarray
     attached: tuple = ()  # links off the chain merged into its bodies (module docstring)
     locked: tuple = ()    # (joint name, position) of each moving joint locked to attach them
+    collision: tuple = ()  # (body, centre in its frame, radius) covering the <collision> shapes
+    collision_meshes: tuple = ()  # the links whose <collision> is a mesh (not read)
 
     @property
     def n_joints(self) -> int:

@@ -174,6 +174,7 @@ class _Reader:
         n = len(moving)
         on_path = set(path)
         origins, bodies = [], []
+        self._geom = []  # (body, link, pose in the body frame) of every link of a body
         X = np.eye(4)  # from the current body's frame (or the base) to the current link
         k = -1
         for j in path:
@@ -190,6 +191,7 @@ class _Reader:
                 child = self._attr(el, "child", "link")
                 # without attached, nothing below the tip is part of the chain
                 stop = child == tip and not attached
+                self._body = k
                 bodies[k] += self._rigid_links(child, X, on_path, expand=not stop,
                                                beyond=child == tip)
         for name in self.lock_given:
@@ -233,7 +235,41 @@ class _Reader:
                          joint_names=tuple(moving), continuous=tuple(continuous),
                          origins=np.array(origins), axes=axes, tip=tip_T, mass=mass, com=com,
                          inertia=inertia, fc=fc, fd=fd, attached=tuple(self.merged),
-                         locked=tuple(self.locked.items()), **lim)
+                         locked=tuple(self.locked.items()), **self._collision(), **lim)
+
+    def _collision(self) -> dict:
+        """``collision`` (spheres ``(body, centre in the body frame, radius)`` covering the
+        ``<collision>`` spheres, cylinders and boxes of every body's links) and
+        ``collision_meshes`` (the links whose ``<collision>`` is a mesh, not read)."""
+        spheres, meshes = [], []
+        for k, link, X in self._geom:
+            for col in self.links[link].findall("collision"):
+                where = f'link "{link}" <collision>'
+                T = X @ self._origin(col, where)
+                geo = col.find("geometry")
+                shape = None if geo is None or len(geo) == 0 else geo[0]
+                if shape is None:
+                    raise UrdfError(self.file, where, "has no <geometry> shape")
+                if shape.tag == "mesh":
+                    meshes.append(link)
+                    continue
+                if shape.tag == "sphere":
+                    spheres.append((k, T[:3, 3].copy(), self._number(shape, "radius", where + " <sphere>")))
+                    continue
+                if shape.tag == "cylinder":
+                    r, L = (self._number(shape, a, where + " <cylinder>") for a in ("radius", "length"))
+                    axis = 2
+                elif shape.tag == "box":
+                    size = self._numbers(shape, "size", 3, where + " <box>")
+                    axis = int(np.argmax(size))
+                    r, L = float(np.hypot(*np.delete(size, axis)) / 2), float(size[axis])
+                else:
+                    raise UrdfError(self.file, where, f"<{shape.tag}> is not supported "
+                                                      "(sphere, cylinder, box, mesh)")
+                if not (r > 0 and L >= 0):
+                    raise UrdfError(self.file, where + f" <{shape.tag}>", "sizes must be > 0")
+                spheres += [(k, c, rad) for c, rad in segment_spheres(T, axis, L, r)]
+        return {"collision": tuple(spheres), "collision_meshes": tuple(dict.fromkeys(meshes))}
 
     def _rigid_links(self, link: str, X: np.ndarray, on_path: set, expand: bool,
                      beyond: bool = False) -> list:
@@ -243,6 +279,7 @@ class _Reader:
         the tip or hangs past it or past a locked joint (what ``attached`` adds: its
         children are listed in ``self.merged``)."""
         out = [(self._inertial(link), X)]
+        self._geom.append((self._body, link, X))
         if not expand:
             return out
         for j in self.children[link]:
@@ -334,6 +371,19 @@ class _Reader:
         """`` (did you mean "x"?)`` for the closest of ``names`` (default: the links)."""
         close = difflib.get_close_matches(name, list(self.links if names is None else names), n=1)
         return f' (did you mean "{close[0]}"?)' if close else ""
+
+
+def segment_spheres(T: np.ndarray, axis: int, length: float, r: float) -> list:
+    """Spheres ``(centre, radius)`` covering the capsule of radius ``r`` about the
+    segment of ``length`` along axis ``axis`` of the pose ``T``, centred at its origin
+    (so a cylinder of that radius and length, and a box whose cross-section's
+    half-diagonal is ``r``): ``m = max(1, ceil(length / r))`` equal pieces, a sphere
+    at each of the ``m + 1`` ends, radius ``sqrt(r^2 + (piece / 2)^2)``."""
+    m = max(1, math.ceil(length / r - 1e-9)) if length > 0 else 0
+    piece = length / m if m else 0.0
+    rad = math.hypot(r, piece / 2)
+    e = T[:3, axis]
+    return [(T[:3, 3] + e * (-length / 2 + j * piece), rad) for j in range(m + 1)]
 
 
 def _combine(parts: list) -> tuple[float, np.ndarray, np.ndarray]:

@@ -57,6 +57,8 @@ def task_to_json(task: Task, n_samples: bool = True) -> dict:
         "trajectory": {k: _plain(getattr(task.trajectory, k)) for k in TRAJECTORY_KEYS},
         "collision_points": task.collision_points,
     }
+    if task.link_spheres:
+        out["link_spheres"] = [[k, list(c), r] for k, c, r in task.link_spheres]
     if task.tool_radius or task.link_radius or task.link_spacing is not None:
         out.update(tool_radius=task.tool_radius, link_radius=task.link_radius,
                    link_spacing=task.link_spacing)
@@ -91,7 +93,8 @@ def task_from_json(d: dict, where: str, payload_in_dynamics: bool = True) -> Tas
                     gripper=gripper, obstacles=obs, trajectory=spec,
                     collision_points=d.get("collision_points", "tool"), name=d.get("name", "task"),
                     clearance=d.get("clearance"), tool_radius=float(d.get("tool_radius", 0.0)),
-                    link_radius=float(d.get("link_radius", 0.0)), link_spacing=d.get("link_spacing"))
+                    link_radius=float(d.get("link_radius", 0.0)), link_spacing=d.get("link_spacing"),
+                    link_spheres=tuple(tuple(v) for v in d.get("link_spheres", ())))
     except KeyError as exc:
         raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
     except (TypeError, ValueError) as exc:

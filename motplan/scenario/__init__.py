@@ -215,7 +215,7 @@ class _Builder:
         obstacles, raw_obs = read_obstacles(data.get("obstacles", []), self.file)
         task, raw_task = read_task(top, robot, traj, obstacles, collision.points, name)
         task, raw_traj = duration_min_of(task, raw_traj)  # the default lower bound of T
-        task = collision.apply(task)  # the clearance each obstacle keeps, if a constraint
+        task = collision.apply(task, raw_robot, self.file)  # the arm's shapes, the clearance
         refine, raw_ref = RefineSection.read(top, algorithms.profile, traj.segments,
                                              collision.margin)
         codegen, raw_codegen = CodegenSection.read(top)

@@ -55,7 +55,8 @@ class CollisionSection:
         from ..profiles import PROFILES
         coll = top.table("collision", ("points", "margin", "allow_ends_inside", "constraint",
                                        "tool_radius", "link_radius", "spacing"))
-        raw = {"points": coll.text("points", _task_defaults()["collision_points"], ("tool", "arm")),
+        raw = {"points": coll.text("points", _task_defaults()["collision_points"],
+                                   ("tool", "arm", "urdf")),
                "margin": coll.number("margin", 0.01, ge=0.0),
                "allow_ends_inside": coll.flag("allow_ends_inside", False),
                "constraint": coll.flag("constraint", PROFILES[profile]["collision"]["constraint"]),
@@ -64,17 +65,29 @@ class CollisionSection:
         if coll.has("spacing"):
             raw["spacing"] = coll.number("spacing", None, gt=0.0)
         for k in ("link_radius", "spacing"):
-            if raw.get(k) and raw["points"] != "arm":
+            if raw.get(k) and raw["points"] != "arm":  # ("urdf": the URDF's own shapes)
                 raise coll.error(k, 'only used with points = "arm" (the links\' points)')
         return cls(**raw), raw
 
-    def apply(self, task):
-        """``task`` with the section's sphere radii and arm-point spacing, and its
+    def apply(self, task, raw_robot: dict, file: str):
+        """``task`` with the section's sphere radii and arm-point spacing, the URDF's
+        collision spheres (``raw_robot``'s, with ``points = "urdf"``), and its
         :attr:`symbolic.task.Task.clearance` when the clearance is a constraint (and
         there are obstacles)."""
         from dataclasses import replace
+        spheres = ()
+        if self.points == "urdf":
+            rows = raw_robot.get("collision_spheres") or []
+            if not rows:
+                meshes = (raw_robot.get("urdf_source") or {}).get("collision_meshes")
+                why = (f"its <collision> elements are meshes (links {meshes}), which are not read"
+                       if meshes else "it has no <collision> sphere, cylinder or box")
+                raise UserError(file, "collision.points",
+                                f'"urdf" takes the arm\'s shapes from the robot\'s URDF, but {why}; '
+                                'use points = "arm" with link_radius (and spacing)')
+            spheres = tuple((int(r[0]), tuple(r[1:4]), float(r[4])) for r in rows)
         task = replace(task, tool_radius=self.tool_radius, link_radius=self.link_radius,
-                       link_spacing=self.spacing)
+                       link_spacing=self.spacing, link_spheres=spheres)
         if not self.constraint or not task.obstacles:
             return task
         from symbolic.preflight import clearance_margins

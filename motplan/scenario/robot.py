@@ -24,7 +24,8 @@ _ROBOT_FORMS = {  # the [robot] keys of each way to describe the robot
     "dh": ("preset", "name", "gravity", "limits", *_DESCRIPTION),
     "urdf": ("urdf", "base_link", "tip_link", "attached", "locked", "name", "gravity", "limits",
              "motor_inertia", "fc", "fd"),
-    "origins": ("name", "gravity", "limits", *_CHAIN_ARRAYS, "joint_names", "urdf_source"),
+    "origins": ("name", "gravity", "limits", *_CHAIN_ARRAYS, "joint_names", "urdf_source",
+                "collision_spheres"),
 }
 _ROBOT_KEYS = tuple(dict.fromkeys(k for keys in _ROBOT_FORMS.values() for k in keys))
 
@@ -164,7 +165,11 @@ def _robot_urdf(t: _Table, lim: _Table):
                            # what the chain's last bodies carry (the arrays above hold it)
                            **({"attached": ", ".join(chain.attached),
                                "locked": ", ".join(f"{j} = {q:g}" for j, q in chain.locked)}
-                              if chain.attached else {})}}
+                              if chain.attached else {}),
+                           **({"collision_meshes": ", ".join(chain.collision_meshes)}
+                              if chain.collision_meshes else {})}}
+    if chain.collision:  # the <collision> shapes as spheres: [body, x, y, z, radius]
+        raw["collision_spheres"] = [[int(k), *map(float, c), float(r)] for k, c, r in chain.collision]
     return robot, raw
 
 
@@ -207,4 +212,10 @@ def _robot_chain(t: _Table, lim: _Table):
     raw = {"name": name, "gravity": gravity, "joint_names": list(robot.joint_names),
            **{k: getattr(robot, k).tolist() for k in _CHAIN_ARRAYS},
            **({"urdf_source": dict(src)} if src is not None else {})}
+    if t.has("collision_spheres"):
+        sp = t.array("collision_spheres", (None, 5))
+        if np.any(sp[:, 0] != np.round(sp[:, 0])) or np.any((sp[:, 0] < 0) | (sp[:, 0] >= n)) \
+                or np.any(sp[:, 4] <= 0):
+            raise t.error("collision_spheres", f"rows [body 0..{n - 1}, x, y, z, radius > 0]")
+        raw["collision_spheres"] = [[int(r[0]), *map(float, r[1:])] for r in sp]
     return robot, raw
