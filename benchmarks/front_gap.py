@@ -6,7 +6,8 @@ fronts): the shortest duration z1, the smallest energy z2, jerk z4 and accelerat
 integrals and the largest mean manipulability z6, beside the single-objective optimum
 of the same task from ``benchmarks/limits.py`` (a direct transcription of the same
 dynamics, grasp model and limits, independent of the search's representation; no
-obstacles, as the front's feasibility has none) and the gap in percent (above the
+obstacles: a bound below what the default profile's front can reach, as its members
+keep clear of the obstacles the task's ends are not inside) and the gap in percent (above the
 optimum for z1-z5, below it for z6). z3 is left out: on the paper task its minimum is
 the start's own penalty (the start lies inside prism 2's sphere).
 
