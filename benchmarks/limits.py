@@ -5,8 +5,14 @@ min z4 (``int sum jerk^2 dt``), min z5 (``int sum qdd^2 dt``) and max z6 (the ti
 average of the manipulability), each on its own, with T free in the scenario's
 ``trajectory.t_bounds``, under exactly the 5 n + 2 constraints of the front's
 feasibility (joint range, |qd|, |qdd|, |jerk|, |tau| per joint, both finger forces;
-obstacles are the objective z3 and are left out, as is z3). The README can then say how
-far each end of motplan's Pareto front is from the best *any* rest-to-rest motion can do.
+z3 is left out). Obstacles are left out too by default, which makes each optimum a
+bound below what a front that keeps clear of them can reach; with ``--obstacles`` the
+obstacles whose clearance the default profile's front keeps (the task's ``clear_rows``:
+every obstacle the start and goal are not inside) are constraints, clearance >= margin
+at the nodes and the interval midpoints, and the dense check reports the largest
+shortfall between them (``clearance_shortfall``; it halves as N doubles, 0.05 mm at
+N = 200 on the work cell). The README can then say how far each end of motplan's
+Pareto front is from the best *any* rest-to-rest motion can do.
 
 Method, and why it is independent of the search
 -----------------------------------------------
@@ -113,7 +119,8 @@ class Transcription:
     Parameters
     ----------
     task : symbolic.task.Task
-        Its obstacles are dropped (z3 is out of scope; obstacles are no constraint).
+        Its obstacles are dropped (z3 is out of scope), or with ``obstacles`` those it
+        keeps clear of are constraints.
     intervals : int
         N, the number of equal intervals of constant jerk.
     eps : float
@@ -126,8 +133,13 @@ class Transcription:
     kinematics is ``[-1, 1]``.
     """
 
-    def __init__(self, task, intervals: int = 200, eps: float = FRICTION_EPS):
-        self.task = replace(task, obstacles=())
+    def __init__(self, task, intervals: int = 200, eps: float = FRICTION_EPS,
+                 obstacles: bool = False):
+        # with ``obstacles``: the obstacles whose clearance the front keeps
+        # (:attr:`symbolic.task.Task.clear_rows`) as constraints, clearance >= margin
+        kept = [(task.obstacles[o], m) for o, m in task.clear_rows] if obstacles else []
+        self.task = replace(task, obstacles=tuple(ob for ob, _ in kept))
+        self.margins = [m for _, m in kept]
         self.N, self.eps = int(intervals), float(eps)
         r = self.task.robot
         self.n = n = r.n_joints
@@ -166,6 +178,15 @@ class Transcription:
         self.n_eq = sum(d.numel() for d in defects)
         self.g = ca.vertcat(*(ca.vec(d) for d in defects), *(ca.vec(c) for c in hull + ineq))
         self.n_ineq = self.g.numel() - self.n_eq
+        if self.margins:  # (clearance - margin) / scale >= 0 at the nodes and midpoints
+            npts = out["clearance"].shape[0] // len(self.margins)
+            rows = [(out["clearance"][o * npts:(o + 1) * npts, :] - m) / ob.scale
+                    for o, (ob, m) in enumerate(kept)]
+            clear = ca.vec(ca.vertcat(*rows))
+            self.g = ca.vertcat(self.g, clear)
+            self.n_clear = clear.numel()
+        else:
+            self.n_clear = 0
 
         def simpson(y):  # int_0^T y dt / h from node and midpoint values (1 x 2N+1)
             yn, ym = y[:, :N + 1], y[:, N + 1:]
@@ -255,8 +276,8 @@ class Transcription:
         ``iterations``, ``starts`` (each start's duration and status), ``objectives``
         (all of z1, z2, z4, z5, z6 at the optimum), ``w`` (the decision vector)."""
         solver = self.solver() if solver is None else solver
-        lbg = np.concatenate([np.zeros(self.n_eq), -np.ones(self.n_ineq)])
-        ubg = np.concatenate([np.zeros(self.n_eq), np.ones(self.n_ineq)])
+        lbg = np.concatenate([np.zeros(self.n_eq), -np.ones(self.n_ineq), np.zeros(self.n_clear)])
+        ubg = np.concatenate([np.zeros(self.n_eq), np.ones(self.n_ineq), np.full(self.n_clear, np.inf)])
         k = OBJECTIVES.index(objective)
         best, tried, t0 = None, [], time.perf_counter()
         for T0 in self.starts(objective):
@@ -267,8 +288,9 @@ class Transcription:
             sol = solver(x0=w0, p=weight, lbx=self._lbx, ubx=self._ubx, lbg=lbg, ubg=ubg)
             st = solver.stats()
             w = np.asarray(sol["x"]).ravel()
-            viol = float(np.max(np.concatenate([np.asarray(sol["g"]).ravel()[self.n_eq:] ** 2 - 1.0,
-                                                [0.0]])))
+            gv = np.asarray(sol["g"]).ravel()
+            viol = float(np.max(np.concatenate([gv[self.n_eq:self.n_eq + self.n_ineq] ** 2 - 1.0,
+                                                -gv[self.n_eq + self.n_ineq:], [0.0]])))
             run = {"start_duration": T0, "status": st["return_status"],
                    "iterations": int(st["iter_count"]), "value": float(self.objectives(w)[k]),
                    "w": w, "ok": st["return_status"] in SUCCESS, "g_excess": viol}
@@ -350,8 +372,15 @@ class Transcription:
                  "z6_manip": float(wq @ ex["manip"].ravel()) / T,
                  "tau_diff": float(np.max(np.abs(ex["tau"] - ph["tau"]) / self.lim["tau"])),
                  "force_diff": float(np.max(np.abs(ex["forces"] - ph["forces"])))}
+        # the obstacles kept as constraints: the reference's clearance against each margin [m]
+        clear = 0.0
+        if self.margins:
+            npts = ph["clearance"].shape[1] // len(self.margins)
+            clear = max(float(m - ph["clearance"][:, o * npts:(o + 1) * npts].min())
+                        for o, m in enumerate(self.margins))
         return {"max_violation": float(g.max()), "worst": names[int(np.argmax(g))],
-                "end_error": float(end), "gap": gap, "objectives": z, "exact_model": exact}
+                "end_error": float(end), "gap": gap, "objectives": z, "exact_model": exact,
+                "clearance_shortfall": clear}
 
 
 def scurve_time(D: float, V: float, A: float, J: float) -> float:
@@ -425,7 +454,8 @@ def manipulability_bound(task, starts: int = 8, seed: int = 0) -> dict:
 
 
 def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICTION_EPS,
-           check: int = 16, verbose: bool = False, expand: bool = True) -> dict:
+           check: int = 16, verbose: bool = False, expand: bool = True,
+           obstacles: bool = False) -> dict:
     """Each objective's optimum alone for ``task`` (module docstring).
 
     Parameters
@@ -443,6 +473,12 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         Print each result as it is found.
     expand : bool
         Solve the NLP in SX (:meth:`Transcription.solver`).
+    obstacles : bool
+        Keep the obstacles the front keeps clear of (the task's ``clear_rows``, the
+        default profile's clearance constraint) as constraints, clearance >= margin at
+        the nodes and interval midpoints; ``clearance_shortfall`` [m] is the dense
+        check's largest ``margin - clearance`` (<= 0 met). Without it (the default) no
+        obstacle: a bound below what a front that keeps clear can reach.
 
     Returns
     -------
@@ -455,7 +491,7 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         (:func:`manipulability_bound`). Keys starting with ``_`` are not objectives.
     """
     t0 = time.perf_counter()
-    tr = Transcription(task, intervals, eps)
+    tr = Transcription(task, intervals, eps, obstacles)
     solver = tr.solver(expand=expand)
     out = {"_setup": {"intervals": int(intervals), "eps": float(eps),
                       "build": time.perf_counter() - t0}, "_bounds": {}}
@@ -464,7 +500,8 @@ def limits(task, intervals: int = 200, objectives=OBJECTIVES, eps: float = FRICT
         cert = tr.certify(res.pop("w"), check)
         res.update({"check_value": cert["objectives"][name], "max_violation": cert["max_violation"],
                     "worst": cert["worst"], "end_error": cert["end_error"], "gap": cert["gap"],
-                    "check_objectives": cert["objectives"], "exact_model": cert["exact_model"]})
+                    "check_objectives": cert["objectives"], "exact_model": cert["exact_model"],
+                    "clearance_shortfall": cert["clearance_shortfall"]})
         out[name] = res
         if verbose:
             print(_row(name, res), flush=True)
@@ -506,6 +543,8 @@ def main(argv=None):
     ap.add_argument("--json", help="write the results here")
     ap.add_argument("--no-expand", action="store_true",
                     help="keep the NLP in MX (quicker to build, slower to solve)")
+    ap.add_argument("--obstacles", action="store_true",
+                    help="the obstacles the front keeps clear of as constraints (clearance >= margin)")
     a = ap.parse_args(argv)
     results = {}
     for path in a.scenarios or [None]:
@@ -514,7 +553,11 @@ def main(argv=None):
               f"T in {sc.task.trajectory.t_bounds} s, N = {a.intervals}, eps = {a.eps} rad/s)")
         print(HEADER, flush=True)
         res = limits(sc.task, a.intervals, a.objectives, a.eps, a.check, verbose=True,
-                     expand=not a.no_expand)
+                     expand=not a.no_expand, obstacles=a.obstacles)
+        if a.obstacles:
+            print("largest margin - clearance on the dense check [m] (<= 0 met): "
+                  + ", ".join(f"{k} {v['clearance_shortfall']:+.2e}" for k, v in res.items()
+                              if not k.startswith("_")))
         print(f"(NLP built in {res['_setup']['build']:.1f} s; 'max g' is the largest normalised "
               f"constraint on the dense check, <= 0 met)")
         results[sc.name] = res

@@ -200,3 +200,25 @@ def test_front_gap_reads_the_reported_front_and_signs_each_gap(tmp_path):
     assert fg.main([str(run), "--limits", str(lim)]) == 2
     lim.write_text(json.dumps({"cell": opt}))
     assert fg.main([str(run), "--limits", str(lim)]) == 0
+
+
+def test_obstacles_as_constraints_push_the_optimum_out(lim):
+    """The work cell's straight smooth motion runs through its fixture and hanging part:
+    with ``obstacles`` (the clearance the default profile's front keeps) the minimum-jerk
+    motion keeps the margin at the collocation points and costs more than the
+    obstacle-free one; between the points the dense check finds the margin short by an
+    amount that halves as N doubles (7.2 mm at 12 intervals, 3.3 mm at 24, measured;
+    0.05 mm at the default 200), while the free optimum runs 5 cm into the obstacles."""
+    from motplan.scenario import load_scenario
+    task = load_scenario(pathlib.Path(PATH).parents[1] / "examples" / "puma560_workcell.toml").task
+    assert [task.obstacles[o].name for o, _ in task.clear_rows] == ["fixture", "hanging_part"]
+    short = []
+    for N in (12, 24):
+        free, kept = lim.Transcription(task, N), lim.Transcription(task, N, obstacles=True)
+        assert free.n_clear == 0 and kept.n_clear > 0
+        a = free.solve("z4_jerk", free.solver(expand=False))
+        b = kept.solve("z4_jerk", kept.solver(expand=False))
+        assert b["status"] in lim.SUCCESS and b["value"] > a["value"]
+        short.append(kept.certify(b["w"])["clearance_shortfall"])
+        assert kept.certify(a["w"])["clearance_shortfall"] > 0.04  # the free optimum hits them
+    assert 0 < short[1] < 0.6 * short[0] < 0.005
