@@ -38,7 +38,8 @@ import math
 import numpy as np
 
 from symbolic.grid import lobatto_grid, uniform_grid
-from symbolic.model import CLEAR_PREFIX, MAXIMIZE, OBJECTIVES, QUANTITIES, constraint_names
+from symbolic.model import (CLEAR_PREFIX, MAXIMIZE, OBJECTIVES, QUANTITIES, clearance_row,
+                            task_constraint_names)
 from symbolic import reference as ref
 from symbolic.task import Task
 from symbolic.trajectory import check_nodes_on
@@ -178,9 +179,9 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
     ``f``: its reported objectives; ``g_cert``: its certified constraint bounds (None:
     no certificate, every bound counts as unbounded). ``compiled``: the compiled model's per-node arrays of this solution (from the run's
     ``samples.npz``), for the cross-check; without them only the objectives are compared.
-    ``names``: the constraints' names (the run folder's; default those of the task's
-    n joints, :func:`symbolic.model.constraint_names`)."""
-    names = list(_names(task) if names is None else names)
+    ``names``: the constraints' names (the run folder's; default the task's,
+    :func:`symbolic.model.task_constraint_names`)."""
+    names = list(task_constraint_names(task) if names is None else names)
     n_c, n_lim = len(names), 5 * task.robot.n_joints + 2
     if isinstance(traj, dict):
         traj = Trajectory.from_json(traj, "trajectory", "trajectory", task.robot.n_joints)
@@ -195,7 +196,8 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
     n_obs = len(task.obstacles)
     re_min = -best[n_lim:]
     # the clearance constraints from the dense, zoomed smallest r_e (symbolic.model.clearance_row)
-    best = np.concatenate([best[:n_lim], [_clear_value(task, o, m, re_min[o]) for o, m in task.clear_rows]])
+    best = np.concatenate([best[:n_lim], [clearance_row(max(float(re_min[o]), 0.0), m, task.obstacles[o].scale,
+                                                        math.sqrt) for o, m in task.clear_rows]])
     tbest = np.concatenate([tbest[:n_lim], [tbest[n_lim + o] for o, _ in task.clear_rows], tbest[n_lim:]])
     w = np.concatenate([_simpson(per_span) * (traj.knots[s + 1] - traj.knots[s])
                         for s in _spans(traj.knots)])
@@ -236,18 +238,6 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
             "clearance": clear, "collision_free": all(c["min_clearance"] > 0 for c in clear),
             "objectives": objs, "objectives_ok": all(o["ok"] for o in objs),
             "manip_min": _f(ph["manip"].min()), "crosscheck": cross}
-
-
-def _names(task: Task) -> tuple:
-    """The constraints' names of ``task`` (its clearance rows included)."""
-    return constraint_names(task.robot.n_joints,
-                            tuple(task.obstacles[o].name for o, _ in task.clear_rows))
-
-
-def _clear_value(task: Task, o: int, margin: float, re_min: float) -> float:
-    """Obstacle ``o``'s clearance constraint (<= 0 met) from its dense smallest r_e:
-    ``1 - sqrt(r_e) / (1 + margin / scale)``, as :func:`symbolic.model.clearance_row`."""
-    return float(1.0 - math.sqrt(max(float(re_min), 0.0)) / (1.0 + margin / task.obstacles[o].scale))
 
 
 def _compiled_arrays(samples: dict | None, alg: str, which: str) -> dict | None:
@@ -298,7 +288,7 @@ def verify_run(run_dir, factor: int = 20) -> dict:
         raise ValueError(f"factor: must be an integer >= 1, got {factor!r}")
     record = load_run(run_dir)
     task = record.task
-    names = _names(task)
+    names = task_constraint_names(task)
     if len(record.constraints) == len(names):
         names = record.constraints  # what the run folder says (same order)
     samples = load_samples(run_dir)

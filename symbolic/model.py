@@ -69,6 +69,13 @@ def constraint_names(n: int, clear: tuple = ()) -> tuple:
 CLEAR_PREFIX = "clear_"
 
 
+def task_constraint_names(task) -> tuple:
+    """The constraint names of ``task``: its robot's 5 n + 2, then ``clear_<name>`` of
+    each obstacle whose clearance is a constraint (:attr:`symbolic.task.Task.clear_rows`)."""
+    return constraint_names(task.robot.n_joints,
+                            tuple(task.obstacles[o].name for o, _ in task.clear_rows))
+
+
 def clearance_row(re_lo, margin: float, scale: float, sqrt=ca.sqrt):
     """The normalised clearance constraint from an obstacle's smallest ``r_e``
     (``re_lo``): ``1 - sqrt(r_e) / (1 + margin / scale)``, <= 0 exactly when the
@@ -153,8 +160,7 @@ class TrajectoryModel:
     @cached_property
     def constraint_names(self) -> tuple:
         """Names of the constraints, in the order of ``g`` (:func:`constraint_names`)."""
-        obs = self.task.obstacles
-        return constraint_names(self.n_joints, tuple(obs[o].name for o, _ in self.task.clear_rows))
+        return task_constraint_names(self.task)
 
     @property
     def n_constr(self) -> int:

@@ -42,23 +42,25 @@ def _at_rest(task: Task, q: np.ndarray) -> dict:
 
 def points_at(task: Task, q: np.ndarray) -> np.ndarray:
     """Base-frame positions (n_points, 3) of the collision points at ``q``."""
+    return _spheres_at(task, q)[0]
+
+
+def _spheres_at(task: Task, q: np.ndarray) -> tuple[np.ndarray, list]:
+    """``(centres (n_points, 3), radii)`` of the collision spheres at ``q``."""
     frames = link_frames_np(task.robot, q)
-    return np.array([frames[i, :3, :3] @ off + frames[i, :3, 3]
-                     for i, off, _ in obstacles.collision_spheres(task)])
-
-
-def _radii(task: Task) -> list:
-    return [r for _, _, r in obstacles.collision_spheres(task)]
+    spheres = obstacles.collision_spheres(task)
+    return (np.array([frames[i, :3, :3] @ off + frames[i, :3, 3] for i, off, _ in spheres]),
+            [r for _, _, r in spheres])
 
 
 def _inside(task: Task, q, times, margin: float) -> list[tuple[str, float]]:
     """``(obstacle, clearance)`` of every obstacle the configuration ``q`` is within
     ``margin`` of at all of ``times``."""
-    pts = points_at(task, q)
+    pts, radii = _spheres_at(task, q)
     out = []
     for obs in task.obstacles:
         need = (1.0 + margin / obs.scale) ** 2
-        re = np.array([[obstacles.eccentricity(obs, p, t, radius=r) for p, r in zip(pts, _radii(task))]
+        re = np.array([[obstacles.eccentricity(obs, p, t, radius=r) for p, r in zip(pts, radii)]
                        for t in times])
         if np.all(re.min(axis=1) < need):
             out.append((obs.name, float(obstacles.clearance(obs, re.min()))))
@@ -71,11 +73,11 @@ def end_clearances(task: Task) -> np.ndarray:
     obstacle may pass the goal at some of them): (n_obstacles,)."""
     lo, hi = task.trajectory.t_bounds
     out = []
-    ends = ((points_at(task, task.start), [0.0]),
-            (points_at(task, task.goal), np.linspace(lo, hi, GOAL_TIMES)))
+    ends = ((_spheres_at(task, task.start), [0.0]),
+            (_spheres_at(task, task.goal), np.linspace(lo, hi, GOAL_TIMES)))
     for obs in task.obstacles:
-        re = min(float(obstacles.eccentricity(obs, p, t, radius=r)) for pts, times in ends
-                 for t in times for p, r in zip(pts, _radii(task)))
+        re = min(float(obstacles.eccentricity(obs, p, t, radius=r)) for (pts, radii), times in ends
+                 for t in times for p, r in zip(pts, radii))
         out.append(float(obstacles.clearance(obs, re)))
     return np.asarray(out)
 

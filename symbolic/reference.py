@@ -347,13 +347,20 @@ def collision_radii(task) -> list:
     """The radius of the sphere about each point of :func:`collision_points`: the tool's
     ``tool_radius``; an arm point's ``sqrt(link_radius^2 + (piece / 2)^2)`` (the spheres
     cover the capsule of ``link_radius`` about the link), 0 without a link radius."""
-    q = np.atleast_2d(task.start)
+    return _spheres(task, task.start)[1]
+
+
+def _spheres(task, q) -> tuple[list, list]:
+    """``(points, radii)`` of :func:`collision_points` and :func:`collision_radii`, from
+    one pass of the chain at ``q``."""
+    pieces = _point_pieces(task.robot, np.atleast_2d(q), task.tool_offset, task.collision_points,
+                           task.link_spacing, task.link_spheres)
     if task.collision_points == "urdf":
-        return [task.tool_radius] + [r for _, _, r in task.link_spheres]
-    pieces = _point_pieces(task.robot, q, task.tool_offset, task.collision_points, task.link_spacing)
-    r = task.link_radius
-    return [task.tool_radius] + [math.sqrt(r * r + (h / 2) ** 2) if r > 0 else 0.0
-                                 for _, h in pieces[1:]]
+        arm = [r for _, _, r in task.link_spheres]
+    else:
+        r = task.link_radius
+        arm = [math.sqrt(r * r + (h / 2) ** 2) if r > 0 else 0.0 for _, h in pieces[1:]]
+    return [p for p, _ in pieces], [task.tool_radius] + arm
 
 
 # ---------------------------------------------------------------------- a task's trajectory
@@ -383,9 +390,7 @@ def state_physics(task, q, qd, qdd, t) -> dict:
         newton_euler(robot, q, qd, qdd, payload=obj, friction=False)["spec_G"]
     load = task.payload_mass * spec
     forces = finger_forces(task.gripper, load)
-    pts = collision_points(robot, q, task.tool_offset, task.collision_points, task.link_spacing,
-                           task.link_spheres)
-    radii = collision_radii(task)
+    pts, radii = _spheres(task, q)
     re, cl = [], []
     for obs in task.obstacles:
         for p, r in zip(pts, radii):

@@ -135,11 +135,7 @@ def read_obstacles(data, file: str):
         if box:
             if t.has("center"):
                 raise t.error("center", "a box obstacle takes its centre from box_min/box_max")
-            lo, hi = t.array("box_min", (3,)), t.array("box_max", (3,))
-            if np.any(hi <= lo):
-                j = int(np.argmax(hi <= lo))
-                raise t.error("box_max", f"box_max[{j}] must exceed box_min[{j}] "
-                                         f"({hi[j]:g} <= {lo[j]:g})")
+            lo, hi = _corners(t)
             at = {"semi_axes": t.sub("box_max"), "center": t.sub("box_max")}
             obs = _build(Obstacle.circumscribing_box, file, at, t.key,
                          name, lo, hi, shape, velocity, spin)
@@ -194,10 +190,7 @@ def _solid(t: _Table, name: str, file: str):
         if t.has("center") or t.has("half_extents") or orient:
             raise t.error("box_min", "box_min/box_max give an axis-aligned box: no center, "
                                      "half_extents or orientation with them")
-        lo, hi = t.array("box_min", (3,)), t.array("box_max", (3,))
-        if np.any(hi <= lo):
-            j = int(np.argmax(hi <= lo))
-            raise t.error("box_max", f"box_max[{j}] must exceed box_min[{j}] ({hi[j]:g} <= {lo[j]:g})")
+        lo, hi = _corners(t)
         center, size = (lo + hi) / 2, (hi - lo) / 2
     else:
         center = t.array("center", (3,))
@@ -221,6 +214,15 @@ def _solid(t: _Table, name: str, file: str):
         r["rotation"] = obs.rotation.tolist()
     r.update({"velocity": obs.velocity.tolist(), "spin": obs.spin})
     return obs, r
+
+
+def _corners(t: _Table) -> tuple[np.ndarray, np.ndarray]:
+    """``box_min`` and ``box_max`` of ``t``, each coordinate of the second above the first."""
+    lo, hi = t.array("box_min", (3,)), t.array("box_max", (3,))
+    if np.any(hi <= lo):
+        j = int(np.argmax(hi <= lo))
+        raise t.error("box_max", f"box_max[{j}] must exceed box_min[{j}] ({hi[j]:g} <= {lo[j]:g})")
+    return lo, hi
 
 
 def _orientation(t: _Table, key: str) -> np.ndarray:
