@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from symbolic.grid import lobatto_grid, uniform_grid
-from symbolic.model import (CLEAR_PREFIX, MAXIMIZE, OBJECTIVES, QUANTITIES, clearance_row,
+from symbolic.model import (CLEAR_PREFIX, MAXIMIZE, OBJECTIVES, QUANTITIES, TILT, clearance_row,
                             task_constraint_names)
 from symbolic import reference as ref
 from symbolic.task import Task
@@ -149,7 +149,10 @@ def _crosscheck(task: Task, traj: Trajectory, f_rep, compiled: dict | None) -> d
     ok = out["max_rel_f_diff"] is not None and out["max_rel_f_diff"] <= CROSSCHECK_TOL
     if compiled is not None:
         worst, name = 0.0, None
-        for k in COMPARED:
+        for k in COMPARED + (("tilt",) if task.upright is not None else ()):
+            if k not in compiled:
+                worst, name = math.inf, k
+                break
             a, b = np.asarray(compiled[k], float), np.asarray(ph[k], float)
             if a.shape != b.shape:
                 worst, name = math.inf, k
@@ -182,7 +185,7 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
     ``names``: the constraints' names (the run folder's; default the task's,
     :func:`symbolic.model.task_constraint_names`)."""
     names = list(task_constraint_names(task) if names is None else names)
-    n_c, n_lim = len(names), 5 * task.robot.n_joints + 2
+    n_c, n_lim = len(names), 5 * task.robot.n_joints + 2 + task.n_tilt
     if isinstance(traj, dict):
         traj = Trajectory.from_json(traj, "trajectory", "trajectory", task.robot.n_joints)
     rec, T = traj.to_json(), traj.duration
@@ -219,6 +222,13 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
         clear.append({"obstacle": obs.name, "min_clearance": _f(cl_pts.min()),
                       "point": int(np.argmin(cl_pts)), "time": _f(tbest[n_c + o]),
                       "min_re": _f(re_min[o])})
+    tilt = None
+    if task.upright is not None:  # the largest tilt, at the zoomed worst instant of its row
+        c = names.index(TILT)
+        at = ref.physics(task, rec, np.array([tbest[c]]))["tilt"][0]
+        tilt = {"max_deg": _f(math.degrees(at)), "time": _f(tbest[c]),
+                "bound_deg": _f(math.degrees(task.upright[1])), "axis": list(task.upright[0]),
+                "relative_to": task.upright[2]}
     objs = []
     for k, n in enumerate(OBJECTIVES):
         rel = abs(f_rep[k] - f_d[k]) / max(abs(f_d[k]), 1e-12)
@@ -236,6 +246,7 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
             "violations": viol, "max_constraint": _f(best[:n_c].max()), "feasible": not viol,
             "certificate_ok": not unbounded, "unbounded": unbounded,
             "clearance": clear, "collision_free": all(c["min_clearance"] > 0 for c in clear),
+            "tilt": tilt,
             "objectives": objs, "objectives_ok": all(o["ok"] for o in objs),
             "manip_min": _f(ph["manip"].min()), "crosscheck": cross}
 
@@ -245,6 +256,8 @@ def _compiled_arrays(samples: dict | None, alg: str, which: str) -> dict | None:
         return None
     prefix = f"{alg}_{which}_"
     out = {k: samples.get(prefix + k) for k in COMPARED}
+    if prefix + "tilt" in samples:  # a task that keeps an axis upright
+        out["tilt"] = samples[prefix + "tilt"]
     return None if any(v is None for v in out.values()) else out
 
 
@@ -359,7 +372,7 @@ def format_report(report: dict) -> str:
             L.append(f"    {k:<6} " + "".join(f"{w:>+10.4f}" for w in worst[r * nj:(r + 1) * nj]))
         L.append(f"    {'F':<6} " + "".join(f"{w:>+10.4f}" for w in worst[5 * nj:5 * nj + 2])
                  + "   (fingers 1, 2)")
-        clear = s["constraints"][5 * nj + 2:]
+        clear = [c for c in s["constraints"] if c["name"].startswith(CLEAR_PREFIX)]
         if clear:
             L.append(f"    {'clear':<6} " + ", ".join(
                 f"{c['name'][len(CLEAR_PREFIX):]} {c['worst']:+.4f}" for c in clear)
@@ -372,6 +385,12 @@ def format_report(report: dict) -> str:
             L.append("  no constraint violated")
         L.append("  certificate: " + ("every reported bound holds" if s["certificate_ok"] else
                                       "BOUND BELOW THE DENSE VALUE for " + ", ".join(s["unbounded"])))
+        if s.get("tilt"):
+            tl = s["tilt"]
+            flag = "  TOO FAR" if tl["max_deg"] > tl["bound_deg"] else ""
+            rel = "the load direction" if tl.get("relative_to") == "load" else "vertical"
+            L.append(f"  kept upright: largest tilt from {rel} {tl['max_deg']:.4f} deg at t = "
+                     f"{tl['time']:.4f} s (bound {tl['bound_deg']:g} deg){flag}")
         for c in s["clearance"]:
             flag = "  COLLISION" if c["min_clearance"] <= 0 else ""
             L.append(f"  obstacle {c['obstacle']}: min clearance {c['min_clearance']:+.4f} m "

@@ -21,6 +21,7 @@ and every pick of a task; an unused slot has infinite bounds. Per point:
 - finger forces: each force is ``a L_y + b L_t`` (:mod:`symbolic.grasp`) with ``L_t`` the
   tangential load; with the smooth ``s = sqrt(L_t^2 + e^2)`` we have ``s - e <= L_t <= s``,
   and each bound uses the side that makes it conservative;
+- the tilt of a kept-upright axis (:func:`symbolic.model.tilt_row` <= 1), if any;
 - obstacles: eccentricity ``r_e >= lower`` at every point, ``lower`` set per solve
   (``(1 + margin / min axis)^2`` for a clearance margin in m).
 
@@ -151,7 +152,7 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     sym = {k: ca.SX.sym(k, nj) for k in ("q", "qd", "qdd")}
     sym["t"] = ca.SX.sym("t")
     full = model.physics(**sym)
-    keep = ("tau", "load", "manip", "power_sq", "re")
+    keep = ("tau", "load", "manip", "power_sq", "re") + (("tilt_row",) if task.n_tilt else ())
     lean = ca.Function("nlp_point", list(sym.values()), [full[k] for k in keep],
                        list(sym), list(keep), {"cse": True})
 
@@ -162,8 +163,9 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     lim = robot.limits
     band = 1.0 - dyn.fc / lim["tau"]  # the torque's room once Coulomb friction is allowed for
 
-    def point_rows(qd_, qdd_, jerk_, tau, load, n):
-        """The constraint rows (rows x n) of n points and their bounds (rows,)."""
+    def point_rows(qd_, qdd_, jerk_, tau, load, n, tilt=None):
+        """The constraint rows (rows x n) of n points and their bounds (rows,); ``tilt``
+        the points' tilt rows (:func:`symbolic.model.tilt_row`, <= 1), if any."""
         rows, lo, hi = [], [], []
         for key, v in zip(("qd", "qdd", "jerk"), (qd_, qdd_, jerk_)):
             rows.append(v / ca.repmat(ca.DM(lim[key]), 1, n))
@@ -176,10 +178,13 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
         for f_s, lo_shift, hi_shift in _force_rows(grip, load, force_eps):
             rows.append((f_s - c) / h)
             lo.append([-1.0 + lo_shift / h]), hi.append([1.0 - hi_shift / h])
+        if tilt is not None:
+            rows.append(tilt)
+            lo.append([-np.inf]), hi.append([1.0])
         return ca.vertcat(*rows), np.concatenate(lo), np.concatenate(hi)
 
     n_re = model.n_re
-    node_rows, lo, hi = point_rows(qd, qdd, jerk, ph["tau"], ph["load"], P)
+    node_rows, lo, hi = point_rows(qd, qdd, jerk, ph["tau"], ph["load"], P, ph.get("tilt_row"))
     node_rows = ca.vertcat(node_rows, ph["re"])
     g = [ca.vec(node_rows)]
     lo = np.concatenate([lo, np.ones(n_re)])  # r_e lower bounds replaced per solve
@@ -189,7 +194,8 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     lbg, ubg = [np.tile(lo, P)], [np.tile(hi, P)]
     if K:
         phs = mapped(K)(q=sm[0], qd=sm[1], qdd=sm[2], t=ts)
-        slot_rows, _, _ = point_rows(sm[1], sm[2], sm[3], phs["tau"], phs["load"], K)
+        slot_rows, _, _ = point_rows(sm[1], sm[2], sm[3], phs["tau"], phs["load"], K,
+                                     phs.get("tilt_row"))
         g.append(ca.vec(ca.vertcat(slot_rows, phs["re"])))
         lbg.append(np.full(R * K, -np.inf)), ubg.append(np.full(R * K, np.inf))
     # the joint motion between the nodes, which costs no physics: |qd|, |qdd|, |jerk| at
@@ -215,7 +221,7 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     ys = [ca.SX.sym(k, nj) for k in ("q", "qd", "qdd", "jerk")] + [ca.SX.sym("t")]
     pt = lean(ys[0], ys[1], ys[2], ys[4])
     pt = dict(zip(keep, pt))
-    rows_1, _, _ = point_rows(ys[1], ys[2], ys[3], pt["tau"], pt["load"], 1)
+    rows_1, _, _ = point_rows(ys[1], ys[2], ys[3], pt["tau"], pt["load"], 1, pt.get("tilt_row"))
     c_1 = ca.vertcat(pt["power_sq"], ca.sum1(ys[3] ** 2), ca.sum1(ys[2] ** 2), pt["manip"])
     point = ca.Function("nlp_rows", ys, [ca.vertcat(rows_1, pt["re"]), c_1],
                         ["q", "qd", "qdd", "jerk", "t"], ["rows", "c"])

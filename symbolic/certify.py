@@ -141,7 +141,9 @@ def _exact(model, c: int, va, vb, da, db, h) -> float:
     ``interval``) over one interval from the interpolant's exact extrema."""
     def ext(r):
         return _cubic_extrema(va[r], vb[r], h * da[r], h * db[r])
-    n = model.n_joints  # rows: q, qd, qdd, jerk, tau (n each), then the fingers
+    n = model.n_joints  # rows: q, qd, qdd, jerk, tau (n each), then the fingers, the tilt
+    if c == 5 * n + 2:  # the tilt row, >= 0: its largest value
+        return float(ext(model.r_tilt)[0])
     if c < 4 * n or (c >= 5 * n and model.force_rows[0] == "cone"):
         hi, lo = ext(c)
         return float(max(hi, -lo))
@@ -160,6 +162,9 @@ def _worst_place(model, c: int, va, vb, da, db, h) -> float:
     """Where in an interval (in [0, 1]) constraint ``c`` is worst: the interpolant's
     exact extremum (of ``|y|``), on 21 points for the planar finger rows."""
     r_f = 5 * model.n_joints  # the first finger row
+    if c == r_f + 2:  # the tilt row: where it is largest
+        r = model.r_tilt
+        return float(_cubic_extrema(va[r], vb[r], h * da[r], h * db[r], where=True)[2])
     if c < r_f + 2 and (c < r_f or model.force_rows[0] == "cone"):
         hi, lo, s_hi, s_lo = _cubic_extrema(va[c], vb[c], h * da[c], h * db[c], where=True)
         return float(s_hi if hi >= -lo else s_lo)
@@ -222,7 +227,7 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
     for c, k in zip(*np.nonzero(W > 1.0)):  # the hull exceeds: the interpolant's own extremum
         W[c, k] = min(W[c, k], _exact(model, c, V[:, a[k]], V[:, b[k]], D[:, a[k]], D[:, b[k]], h[k]))
     g = W.max(axis=1) - 1.0 + CERT_ALLOWANCE
-    n_c, r_f = model.n_limit, 5 * model.n_joints
+    n_c = model.n_limit
     names = model.constraint_names
     times, viol, points = np.empty(n_c), [], []
 
@@ -252,7 +257,7 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
         block = R[o * npts:(o + 1) * npts]
         i, k = np.unravel_index(int(np.argmin(block)), block.shape)
         re_min[o] = max(float(block[i, k]), 0.0)
-        r = r_f + model.n_force_rows + o * npts + i
+        r = model.r_re + o * npts + i
         H = _hermite(V[[r], a[k]], V[[r], b[k]], D[[r], a[k]], D[[r], b[k]], h[k])[0]
         re_time[o] = t[a[k]] + SUB[int(np.argmin(H))] * h[k]
     g, times = _clearance_rows(problem, x, g, times, re_min, re_time, R, t, a, b, viol)
@@ -260,7 +265,7 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
         for row in range(R.shape[0]):
             below = np.nonzero(R[row] < re_lower[row])[0]
             for k in below[np.argsort(R[row, below])][:per_constraint]:
-                r = r_f + model.n_force_rows + row
+                r = model.r_re + row
                 H = _hermite(V[[r], a[k]], V[[r], b[k]], D[[r], a[k]], D[[r], b[k]], h[k])[0]
                 s = SUB[int(np.argmin(H))]
                 points.append((grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]]),

@@ -38,6 +38,7 @@ where a joint reverses, so the torque bound adds it from the joint speed's own b
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -57,23 +58,36 @@ MAXIMIZE = (False, False, False, False, False, True)
 QUANTITIES = ("q", "qd", "qdd", "jerk", "tau")
 
 
-def constraint_names(n: int, clear: tuple = ()) -> tuple:
+def constraint_names(n: int, clear: tuple = (), tilt: bool = False) -> tuple:
     """The constraint names of an n-joint robot, in the order of ``g``:
-    ``q1..qn, qd1..qdn, qdd1.., jerk1.., tau1.., F1, F2`` (5 n + 2), then
+    ``q1..qn, qd1..qdn, qdd1.., jerk1.., tau1.., F1, F2`` (5 n + 2), then ``tilt`` if
+    the task keeps a flange axis upright (:attr:`symbolic.task.Task.upright`), then
     ``clear_<name>`` for each obstacle named in ``clear`` whose clearance is a
     constraint (:attr:`symbolic.task.Task.clear_rows`)."""
     return (tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(n)) + ("F1", "F2")
+            + ((TILT,) if tilt else ())
             + tuple(f"{CLEAR_PREFIX}{name}" for name in clear))
 
 
 CLEAR_PREFIX = "clear_"
+TILT = "tilt"
 
 
 def task_constraint_names(task) -> tuple:
-    """The constraint names of ``task``: its robot's 5 n + 2, then ``clear_<name>`` of
-    each obstacle whose clearance is a constraint (:attr:`symbolic.task.Task.clear_rows`)."""
+    """The constraint names of ``task``: its robot's 5 n + 2, ``tilt`` if it keeps an
+    axis upright, then ``clear_<name>`` of each obstacle whose clearance is a constraint
+    (:attr:`symbolic.task.Task.clear_rows`)."""
     return constraint_names(task.robot.n_joints,
-                            tuple(task.obstacles[o].name for o, _ in task.clear_rows))
+                            tuple(task.obstacles[o].name for o, _ in task.clear_rows),
+                            task.upright is not None)
+
+
+def tilt_row(cos_tilt, max_tilt: float):
+    """The normalised upright constraint from the cosine of the axis's angle from +z:
+    ``(1 - cos) / (1 - cos(max_tilt))``, at most 1 exactly when the angle is at most
+    ``max_tilt`` (smooth in the motion, unlike the angle at 0; for small angles about
+    ``(tilt / max_tilt)^2``)."""
+    return (1.0 - cos_tilt) / (1.0 - math.cos(max_tilt))
 
 
 def clearance_row(re_lo, margin: float, scale: float, sqrt=ca.sqrt):
@@ -164,13 +178,14 @@ class TrajectoryModel:
 
     @property
     def n_constr(self) -> int:
-        """5 n + 2 joint and grasp rows, then the clearance rows."""
-        return 5 * self.n_joints + 2 + len(self.task.clear_rows)
+        """5 n + 2 joint and grasp rows, the tilt row (if any), then the clearance rows."""
+        return self.n_limit + len(self.task.clear_rows)
 
     @property
     def n_limit(self) -> int:
-        """The joint and grasp rows of ``g`` (5 n + 2): those of :attr:`interval`'s ``w``."""
-        return 5 * self.n_joints + 2
+        """The joint, grasp and tilt rows of ``g`` (5 n + 2 + n_tilt): those of
+        :attr:`interval`'s ``w``."""
+        return 5 * self.n_joints + 2 + self.task.n_tilt
 
     @cached_property
     def spheres(self) -> list:
@@ -218,11 +233,22 @@ class TrajectoryModel:
                 e = obstacles.eccentricity(obs, p, t, ca.cos, ca.sin, r)
                 re.append(e)
                 cl.append(obstacles.clearance(obs, e, ca.sqrt))
-        return {"tau": tau, "tau_s": tau_s, "forces": ca.vertcat(f1, f2), "load": load,
-                "grasp_torque": n_grasp, "manip": w, "tool": pts[0],
-                "power_sq": ca.sumsqr(tau * qd),
-                "re": ca.vertcat(*re) if re else ca.SX(0, 1),
-                "clearance": ca.vertcat(*cl) if cl else ca.SX(0, 1)}
+        out = {"tau": tau, "tau_s": tau_s, "forces": ca.vertcat(f1, f2), "load": load,
+               "grasp_torque": n_grasp, "manip": w, "tool": pts[0],
+               "power_sq": ca.sumsqr(tau * qd),
+               "re": ca.vertcat(*re) if re else ca.SX(0, 1),
+               "clearance": ca.vertcat(*cl) if cl else ca.SX(0, 1)}
+        if task.upright is not None:  # the kept axis's angle from +z (or the load), its row
+            axis, bound, rel = task.upright
+            if rel == "vertical":  # the axis in the base frame against +z
+                a = ca.mtimes(frames[-1][:3, :3], ca.DM(axis))
+                sin_, cos_ = ca.sqrt(a[0] ** 2 + a[1] ** 2), a[2]
+            else:  # the load's direction in the flange frame against the axis
+                size = ca.norm_2(load)
+                sin_, cos_ = ca.norm_2(ca.cross(load, ca.DM(axis))) / size, ca.dot(load, ca.DM(axis)) / size
+            out["tilt"] = ca.atan2(sin_, cos_)  # accurate near 0, unlike acos
+            out["tilt_row"] = tilt_row(cos_, bound)
+        return out
 
     @cached_property
     def physics(self) -> ca.Function:
@@ -261,7 +287,8 @@ class TrajectoryModel:
         """``(q, qd, qdd, jerk, snap, t) -> (v, d, i)``: checked rows, their time
         derivatives, integrands (module docstring). Rows of ``v``: 5 n normalised joint
         quantities (q, qd, qdd, jerk, smooth torque part; n each), the finger rows
-        (:attr:`force_rows`, normalised), then ``r_e`` per obstacle and point."""
+        (:attr:`force_rows`, normalised), the tilt row (:func:`tilt_row`, if the task
+        keeps an axis upright), then ``r_e`` per obstacle and point."""
         task, robot, grip = self.task, self.task.robot, self.task.gripper
         n = self.n_joints
         q, qd, qdd, jerk, snap = (ca.SX.sym(k, n) for k in ("q", "qd", "qdd", "jerk", "snap"))
@@ -277,7 +304,8 @@ class TrajectoryModel:
             for a, b in grasp.force_coefficients(grip):
                 rows += [a * load[1] + b * load[2], a * load[1] - b * load[2], a * load[1]]
             forces = (ca.vertcat(*rows) - fc) / fh
-        physical = ca.vertcat(ph["tau_s"] / ca.DM(lim["tau"]), forces, ph["re"])
+        tilt = ph["tilt_row"] if "tilt_row" in ph else ca.SX(0, 1)
+        physical = ca.vertcat(ph["tau_s"] / ca.DM(lim["tau"]), forces, tilt, ph["re"])
         # time derivative along the motion: d/dt = qd d/dq + qdd d/dqd + jerk d/dqdd + d/dt
         inp = ca.vertcat(q, qd, qdd, t)
         dphysical = ca.jtimes(physical, inp, ca.vertcat(qd, qdd, jerk, 1.0))
@@ -294,12 +322,24 @@ class TrajectoryModel:
 
     @property
     def n_rows(self) -> int:
-        return 5 * self.n_joints + self.n_force_rows + self.n_re
+        return self.r_re + self.n_re
+
+    @property
+    def r_tilt(self) -> int:
+        """The row of ``v`` (:attr:`node`) of the tilt (if the task has one)."""
+        return 5 * self.n_joints + self.n_force_rows
+
+    @property
+    def r_re(self) -> int:
+        """The first ``r_e`` row of ``v`` (:attr:`node`): after the joint, finger and
+        tilt rows."""
+        return self.r_tilt + self.task.n_tilt
 
     @cached_property
     def interval(self) -> ca.Function:
         """``(va, vb, da, db, h) -> (w, re_lo)`` for one interval between neighbouring
-        nodes: ``w`` (5 n + 2) the bound of each constraint's ``max |y|`` over the interval,
+        nodes: ``w`` (5 n + 2, then the tilt's) the bound of each constraint's ``max |y|``
+        (the tilt row's ``max y``) over the interval,
         ``re_lo`` the lower bound of each ``r_e`` row. ``v*``/``d*`` are the rows of
         ``node`` at the two ends, ``h`` a third of the interval's duration [s].
 
@@ -343,7 +383,8 @@ class TrajectoryModel:
                     hi = ca.fmin(ca.fmin(U[r], U[r + 1]), U[r + 2])
                     lo = ca.fmin(L[r], L[r + 1])
                 w.append(worst(hi, lo))
-        r0 = r_f + self.n_force_rows
+        w += [hi_(self.r_tilt)] if self.task.n_tilt else []  # (1 - cos) / (1 - cos max) >= 0
+        r0 = self.r_re
         re_lo = ca.vertcat(*[lo_(r) for r in range(r0, n)]) if n > r0 else ca.SX(0, 1)
         re_hm = (ca.vertcat(*[_hermite_min(va[r], vb[r], 3 * h * da[r], 3 * h * db[r])
                               for r in range(r0, n)]) if n > r0 else ca.SX(0, 1))

@@ -121,7 +121,7 @@ class TrajectoryProblem:
         res = {}
         for k, v in out.items():
             a = np.asarray(v).T  # N x rows
-            res[k] = a[:, 0] if a.shape[1] == 1 and k in ("t", "grasp_torque", "manip", "power_sq") else a
+            res[k] = a[:, 0] if a.shape[1] == 1 and k in ("t", "grasp_torque", "manip", "power_sq", "tilt", "tilt_row") else a
         return res
 
 

@@ -399,16 +399,39 @@ def state_physics(task, q, qd, qdd, t) -> dict:
             cl.append(clearance(obs, e))
     stack = (lambda v: np.stack(v, axis=1)) if re else (lambda v: np.zeros((len(q), 0)))
     d_g = squeeze_distance(task.payload_com, task.tool_offset)
-    return {"tau": tau, "forces": forces, "load": load,
-            "grasp_torque": grasp_torque(task.gripper, forces, load, d_g),
-            "manip": manipulability(robot, q), "tool": pts[0],
-            "power_sq": np.sum((tau * qd) ** 2, axis=1), "re": stack(re), "clearance": stack(cl)}
+    out = {"tau": tau, "forces": forces, "load": load,
+           "grasp_torque": grasp_torque(task.gripper, forces, load, d_g),
+           "manip": manipulability(robot, q), "tool": pts[0],
+           "power_sq": np.sum((tau * qd) ** 2, axis=1), "re": stack(re), "clearance": stack(cl)}
+    if task.upright is not None:
+        axis, _, rel = task.upright
+        out["tilt"] = tilt_angle(robot, q, axis) if rel == "vertical" else load_tilt(load, axis)
+    return out
+
+
+def load_tilt(load, axis) -> np.ndarray:
+    """The angle [rad] (M,) between the flange-frame ``axis`` and the load the fingers
+    supply, ``L = m (a_G - g)`` (M, 3, flange frame): the tilt a liquid in a held cup
+    feels, the tilt from vertical at rest (``L = m g``, up) and not while it accelerates."""
+    load = np.atleast_2d(np.asarray(load, float))
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    return np.arctan2(np.linalg.norm(np.cross(load, a), axis=1), load @ a)
+
+
+def tilt_angle(robot, q, axis) -> np.ndarray:
+    """The angle [rad] (M,) between the flange-frame ``axis`` carried by the arm at
+    ``q`` (M, n) and the base frame's +z, from the axis's direction (``atan2`` of its
+    horizontal and vertical parts: accurate near 0, where ``acos`` is not)."""
+    a = flange_pose(robot, q)[:, :3, :3] @ (np.asarray(axis, float) / np.linalg.norm(axis))
+    return np.arctan2(np.hypot(a[:, 0], a[:, 1]), a[:, 2])
 
 
 def constraint_values(task, ph: dict) -> np.ndarray:
     """The 5 n + 2 normalised constraints (DESIGN 4), (M, 5 n + 2), ``<= 0`` satisfied:
     ``|q_j - mid_j| / half_j - 1`` for the range ``[q_lower, q_upper]``, ``|y_j| / y_max
-    - 1`` for qd, qdd, jerk, tau, then ``|F_k - c| / h - 1`` for ``[f_min, f_max]``."""
+    - 1`` for qd, qdd, jerk, tau, then ``|F_k - c| / h - 1`` for ``[f_min, f_max]``; for a
+    task that keeps an axis upright one more column, ``(1 - cos tilt) / (1 - cos
+    max_tilt) - 1`` (<= 0 exactly when the tilt is at most ``max_tilt``)."""
     r = task.robot
     lo, hi = np.asarray(r.q_lower, float), np.asarray(r.q_upper, float)
     parts = [np.abs(ph["q"] - (lo + hi) / 2) / ((hi - lo) / 2) - 1.0]
@@ -417,6 +440,10 @@ def constraint_values(task, ph: dict) -> np.ndarray:
     g = task.gripper
     c, h = (g.f_min + g.f_max) / 2, (g.f_max - g.f_min) / 2
     parts.append(np.abs(ph["forces"] - c) / h - 1.0)
+    if task.upright is not None:
+        # 1 - cos x = 2 sin^2(x / 2): no cancellation for small angles
+        rel = np.sin(ph["tilt"] / 2) ** 2 / math.sin(task.upright[1] / 2) ** 2
+        parts.append(rel[:, None] - 1.0)
     return np.concatenate(parts, axis=1)
 
 

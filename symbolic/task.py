@@ -5,6 +5,7 @@ a TOML file into a :class:`Task`, and :func:`paper_task` is the paper's section-
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -341,6 +342,14 @@ class Task:
     an obstacle that is exempt (the start or goal lies inside it;
     :func:`symbolic.preflight.clearance_margins`). A name the task has no obstacle of
     is unused (``replace(task, obstacles=())`` keeps no clearance rows).
+
+    ``upright``: None, or ``(axis, max_tilt[, relative_to])``: a unit axis of the flange
+    frame (e.g. a held cup's up direction) whose angle from the base frame's +z (up,
+    against gravity; ``relative_to`` "vertical", the default) or from the load the
+    fingers supply, ``m (a_G - g)`` (``"load"``: the gravity the payload feels, normal
+    to a liquid's level surface) must stay at most ``max_tilt`` [rad, in (0, pi)] at
+    every instant, a constraint of the search (the ``tilt`` row of ``g``,
+    :func:`symbolic.model.constraint_names`). The axis is normalised here.
     """
 
     robot: Robot
@@ -360,6 +369,7 @@ class Task:
     link_radius: float = 0.0
     link_spacing: float | None = None
     link_spheres: tuple = ()
+    upright: tuple | None = None
 
     def __post_init__(self):
         for k in ("start", "goal", "payload_com", "tool_offset"):
@@ -410,6 +420,14 @@ class Task:
                 raise ValueError("task field 'clearance': pairs (obstacle name, margin >= 0 [m] "
                                  "or None), one per name")
             object.__setattr__(self, "clearance", c)
+        if self.upright is not None:
+            object.__setattr__(self, "upright", _upright(self.upright))
+
+    @property
+    def n_tilt(self) -> int:
+        """1 if the task keeps a flange axis upright (:attr:`upright`), else 0: the
+        number of ``tilt`` rows of ``g``."""
+        return 0 if self.upright is None else 1
 
     @property
     def clear_rows(self) -> tuple:
@@ -427,6 +445,29 @@ class Task:
         if self.payload_in_dynamics:
             return self.robot.with_payload(self.payload_mass, self.payload_com)
         return self.robot
+
+
+UPRIGHT_REFERENCES = ("vertical", "load")
+
+
+def _upright(value) -> tuple:
+    """``(unit axis (3,) as a tuple, max_tilt, relative_to)`` of :attr:`Task.upright`,
+    checked (``relative_to`` defaults to "vertical")."""
+    try:
+        axis, tilt, *rest = value
+        a = np.asarray(axis, float).reshape(-1)
+        tilt = float(tilt)
+    except (TypeError, ValueError):
+        a, tilt, rest = None, math.nan, []
+    if a is None or a.shape != (3,) or not np.all(np.isfinite(a)) or not np.linalg.norm(a) > 1e-12:
+        raise ValueError("task field 'upright': (axis: 3 finite numbers, not all 0; max_tilt [rad]; "
+                         "relative_to)")
+    if not (0.0 < tilt < math.pi):
+        raise ValueError(f"task field 'upright': max_tilt must be in (0, pi) rad, got {tilt:.6g}")
+    rel = rest[0] if rest else "vertical"
+    if len(rest) > 1 or rel not in UPRIGHT_REFERENCES:
+        raise ValueError(f"task field 'upright': relative_to must be one of {UPRIGHT_REFERENCES}")
+    return tuple(float(v) for v in a / np.linalg.norm(a)), tilt, rel
 
 
 def paper_obstacles(moving_speed: float = 0.05, spin: float = 0.1) -> tuple:

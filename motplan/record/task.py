@@ -64,9 +64,16 @@ def task_to_json(task: Task, n_samples: bool = True) -> dict:
                    link_spacing=task.link_spacing)
     if task.clearance is not None:  # per obstacle name the margin kept [m], null: exempt
         out["clearance"] = dict(task.clearance)
+    if task.upright is not None:  # the flange axis kept within max_tilt [rad] of +z or the load
+        axis, tilt, rel = task.upright
+        out["upright"] = {"axis": list(axis), "max_tilt": tilt, "relative_to": rel}
     if n_samples:
         out["n_samples"] = int(task.trajectory.n_samples)
     return out
+
+
+def _upright(u):
+    return None if u is None else (u["axis"], u["max_tilt"], u.get("relative_to", "vertical"))
 
 
 def task_from_json(d: dict, where: str, payload_in_dynamics: bool = True) -> Task:
@@ -94,7 +101,8 @@ def task_from_json(d: dict, where: str, payload_in_dynamics: bool = True) -> Tas
                     collision_points=d.get("collision_points", "tool"), name=d.get("name", "task"),
                     clearance=d.get("clearance"), tool_radius=float(d.get("tool_radius", 0.0)),
                     link_radius=float(d.get("link_radius", 0.0)), link_spacing=d.get("link_spacing"),
-                    link_spheres=tuple(tuple(v) for v in d.get("link_spheres", ())))
+                    link_spheres=tuple(tuple(v) for v in d.get("link_spheres", ())),
+                    upright=_upright(d.get("upright")))
     except KeyError as exc:
         raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
     except (TypeError, ValueError) as exc:

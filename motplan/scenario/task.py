@@ -8,7 +8,7 @@ from dataclasses import MISSING, fields
 import numpy as np
 
 from symbolic import grasp
-from symbolic.task import Gripper, Task
+from symbolic.task import UPRIGHT_REFERENCES, Gripper, Task
 
 from ..errors import UserError
 from .tables import _build, _floats, _Table
@@ -18,7 +18,7 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
     """``(task, raw)`` of the file's ``[task]`` (``top``: the file's table) with the robot,
     trajectory, obstacles, collision points and name read from the rest of the file."""
     t = top.table("task", ("start", "goal", "payload_mass", "payload_com", "payload_in_dynamics",
-                           "tool_offset", "gripper"), ("start", "goal"))
+                           "tool_offset", "gripper", "upright"), ("start", "goal"))
     n = robot.n_joints  # start and goal: one angle per joint of the robot
     start = t.array("start", (n,))
     goal = t.array("goal", (n,))
@@ -48,14 +48,51 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
            "payload_in_dynamics": t.flag("payload_in_dynamics", bool(d["payload_in_dynamics"])),
            "tool_offset": t.array("tool_offset", (3,), d["tool_offset"]).tolist(),
            "gripper": graw}
+    upright, ukey = _read_upright(t)
+    if upright is not None:
+        raw["upright"] = dict(zip(("axis", "max_tilt", "relative_to"), upright))
     keys = {k: t.used.get(k, t.sub(k)) for k in raw}
-    keys.update({"collision_points": "collision.points"})
+    keys.update({"collision_points": "collision.points", "upright": ukey})
     task = _build(Task, t.file, keys, "task", robot=robot, start=start, goal=goal,
                   payload_mass=raw["payload_mass"], payload_com=raw["payload_com"],
                   payload_in_dynamics=raw["payload_in_dynamics"], tool_offset=raw["tool_offset"],
                   gripper=gripper, obstacles=obstacles, trajectory=traj,
-                  collision_points=points, name=name)
+                  collision_points=points, name=name, upright=upright)
+    if upright is not None:
+        _check_ends_upright(t, task, ukey)
     return task, raw
+
+
+def _read_upright(t: _Table):
+    """``((axis, max_tilt [rad], relative_to) or None, key of max_tilt)`` of
+    ``[task.upright]``: ``axis`` (3 numbers, the flange frame, not all 0), ``max_tilt``
+    (rad) or ``max_tilt_deg``, in (0, 180) deg, and ``relative_to``: "vertical" (the
+    default) or "load" (:attr:`symbolic.task.Task.upright`)."""
+    if not t.has("upright"):
+        return None, t.sub("upright")
+    u = t.table("upright", ("axis", "relative_to"), ("max_tilt",))
+    axis = u.array("axis", (3,))
+    if not np.linalg.norm(axis) > 1e-12:
+        raise u.error("axis", "must not be 0 (the flange-frame axis kept upright)")
+    tilt = u.number("max_tilt", gt=0.0)
+    if not tilt < np.pi:
+        raise u.error("max_tilt", f"must be below 180 deg, got {np.degrees(tilt):.6g} deg")
+    rel = u.text("relative_to", "vertical", choices=UPRIGHT_REFERENCES)
+    return (axis.tolist(), float(tilt), rel), u.used["max_tilt"]
+
+
+def _check_ends_upright(t: _Table, task: Task, key: str) -> None:
+    """A start or goal tilted beyond ``max_tilt`` cannot be planned from or to: the error
+    names the end and its tilt (from vertical; at rest the load is vertical too)."""
+    from symbolic.reference import tilt_angle
+    axis, bound, _ = task.upright
+    for end in ("start", "goal"):
+        a = float(tilt_angle(task.robot, getattr(task, end)[None], axis)[0])
+        if a > bound:
+            raise UserError(t.file, key,
+                            f"the {end} configuration tilts the axis {np.degrees(a):.4g} deg from "
+                            f"vertical, beyond {key} = {np.degrees(bound):.4g} deg: no motion "
+                            f"from it can keep the bound (task.{end})")
 
 
 def _outside_range(t: _Table, k: str, q, lo, hi, j: int) -> UserError:

@@ -67,6 +67,22 @@ BAD_SCENARIOS = {
                            ["trajectory.duration_min", "must be < duration_max"]),
     "unknown-algorithm": ({"algorithms": {"run": ["nsga2", "moda"]}},
                           ["algorithms.run[1]", 'unknown algorithm "moda"', 'did you mean "mode"?']),
+    "upright-zero-axis": ({"task": {"upright": {"axis": [0.0, 0.0, 0.0], "max_tilt_deg": 10.0}}},
+                          ["task.upright.axis", "must not be 0"]),
+    "upright-no-bound": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0]}}},
+                         ["task.upright.max_tilt", "required key is missing", "max_tilt_deg"]),
+    "upright-bound-too-large": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_deg": 180.0}}},
+                                ["task.upright.max_tilt_deg", "must be below 180 deg"]),
+    "upright-unknown-key": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_dg": 5.0}}},
+                            ["task.upright.max_tilt_dg", "unknown key", 'did you mean "max_tilt_deg"?']),
+    "upright-unknown-reference": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_deg": 5.0,
+                                                        "relative_to": "lode"}}},
+                                  ["task.upright.relative_to", 'unknown value "lode"', 'did you mean "load"?']),
+    # the small task's start tilts the flange's z axis 114.2 deg from vertical
+    # (symbolic.reference.tilt_angle), so a 1 deg bound cannot hold at t = 0
+    "upright-start-tilted": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_deg": 1.0}}},
+                             ["task.upright.max_tilt_deg", "the start configuration tilts the axis",
+                              "beyond task.upright.max_tilt_deg = 1 deg"]),
     # pre-flight (symbolic/preflight.py): what no motion can fix, before any search;
     # references: the paper task's start is inside prism 2's sphere (DESIGN 2), holding it
     # at rest takes 110.2 N m on joint 2 (numpy RNEA, test_preflight.py), a 1 kg object
