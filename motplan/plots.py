@@ -47,7 +47,7 @@ from .axis_scale import axis_scale  # noqa: E402
 from .plots_fronts import (POLISH_PAIRS, draw_convergence, draw_front_parallel,  # noqa: E402,F401
                            draw_front_scatter, draw_picks, draw_polish)
 from .plots_motion import (draw_clearance, draw_grasp, draw_motion, draw_path3d,  # noqa: E402,F401
-                           motion_limits, obstacle_clearance)
+                           draw_tilt, motion_limits, obstacle_clearance)
 from .plots_style import (ALG_COLOURS, ALG_NAMES, BEYOND_ALPHA, DPI,  # noqa: E402,F401
                           JOINT_COLOURS, MOTION_ROWS, OBSTACLE_COLOURS, _SPARE)
 from .record import RunRecord, Solution, load_run, write_bytes_atomic  # noqa: E402
@@ -223,6 +223,10 @@ def fig_grasp(run: _Run, path: Path) -> Path:
     return _save(draw_grasp(run), path)
 
 
+def fig_tilt(run: _Run, path: Path) -> Path:
+    return _save(draw_tilt(run), path)
+
+
 def fig_convergence(run: _Run, path: Path) -> Path:
     return _save(draw_convergence(run), path)
 
@@ -251,6 +255,8 @@ def _figure_jobs(run: _Run, out: Path, animate: bool = False, solution: str | No
              (fig_picks, (out / "picks.png",)),
              (fig_grasp, (out / "grasp.png",)),
              (fig_convergence, (out / "convergence.png",))]
+    if run.task.upright is not None:
+        jobs.append((fig_tilt, (out / "tilt.png",)))
     if run.record.polish is not None:
         jobs.append((fig_polish, (out / "front_polish.png",)))
     return jobs

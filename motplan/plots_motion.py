@@ -219,3 +219,41 @@ def draw_grasp(run) -> Figure:
     axes[-1].set_xlabel("time [s]")
     fig.tight_layout()
     return fig
+
+
+def draw_tilt(run) -> Figure:
+    """The kept axis's tilt over time (``[task.upright]``): from vertical and from the
+    load direction (:func:`symbolic.reference.load_tilt`, the gravity the payload feels),
+    the bound drawn on the one the task constrains."""
+    from symbolic.reference import load_tilt, tilt_angle
+    axis, bound, rel = run.task.upright
+    fig, axes = plt.subplots(2, 1, figsize=(11, 7.5), sharex=True)
+    b = np.degrees(bound)
+    measures = {"vertical": lambda d: tilt_angle(run.task.robot, d["q"], axis),
+                "load": lambda d: load_tilt(d["load"], axis)}
+    for ax, (key, measure) in zip(axes, measures.items()):
+        kept = key == rel
+        if kept:
+            ax.axhspan(0.0, b, color="green", alpha=0.12, label=f"allowed: at most {b:g} deg")
+        flagged = False
+        for s in run.solutions:
+            t, tilt = s.dense["t"], np.degrees(measure(s.dense))
+            ax.plot(t, tilt, s.style, color=s.colour, lw=1.6, label=s.label)
+            if not kept:
+                continue
+            ax.plot(s.samples["t"], np.degrees(measure(s.samples)), ".", color=s.colour, ms=4)
+            over = tilt > b
+            if np.any(over):
+                ax.fill_between(t, tilt, b, where=over, color="red", alpha=0.5,
+                                label=None if flagged else "beyond the bound")
+                flagged = True
+        what = "vertical" if key == "vertical" else "the load m (a - g)"
+        ax.set_ylabel(f"tilt from {'vertical' if key == 'vertical' else 'the load'} [deg]")
+        ax.set_title(f"angle of the axis from {what}" + (" (kept; dots: optimisation samples)"
+                                                        if kept else " (not constrained)"), fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    fig.suptitle(f"Kept-upright axis {tuple(round(v, 3) for v in axis)} (flange frame)")
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
