@@ -146,9 +146,10 @@ def _missing(tables: dict, bullets: dict) -> list:
 # ---------------------------------------------------------------------- tests
 def test_the_code_is_read():
     sc = scenario_tables()
-    assert {"", "robot", "limits", "task", "gripper", "obstacles", "trajectory", "collision",
+    assert {"", "robot", "limits", "task", "gripper", "upright", "obstacles", "trajectory", "collision",
             "algorithms", "nsga2", "mode", "stop", "refine", "codegen"} == set(sc)
     assert "straight_fraction" in sc["algorithms"][0] and "jerk_max" in sc["limits"][1]
+    assert "relative_to" in sc["upright"][0] and "max_tilt" in sc["upright"][1]  # angle key
     assert "alpha" in sc["robot"][0] and "fd" in sc["robot"][0]  # from the *_DESCRIPTION constant
     camp = campaign_tables()
     assert set(camp) == {"", "dask", "statistics", "variants"}
