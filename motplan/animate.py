@@ -148,7 +148,8 @@ def animate_run(run_dir, solution: str | None = None, out: Path | None = None,
     T = float(traj.duration)
     t = frame_times(T, fps)
     q = motion_from_record(traj.to_json(), t)["q"]
-    O = link_frames_np(task.robot, q)[:, :, :3, 3]          # (frames, n + 1, 3) frame origins
+    frames = link_frames_np(task.robot, q)
+    O = frames[:, :, :3, 3]                                   # (frames, n + 1, 3) frame origins
     tool = point_np(task.robot, q, task.tool_offset)          # (frames, 3)
     base = np.zeros((len(q), 1, 3))  # a URDF's first joint frame is not at the base's origin
     arm = np.concatenate([base, O, tool[:, None]], axis=1)    # base, joints ..., flange, tool
@@ -193,11 +194,21 @@ def animate_run(run_dir, solution: str | None = None, out: Path | None = None,
     bar = Line2D([x0, x0], [yb, yb], color="tab:blue", lw=6, transform=fig.transFigure)
     fig.add_artist(bar)
     dynamic = [w for _, w in moving] + [trace, links, bar]
+    kept = None
+    if task.upright is not None:  # the kept-upright axis at the tool, a tenth of the scene long
+        up = frames[:, -1, :3, :3] @ np.asarray(task.upright[0]) * 0.1 * float(np.max(hi - lo))
+        kept = np.stack([tool, tool + up], axis=1)            # (frames, 2, 3)
+        (axis_line,) = ax.plot(*kept[0].T, color="tab:green", lw=3,
+                               label=f"kept upright (<= {np.degrees(task.upright[1]):g} deg)")
+        ax.legend(loc="upper left", fontsize=FONT - 1)
+        dynamic.append(axis_line)
 
     def update(i):
         for obs, wire in moving:
             wire.set_segments(_wire(obs, t[i]))
         links.set_data_3d(*arm[i].T)
+        if kept is not None:
+            axis_line.set_data_3d(*kept[i].T)
         trace.set_data_3d(*tool[: i + 1].T)
         bar.set_xdata([x0, x0 + (x1 - x0) * t[i] / T])
 

@@ -196,6 +196,8 @@ def report_data(run_dir, record: RunRecord | None = None) -> dict:
         "obstacles": [_obstacle_data(o) for o in task.obstacles],
         "margin": record.collision_margin,
         "f_range": [task.gripper.f_min, task.gripper.f_max],
+        "upright": None if task.upright is None else
+        {"bound_deg": float(np.degrees(task.upright[1])), "relative_to": task.upright[2]},
         "n_joints": robot.n_joints,
         "limits": {"q": [robot.q_lower.tolist(), robot.q_upper.tolist()],
                    **{k: lim[k].tolist() for k in ("qd", "qdd", "jerk")}},

@@ -110,7 +110,9 @@ def _mark_polished(rows: list) -> None:
 def member_curves(task, param: Parameterisation, records: list, n_t: int = N_T) -> dict:
     """Curves of every trajectory record (module docstring) at ``u = linspace(0, 1, n_t)``:
     ``t`` (K, n_t) [s] and ``q, qd, qdd, jerk`` (K, n_t, n), ``tool`` (K, n_t, 3) [m],
-    ``clearance`` (K, n_t, n_obstacles) [m], ``forces`` (K, n_t, 2) [N].
+    ``clearance`` (K, n_t, n_obstacles) [m], ``forces`` (K, n_t, 2) [N], ``tilt`` (K, n_t,
+    1) [deg] the kept-upright axis's angle (from vertical or from the load, as the
+    task's ``upright`` says; (K, n_t, 0) without one).
 
     The records may differ in their knots and weights (the refinements' finer space,
     ``[refine] segments``): the basis is computed once per distinct (knots, weights),
@@ -145,6 +147,15 @@ def member_curves(task, param: Parameterisation, records: list, n_t: int = N_T) 
     else:
         frames = link_frames_np(task.robot, Q)
         pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3] for i, off, _ in spheres]
+    tilt = np.zeros((K * n_t, 0))
+    if task.upright is not None:  # the kept axis's angle [deg] from vertical or from the load
+        axis, _, rel = task.upright
+        if rel == "vertical":
+            up = link_frames_np(task.robot, Q)[:, n, :3, :3] @ np.asarray(axis)
+            tilt = np.degrees(np.arctan2(np.hypot(up[:, 0], up[:, 1]), up[:, 2]))[:, None]
+        else:
+            L = task.payload_mass * spec
+            tilt = np.degrees(np.arctan2(np.linalg.norm(np.cross(L, axis), axis=1), L @ np.asarray(axis)))[:, None]
     tt = t.reshape(-1)
     cl = [np.min([obstacles.clearance(obs, obstacles.eccentricity(obs, p.T, tt, radius=r))
                   for p, (_, _, r) in zip(pts, spheres)], axis=0) for obs in task.obstacles]
@@ -152,10 +163,11 @@ def member_curves(task, param: Parameterisation, records: list, n_t: int = N_T) 
     return {"t": t, "q": q, "qd": qd, "qdd": qdd, "jerk": jerk,
             "tool": pts[0].reshape(*shape, 3),
             "clearance": (np.stack(cl, axis=1) if cl else np.zeros((K * n_t, 0))).reshape(*shape, -1),
-            "forces": np.stack([f1, f2], axis=1).reshape(*shape, 2)}
+            "forces": np.stack([f1, f2], axis=1).reshape(*shape, 2),
+            "tilt": tilt.reshape(*shape, -1)}
 
 
-CHANNELS = ("q", "qd", "qdd", "jerk", "tool", "clearance", "forces")
+CHANNELS = ("q", "qd", "qdd", "jerk", "tool", "clearance", "forces", "tilt")
 
 
 def channel_layout(curves: dict) -> list:

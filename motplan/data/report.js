@@ -353,6 +353,19 @@
       xaxis: { title: { text: "time [s]" } }, yaxis: { title: { text: "signed clearance [m]" } },
       shapes: shapes, margin: { l: 60, r: 20, t: 40, b: 40 } }, { displaylogo: false });
   }
+  function figTilt(i, t) {
+    if (!D.upright) return Promise.resolve();
+    const gd = document.getElementById("fig-tilt");
+    gd.hidden = false;
+    const from = D.upright.relative_to === "load" ? "the load m (a - g)" : "vertical";
+    const b = D.upright.bound_deg;
+    return Plotly.react(gd, [{ type: "scatter", mode: "lines", x: t, y: curve(i, "tilt", 0), name: "tilt" }], {
+      title: { text: "the kept-upright axis's angle from " + from + " (dashed: the bound " + b + " deg)",
+        font: { size: 13 } },
+      xaxis: { title: { text: "time [s]" } }, yaxis: { title: { text: "tilt [deg]" }, rangemode: "tozero" },
+      shapes: [{ type: "line", xref: "paper", x0: 0, x1: 1, y0: b, y1: b, line: { color: "black", dash: "dash" } }],
+      margin: { l: 60, r: 20, t: 40, b: 40 } }, { displaylogo: false });
+  }
   function figForces(i, t) {
     const traces = [0, 1].map(function (k) {
       return { type: "scatter", mode: "lines", x: t, y: curve(i, "forces", k), name: "finger " + (k + 1) };
@@ -414,7 +427,7 @@
     document.querySelectorAll("#members tbody tr").forEach(function (tr) {
       tr.classList.toggle("chosen", Number(tr.dataset.i) === i);
     });
-    return Promise.all([figMotion(i, t), figPath(i, t), figClearance(i, t), figForces(i, t)]);
+    return Promise.all([figMotion(i, t), figPath(i, t), figClearance(i, t), figForces(i, t), figTilt(i, t)]);
   }
   window.motplanReport.choose = function (key) {
     const i = M.key.indexOf(key);
