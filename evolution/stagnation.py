@@ -4,7 +4,8 @@ Every ``every`` generations the feasible first front is recorded; once ``window`
 generations separate the newest record from an older one, the two are compared by the
 hypervolume each dominates on one normalisation (the ideal and nadir of both together,
 reference point 1.1): the run stops when the newer front adds less than ``tol`` of its
-own hypervolume. The hypervolumes are estimated by Monte Carlo on ``samples`` points
+own hypervolume; a generation without a feasible member never stops it (a hard task's
+search runs to its budget rather than stop at a front of nothing). The hypervolumes are estimated by Monte Carlo on ``samples`` points
 drawn once, from the rule's own ``numpy.random.Generator`` (seeded), so the estimate is
 paired: a point counts only if one front dominates it and the other does not, and the
 exact six-objective hypervolume (0.4 s for 500 points with moocore, measured) is not
@@ -107,8 +108,8 @@ class HVStagnation:
         rec["fronts"].append((int(state.n_gen), front))
         old = [F for g, F in rec["fronts"] if g == state.n_gen - self.window]
         rec["fronts"] = [(g, F) for g, F in rec["fronts"] if g > state.n_gen - self.window]
-        if state.n_gen < self.min_gen or not old:
-            return False
+        if state.n_gen < self.min_gen or not old or not feas:
+            return False  # (no feasible member yet: nothing has stagnated, the search goes on)
         gain = self.gain(old[0], front)
         rec["gains"].append((int(state.n_gen), float(gain)))
         return gain < self.tol

@@ -50,7 +50,9 @@ def initial_population(problem, n: int, rng: np.random.Generator, straight_fract
     motions at durations spread over T's range (the paper starts from random vectors
     only, which under the 60 deg/s^3 jerk limit are all infeasible — DESIGN 3), and,
     with ``seeds``, the seeds at the front's ends of :func:`symbolic.seeds.seed_vectors`
-    after them (time-optimal, minimum-jerk and minimum-acceleration motions)."""
+    after them (time-optimal, minimum-jerk and minimum-acceleration motions); a task
+    with an approach or retreat gets each row's window control points fitted to its line
+    (:func:`symbolic.guides.window_fit`: shared by all, so crossover keeps them)."""
     X = problem.xl + rng.random((n, problem.n_var)) * (problem.xu - problem.xl)
     k = int(round(straight_fraction * n))
     if k:
@@ -62,6 +64,9 @@ def initial_population(problem, n: int, rng: np.random.Generator, straight_fract
         S, _ = seed_vectors(problem.param, problem.task.robot.limits)
         S = S[:max(n - k, 0)]
         X[k:k + len(S)] = S
+    if problem.task.guides:  # every member starts on the approach's and retreat's lines
+        from symbolic.guides import apply_window_fit, window_fit
+        X = apply_window_fit(problem.param, window_fit(problem.task, problem.param), X)
     return X
 
 

@@ -185,7 +185,7 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
     ``names``: the constraints' names (the run folder's; default the task's,
     :func:`symbolic.model.task_constraint_names`)."""
     names = list(task_constraint_names(task) if names is None else names)
-    n_c, n_lim = len(names), 5 * task.robot.n_joints + 2 + task.n_tilt
+    n_c, n_lim = len(names), 5 * task.robot.n_joints + 2 + task.n_tilt + len(task.guides)
     if isinstance(traj, dict):
         traj = Trajectory.from_json(traj, "trajectory", "trajectory", task.robot.n_joints)
     rec, T = traj.to_json(), traj.duration
@@ -196,6 +196,12 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
     ph = ref.physics(task, rec, t, span)
     S = _scores(task, ph)
     best, tbest = _zoom(task, traj, u, span, S)
+    covered = []
+    for k, gd in enumerate(task.guides):  # the distance covered at the window's far end
+        c, tf = names.index(gd.name), T * gd.far_end
+        covered.append(float(ref.physics(task, rec, np.array([tf]))["guide_s"][0, k]))
+        if (gd.distance - covered[k]) / gd.distance > best[c]:
+            best[c], tbest[c] = (gd.distance - covered[k]) / gd.distance, tf
     n_obs = len(task.obstacles)
     re_min = -best[n_lim:]
     # the clearance constraints from the dense, zoomed smallest r_e (symbolic.model.clearance_row)
@@ -229,6 +235,14 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
         tilt = {"max_deg": _f(math.degrees(at)), "time": _f(tbest[c]),
                 "bound_deg": _f(math.degrees(task.upright[1])), "axis": list(task.upright[0]),
                 "relative_to": task.upright[2]}
+    guide_out = []
+    for k, gd in enumerate(task.guides):  # on the dense grid's instants of the window
+        win = gd.in_window(ph["u"])
+        c = names.index(gd.name)
+        guide_out.append({"name": gd.name, "distance": gd.distance, "tolerance": gd.tolerance,
+                          "window_s": _f(T * gd.window), "covered": _f(covered[k]),
+                          "max_off_line": _f(ph["guide_rho"][win, k].max()),
+                          "worst": _f(best[c]), "time": _f(tbest[c])})
     objs = []
     for k, n in enumerate(OBJECTIVES):
         rel = abs(f_rep[k] - f_d[k]) / max(abs(f_d[k]), 1e-12)
@@ -246,7 +260,7 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
             "violations": viol, "max_constraint": _f(best[:n_c].max()), "feasible": not viol,
             "certificate_ok": not unbounded, "unbounded": unbounded,
             "clearance": clear, "collision_free": all(c["min_clearance"] > 0 for c in clear),
-            "tilt": tilt,
+            "tilt": tilt, "guides": guide_out,
             "objectives": objs, "objectives_ok": all(o["ok"] for o in objs),
             "manip_min": _f(ph["manip"].min()), "crosscheck": cross}
 
@@ -391,6 +405,11 @@ def format_report(report: dict) -> str:
             rel = "the load direction" if tl.get("relative_to") == "load" else "vertical"
             L.append(f"  kept upright: largest tilt from {rel} {tl['max_deg']:.4f} deg at t = "
                      f"{tl['time']:.4f} s (bound {tl['bound_deg']:g} deg){flag}")
+        for gd in s.get("guides", []):
+            where = "first" if gd["name"] == "retreat" else "last"
+            L.append(f"  {gd['name']}: {gd['covered']:.6f} m along the line (of {gd['distance']:g} m) in "
+                     f"the {where} {gd['window_s']:.4f} s, at most {gd['max_off_line'] * 1e3:.4f} mm off "
+                     f"it (tolerance {gd['tolerance'] * 1e3:g} mm){'  NOT KEPT' if gd['worst'] > TOL else ''}")
         for c in s["clearance"]:
             flag = "  COLLISION" if c["min_clearance"] <= 0 else ""
             L.append(f"  obstacle {c['obstacle']}: min clearance {c['min_clearance']:+.4f} m "

@@ -22,6 +22,8 @@ and every pick of a task; an unused slot has infinite bounds. Per point:
   tangential load; with the smooth ``s = sqrt(L_t^2 + e^2)`` we have ``s - e <= L_t <= s``,
   and each bound uses the side that makes it conservative;
 - the tilt of a kept-upright axis (:func:`symbolic.model.tilt_row` <= 1), if any;
+- each approach or retreat (:mod:`symbolic.guides`): ``a <= 1`` and ``b <= 1`` at the
+  points of its window, ``c <= 0`` at its far end (a node);
 - obstacles: eccentricity ``r_e >= lower`` at every point, ``lower`` set per solve
   (``(1 + margin / min axis)^2`` for a clearance margin in m).
 
@@ -45,6 +47,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from symbolic import guides
 from symbolic.grasp import force_coefficients
 from symbolic.model import MAXIMIZE, TrajectoryModel
 from symbolic.task import Task
@@ -152,7 +155,8 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     sym = {k: ca.SX.sym(k, nj) for k in ("q", "qd", "qdd")}
     sym["t"] = ca.SX.sym("t")
     full = model.physics(**sym)
-    keep = ("tau", "load", "manip", "power_sq", "re") + (("tilt_row",) if task.n_tilt else ())
+    keep = ("tau", "load", "manip", "power_sq", "re") + (("tilt_row",) if task.n_tilt else ()) \
+        + (("guide",) if task.guides else ())
     lean = ca.Function("nlp_point", list(sym.values()), [full[k] for k in keep],
                        list(sym), list(keep), {"cse": True})
 
@@ -163,9 +167,11 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     lim = robot.limits
     band = 1.0 - dyn.fc / lim["tau"]  # the torque's room once Coulomb friction is allowed for
 
-    def point_rows(qd_, qdd_, jerk_, tau, load, n, tilt=None):
+    def point_rows(qd_, qdd_, jerk_, tau, load, n, tilt=None, guide=None):
         """The constraint rows (rows x n) of n points and their bounds (rows,); ``tilt``
-        the points' tilt rows (:func:`symbolic.model.tilt_row`, <= 1), if any."""
+        the points' tilt rows (:func:`symbolic.model.tilt_row`, <= 1), ``guide`` their
+        guide rows (three per guide, :func:`symbolic.guides.rows`: ``a``, ``b`` and
+        ``c + 1``, each <= 1 where it applies, :meth:`RefineNLP.guide_bounds`), if any."""
         rows, lo, hi = [], [], []
         for key, v in zip(("qd", "qdd", "jerk"), (qd_, qdd_, jerk_)):
             rows.append(v / ca.repmat(ca.DM(lim[key]), 1, n))
@@ -181,10 +187,15 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
         if tilt is not None:
             rows.append(tilt)
             lo.append([-np.inf]), hi.append([1.0])
+        if guide is not None:  # a, b, c + 1 of each guide; which points they bind: guide_bounds
+            for k in range(len(task.guides)):
+                rows.append(ca.vertcat(guide[3 * k, :], guide[3 * k + 1, :], guide[3 * k + 2, :] + 1.0))
+                lo.append(np.full(3, -np.inf)), hi.append(np.ones(3))
         return ca.vertcat(*rows), np.concatenate(lo), np.concatenate(hi)
 
     n_re = model.n_re
-    node_rows, lo, hi = point_rows(qd, qdd, jerk, ph["tau"], ph["load"], P, ph.get("tilt_row"))
+    node_rows, lo, hi = point_rows(qd, qdd, jerk, ph["tau"], ph["load"], P, ph.get("tilt_row"),
+                                   ph.get("guide"))
     node_rows = ca.vertcat(node_rows, ph["re"])
     g = [ca.vec(node_rows)]
     lo = np.concatenate([lo, np.ones(n_re)])  # r_e lower bounds replaced per solve
@@ -192,10 +203,15 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     lo = np.where(lo < 0, lo + MARGIN, lo)
     R = lo.size
     lbg, ubg = [np.tile(lo, P)], [np.tile(hi, P)]
+    if task.guides:  # a guide's rows bind only in its window (a, b) and at its far end (c)
+        up, rows_g, far = ubg[0].reshape(P, R), guide_slice(task), _far_nodes(task, grid)
+        for k in range(P):
+            up[k, rows_g] = np.where(guide_mask(task, grid.u[k], [k == f for f in far]), up[k, rows_g], np.inf)
+        ubg[0] = up.ravel()
     if K:
         phs = mapped(K)(q=sm[0], qd=sm[1], qdd=sm[2], t=ts)
         slot_rows, _, _ = point_rows(sm[1], sm[2], sm[3], phs["tau"], phs["load"], K,
-                                     phs.get("tilt_row"))
+                                     phs.get("tilt_row"), phs.get("guide"))
         g.append(ca.vec(ca.vertcat(slot_rows, phs["re"])))
         lbg.append(np.full(R * K, -np.inf)), ubg.append(np.full(R * K, np.inf))
     # the joint motion between the nodes, which costs no physics: |qd|, |qdd|, |jerk| at
@@ -221,7 +237,8 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     ys = [ca.SX.sym(k, nj) for k in ("q", "qd", "qdd", "jerk")] + [ca.SX.sym("t")]
     pt = lean(ys[0], ys[1], ys[2], ys[4])
     pt = dict(zip(keep, pt))
-    rows_1, _, _ = point_rows(ys[1], ys[2], ys[3], pt["tau"], pt["load"], 1, pt.get("tilt_row"))
+    rows_1, _, _ = point_rows(ys[1], ys[2], ys[3], pt["tau"], pt["load"], 1, pt.get("tilt_row"),
+                              pt.get("guide"))
     c_1 = ca.vertcat(pt["power_sq"], ca.sum1(ys[3] ** 2), ca.sum1(ys[2] ** 2), pt["manip"])
     point = ca.Function("nlp_rows", ys, [ca.vertcat(rows_1, pt["re"]), c_1],
                         ["q", "qd", "qdd", "jerk", "t"], ["rows", "c"])
@@ -251,6 +268,35 @@ def _objective(T, S, s, p):
     obj = (a_sum * sum(w[i] * clipped[i] for i in range(6)) / ca.sum1(w)
            + b_cheb * (s + RHO * sum(w[i] * zn[i] for i in range(6))))
     return obj, cheb
+
+
+def guide_slice(task) -> slice:
+    """Within a point's rows (:func:`build_nlp`), the guides' (three each): after qd,
+    qdd, jerk, torque (n each), the two fingers' and the tilt row."""
+    first = 4 * task.robot.n_joints + 2 + task.n_tilt
+    return slice(first, first + 3 * len(task.guides))
+
+
+def _far_nodes(task, grid):
+    """Per guide, the search-grid node at its window's far end (``symbolic.guides.window_parts``)."""
+    return [guides.window_parts(g, grid)[1] for g in task.guides]
+
+
+def guide_mask(task, u: float, at_far_end) -> np.ndarray:
+    """Which of a point's guide rows bind at normalised time ``u`` (``a``, ``b`` inside a
+    guide's window, ``c`` only at its far end; ``at_far_end``: per guide, is the point
+    that node)."""
+    out = []
+    for g, far in zip(task.guides, at_far_end):
+        inside = bool(g.in_window(u))
+        out += [inside, inside, bool(far)]
+    return np.array(out, bool)
+
+
+def slot_guide_bounds(task, u: float) -> np.ndarray:
+    """The upper bounds of an exchange point's guide rows at normalised time ``u``:
+    ``a``, ``b`` inside a guide's window, never ``c`` (its far end is a node)."""
+    return np.where(guide_mask(task, u, [False] * len(task.guides)), 1.0 - MARGIN, np.inf)
 
 
 def point_motion(param, n_joints, x, cols):

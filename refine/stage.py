@@ -26,7 +26,7 @@ import numpy as np
 
 from symbolic.model import MAXIMIZE
 
-from .nlp import build_nlp, parameters, slot_parameters
+from .nlp import build_nlp, guide_slice, parameters, slot_guide_bounds, slot_parameters
 from .reasons import (ACCEPTED, ACCEPTED_CLEARED, ACCEPTED_MADE_FEASIBLE, ACCEPTED_NOT_WORSE,
                       KEPT_NOT_CERTIFIED, KEPT_NOT_CONVERGED, KEPT_NOT_FINITE, KEPT_WORSE,
                       reason_text)
@@ -323,9 +323,12 @@ class _Exchange:
     def add_points(self, new) -> None:
         """Constraint points at the instants ``new``, with a node's bounds."""
         nlp, lbg, ubg = self.nlp, self.lbg, self.ubg
+        task = getattr(self.problem, "task", None)
         for pt in new:
             k = nlp.n_nodes + len(self.points)
             lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
+            if task is not None and task.guides:  # a guide's a, b bind in its window only
+                ubg[nlp.block(k)][guide_slice(task)] = slot_guide_bounds(task, pt[0])
             self.points.append(pt)
 
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import obstacles
+from . import guides, obstacles
 from .model import CERT_ALLOWANCE, constraint_names
 from .numeric import coulomb_sign_np
 
@@ -141,7 +141,11 @@ def _exact(model, c: int, va, vb, da, db, h) -> float:
     ``interval``) over one interval from the interpolant's exact extrema."""
     def ext(r):
         return _cubic_extrema(va[r], vb[r], h * da[r], h * db[r])
-    n = model.n_joints  # rows: q, qd, qdd, jerk, tau (n each), then the fingers, the tilt
+    n = model.n_joints  # rows: q, qd, qdd, jerk, tau (n each), then the fingers, tilt, guides
+    k = _guide_index(model, c)
+    if k is not None:  # a guide's window: the larger maximum of its rows a and b
+        r = model.r_guide + 3 * k
+        return float(max(ext(r)[0], ext(r + 1)[0]))
     if c == 5 * n + 2:  # the tilt row, >= 0: its largest value
         return float(ext(model.r_tilt)[0])
     if c < 4 * n or (c >= 5 * n and model.force_rows[0] == "cone"):
@@ -158,9 +162,21 @@ def _exact(model, c: int, va, vb, da, db, h) -> float:
     return math.inf  # planar finger rows: no exact form here, the hull stands
 
 
+def _guide_index(model, c: int):
+    """Which of the task's guides constraint ``c`` is, or None."""
+    k = c - 5 * model.n_joints - 2 - model.task.n_tilt
+    return k if 0 <= k < len(model.task.guides) else None
+
+
 def _worst_place(model, c: int, va, vb, da, db, h) -> float:
     """Where in an interval (in [0, 1]) constraint ``c`` is worst: the interpolant's
-    exact extremum (of ``|y|``), on 21 points for the planar finger rows."""
+    exact extremum (of ``|y|``), on 21 points for the planar finger rows and the guides."""
+    k = _guide_index(model, c)
+    if k is not None:  # where the larger of its rows a and b is largest
+        r = model.r_guide + 3 * k
+        (ha, _, sa, _), (hb, _, sb, _) = (_cubic_extrema(va[i], vb[i], h * da[i], h * db[i], where=True)
+                                          for i in (r, r + 1))
+        return float(sa if ha >= hb else sb)
     r_f = 5 * model.n_joints  # the first finger row
     if c == r_f + 2:  # the tilt row: where it is largest
         r = model.r_tilt
@@ -173,6 +189,39 @@ def _worst_place(model, c: int, va, vb, da, db, h) -> float:
     H = _hermite(va[r], vb[r], da[r], db[r], h)
     F = H.max(axis=0) if model.force_rows[1 + k] >= 0 else H.min(axis=0)
     return float(SUB[int(np.argmax(np.abs(F)))])
+
+
+def _dense_guide(problem, x, k: int, counts=(401, 21, 21)) -> float:
+    """Guide ``k``'s ``max(rho / tol, sqrt(-s / tol)) - 1`` over its window by the numpy
+    kinematics on 401 instants per window, then zoomed around the largest on 21 instants
+    each round. Its squared row ``rho^2 / tol^2`` is ``tol^-2`` times a small
+    quantity: on a tight tolerance the cubic interpolant's error outgrows the
+    certificate's allowance (measured: 2.6e-6 over the hull with 33 check nodes per span
+    and 1 mm), so the bound is the larger of the hull's and this dense value."""
+    from .numeric import fk_np, point_np
+    from .trajectory import motion_from_record
+    task = problem.task
+    g = task.guides[k]
+    o, e = g.line(fk_np(task.robot, getattr(task, g.end)), task.tool_offset)
+    sign = 1.0 if g.end == "start" else -1.0
+    T, rec = float(x[0]), problem.param.to_record(x)
+
+    def worst(u):
+        r = point_np(task.robot, motion_from_record(rec, T * u)["q"], task.tool_offset) - o
+        s = sign * (r @ e)
+        rho = np.linalg.norm(r - np.outer(r @ e, e), axis=1)
+        return np.maximum(rho / g.tolerance, np.sqrt(np.maximum(-s / g.tolerance, 0.0))) - 1.0
+
+    lo, hi = (0.0, g.window) if g.end == "start" else (1.0 - g.window, 1.0)
+    best = -math.inf
+    for n in counts:
+        u = np.linspace(lo, hi, n)
+        v = worst(u)
+        i = int(np.argmax(v))
+        best = max(best, float(v[i]))
+        w = (hi - lo) / (n - 1)
+        lo, hi = max(lo, u[i] - w), min(hi, u[i] + w)
+    return best
 
 
 def _dense_re_min(problem, x, o: int, ta: float, tb: float, counts=(101, 21, 21, 21)) -> float:
@@ -236,9 +285,20 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
         u = grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]])
         return u, t[a[k]] + s * h[k]
 
+    within = {}  # a guide's row: its window's intervals, then its far end (symbolic.guides)
+    for k, gd in enumerate(model.task.guides):
+        c = n_c - len(model.task.guides) + k
+        cols, node = guides.window_parts(gd, grid)
+        inside, short = math.sqrt(max(W[c, cols].max(), 0.0)) - 1.0, V[model.r_guide + 3 * k + 2, node]
+        inside = max(inside, _dense_guide(problem, x, k))
+        g[c] = max(inside, short) + CERT_ALLOWANCE  # (as symbolic.model's reduce)
+        within[c] = (cols, t[node] if short > inside else None)
     for c in range(n_c):
-        order = np.argsort(-W[c])
+        cols, at_end = within.get(c, (np.arange(W.shape[1]), None))
+        order = cols[np.argsort(-W[c, cols])]
         u, times[c] = place(c, order[0])
+        if at_end is not None:  # the distance falls short at the window's far end
+            times[c] = float(at_end)
         if g[c] > 0:
             viol.append({"name": names[c], "value": float(g[c]), "time": float(times[c])})
             for k in order[:per_constraint]:

@@ -45,7 +45,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from . import grasp, obstacles
+from . import grasp, guides, obstacles
 from .dynamics import coulomb_sign, rnea_terms
 from .grid import Grid, lobatto_grid, uniform_grid
 from .kinematics import geometric_jacobian_from_frames, link_frames, manipulability_expr
@@ -58,14 +58,15 @@ MAXIMIZE = (False, False, False, False, False, True)
 QUANTITIES = ("q", "qd", "qdd", "jerk", "tau")
 
 
-def constraint_names(n: int, clear: tuple = (), tilt: bool = False) -> tuple:
+def constraint_names(n: int, clear: tuple = (), tilt: bool = False, guides: tuple = ()) -> tuple:
     """The constraint names of an n-joint robot, in the order of ``g``:
     ``q1..qn, qd1..qdn, qdd1.., jerk1.., tau1.., F1, F2`` (5 n + 2), then ``tilt`` if
-    the task keeps a flange axis upright (:attr:`symbolic.task.Task.upright`), then
-    ``clear_<name>`` for each obstacle named in ``clear`` whose clearance is a
+    the task keeps a flange axis upright (:attr:`symbolic.task.Task.upright`), the
+    ``guides``' names (``retreat``, ``approach``: :attr:`symbolic.task.Task.guides`),
+    then ``clear_<name>`` for each obstacle named in ``clear`` whose clearance is a
     constraint (:attr:`symbolic.task.Task.clear_rows`)."""
     return (tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(n)) + ("F1", "F2")
-            + ((TILT,) if tilt else ())
+            + ((TILT,) if tilt else ()) + tuple(guides)
             + tuple(f"{CLEAR_PREFIX}{name}" for name in clear))
 
 
@@ -75,11 +76,11 @@ TILT = "tilt"
 
 def task_constraint_names(task) -> tuple:
     """The constraint names of ``task``: its robot's 5 n + 2, ``tilt`` if it keeps an
-    axis upright, then ``clear_<name>`` of each obstacle whose clearance is a constraint
+    axis upright, ``retreat``/``approach`` of its guides, then ``clear_<name>`` of each obstacle whose clearance is a constraint
     (:attr:`symbolic.task.Task.clear_rows`)."""
     return constraint_names(task.robot.n_joints,
                             tuple(task.obstacles[o].name for o, _ in task.clear_rows),
-                            task.upright is not None)
+                            task.upright is not None, tuple(g.name for g in task.guides))
 
 
 def tilt_row(cos_tilt, max_tilt: float):
@@ -183,9 +184,9 @@ class TrajectoryModel:
 
     @property
     def n_limit(self) -> int:
-        """The joint, grasp and tilt rows of ``g`` (5 n + 2 + n_tilt): those of
-        :attr:`interval`'s ``w``."""
-        return 5 * self.n_joints + 2 + self.task.n_tilt
+        """The joint, grasp, tilt and guide rows of ``g`` (5 n + 2 + n_tilt + n_guides):
+        those of :attr:`interval`'s ``w``."""
+        return 5 * self.n_joints + 2 + self.task.n_tilt + len(self.task.guides)
 
     @cached_property
     def spheres(self) -> list:
@@ -238,6 +239,10 @@ class TrajectoryModel:
                "power_sq": ca.sumsqr(tau * qd),
                "re": ca.vertcat(*re) if re else ca.SX(0, 1),
                "clearance": ca.vertcat(*cl) if cl else ca.SX(0, 1)}
+        if task.guides:  # (a, b, c) of each guide (symbolic.guides) at the tool point
+            out["guide"] = ca.vertcat(*[ca.vertcat(*guides.rows(gd, pts[0], ca.DM(o), ca.DM(e), ca.dot,
+                                                                ca.sumsqr))
+                                        for gd, (o, e) in zip(task.guides, self.guide_lines)])
         if task.upright is not None:  # the kept axis's angle from +z (or the load), its row
             axis, bound, rel = task.upright
             if rel == "vertical":  # the axis in the base frame against +z
@@ -249,6 +254,14 @@ class TrajectoryModel:
             out["tilt"] = ca.atan2(sin_, cos_)  # accurate near 0, unlike acos
             out["tilt_row"] = tilt_row(cos_, bound)
         return out
+
+    @cached_property
+    def guide_lines(self) -> list:
+        """``(origin, e)`` of each of the task's guides (:meth:`symbolic.guides.Guide.line`,
+        from the flange pose at its end by :func:`symbolic.numeric.fk_np`)."""
+        from .numeric import fk_np
+        return [g.line(fk_np(self.task.robot, getattr(self.task, g.end)), self.task.tool_offset)
+                for g in self.task.guides]
 
     @cached_property
     def physics(self) -> ca.Function:
@@ -305,7 +318,8 @@ class TrajectoryModel:
                 rows += [a * load[1] + b * load[2], a * load[1] - b * load[2], a * load[1]]
             forces = (ca.vertcat(*rows) - fc) / fh
         tilt = ph["tilt_row"] if "tilt_row" in ph else ca.SX(0, 1)
-        physical = ca.vertcat(ph["tau_s"] / ca.DM(lim["tau"]), forces, tilt, ph["re"])
+        guide = ph["guide"] if "guide" in ph else ca.SX(0, 1)
+        physical = ca.vertcat(ph["tau_s"] / ca.DM(lim["tau"]), forces, tilt, guide, ph["re"])
         # time derivative along the motion: d/dt = qd d/dq + qdd d/dqd + jerk d/dqdd + d/dt
         inp = ca.vertcat(q, qd, qdd, t)
         dphysical = ca.jtimes(physical, inp, ca.vertcat(qd, qdd, jerk, 1.0))
@@ -330,10 +344,16 @@ class TrajectoryModel:
         return 5 * self.n_joints + self.n_force_rows
 
     @property
-    def r_re(self) -> int:
-        """The first ``r_e`` row of ``v`` (:attr:`node`): after the joint, finger and
-        tilt rows."""
+    def r_guide(self) -> int:
+        """The first of the guides' rows of ``v`` (:attr:`node`; three per guide,
+        :func:`symbolic.guides.rows`)."""
         return self.r_tilt + self.task.n_tilt
+
+    @property
+    def r_re(self) -> int:
+        """The first ``r_e`` row of ``v`` (:attr:`node`): after the joint, finger, tilt
+        and guide rows."""
+        return self.r_guide + 3 * len(self.task.guides)
 
     @cached_property
     def interval(self) -> ca.Function:
@@ -384,6 +404,9 @@ class TrajectoryModel:
                     lo = ca.fmin(L[r], L[r + 1])
                 w.append(worst(hi, lo))
         w += [hi_(self.r_tilt)] if self.task.n_tilt else []  # (1 - cos) / (1 - cos max) >= 0
+        for k in range(len(self.task.guides)):  # inside the cylinder: max(a, b) <= 1
+            r = self.r_guide + 3 * k
+            w.append(ca.fmax(hi_(r), hi_(r + 1)))
         r0 = self.r_re
         re_lo = ca.vertcat(*[lo_(r) for r in range(r0, n)]) if n > r0 else ca.SX(0, 1)
         re_hm = (ca.vertcat(*[_hermite_min(va[r], vb[r], 3 * h * da[r], 3 * h * db[r])
@@ -410,7 +433,13 @@ class TrajectoryModel:
         rather than a bound (the hull can lie well below a deep, short dip: on the work
         cell's straight motion it made z3 49.3 instead of 30.3)."""
         W, R, Rh = self.interval_bounds(V, D, T, grid)
-        g = [ca.mmax(W[r, :]) - 1.0 for r in range(self.n_limit)]
+        n_g = len(self.task.guides)
+        g = [ca.mmax(W[r, :]) - 1.0 for r in range(self.n_limit - n_g)]
+        for k, gd in enumerate(self.task.guides):  # inside over the window, covered at its end
+            cols, node = guides.window_parts(gd, grid)
+            r = self.n_limit - n_g + k
+            inside = ca.sqrt(ca.fmax(ca.mmax(W[r, list(map(int, cols))]), 0.0)) - 1.0  # rho / tol - 1
+            g.append(ca.fmax(inside, V[self.r_guide + 3 * k + 2, node]))
         npts, re_min, z3 = len(self.points), [], 0.0
         for o in range(self.n_obs):
             re_min.append(ca.fmax(ca.mmin(R[o * npts:(o + 1) * npts, :]), 0.0))

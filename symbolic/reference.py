@@ -372,6 +372,7 @@ def physics(task, rec: dict, t, span=None) -> dict:
     :meth:`symbolic.problem.TrajectoryProblem.sample`)."""
     m = motion(rec, t, span)
     m.update(state_physics(task, m["q"], m["qd"], m["qdd"], m["t"]))
+    m["u"] = m["t"] / float(rec["duration"])  # normalised time (a guide's window)
     return m
 
 
@@ -406,7 +407,24 @@ def state_physics(task, q, qd, qdd, t) -> dict:
     if task.upright is not None:
         axis, _, rel = task.upright
         out["tilt"] = tilt_angle(robot, q, axis) if rel == "vertical" else load_tilt(load, axis)
+    if task.guides:  # per guide: the progress s along its line [m] and the distance from it [m]
+        out["guide_s"], out["guide_rho"] = guide_progress(task, pts[0])
     return out
+
+
+def guide_progress(task, tool) -> tuple[np.ndarray, np.ndarray]:
+    """Per guide of ``task`` (:mod:`symbolic.guides`), ``(s, rho)`` (M, n_guides) [m] of
+    the tool points ``tool`` (M, 3): the progress along the guide's line (from the start
+    for a retreat, still to go to the goal for an approach) and the distance from it; the
+    line from this module's own kinematics at the guide's end."""
+    S, P = [], []
+    for g in task.guides:
+        o, e = g.line(flange_pose(task.robot, getattr(task, g.end)[None])[0], task.tool_offset)
+        r = np.asarray(tool) - o
+        s = r @ e if g.end == "start" else -(r @ e)
+        S.append(s)
+        P.append(np.linalg.norm(r - np.outer(r @ e, e), axis=1))
+    return np.stack(S, axis=1), np.stack(P, axis=1)
 
 
 def load_tilt(load, axis) -> np.ndarray:
@@ -431,7 +449,10 @@ def constraint_values(task, ph: dict) -> np.ndarray:
     ``|q_j - mid_j| / half_j - 1`` for the range ``[q_lower, q_upper]``, ``|y_j| / y_max
     - 1`` for qd, qdd, jerk, tau, then ``|F_k - c| / h - 1`` for ``[f_min, f_max]``; for a
     task that keeps an axis upright one more column, ``(1 - cos tilt) / (1 - cos
-    max_tilt) - 1`` (<= 0 exactly when the tilt is at most ``max_tilt``)."""
+    max_tilt) - 1`` (<= 0 exactly when the tilt is at most ``max_tilt``); per approach or
+    retreat one more, ``max(rho / tol, sqrt(-s / tol)) - 1`` inside its window (-1 outside
+    it): <= 0 when the tool is inside the guide's cylinder (the distance covered at the
+    window's end is :func:`guide_progress`'s, judged by motplan verify)."""
     r = task.robot
     lo, hi = np.asarray(r.q_lower, float), np.asarray(r.q_upper, float)
     parts = [np.abs(ph["q"] - (lo + hi) / 2) / ((hi - lo) / 2) - 1.0]
@@ -444,6 +465,10 @@ def constraint_values(task, ph: dict) -> np.ndarray:
         # 1 - cos x = 2 sin^2(x / 2): no cancellation for small angles
         rel = np.sin(ph["tilt"] / 2) ** 2 / math.sin(task.upright[1] / 2) ** 2
         parts.append(rel[:, None] - 1.0)
+    for k, gd in enumerate(task.guides):  # inside the cylinder within the window (-1 outside it)
+        s, rho = ph["guide_s"][:, k], ph["guide_rho"][:, k]
+        inside = np.maximum(rho / gd.tolerance, np.sqrt(np.maximum(-s / gd.tolerance, 0.0))) - 1.0
+        parts.append(np.where(gd.in_window(ph["u"]), inside, -1.0)[:, None])
     return np.concatenate(parts, axis=1)
 
 

@@ -350,6 +350,10 @@ class Task:
     to a liquid's level surface) must stay at most ``max_tilt`` [rad, in (0, pi)] at
     every instant, a constraint of the search (the ``tilt`` row of ``g``,
     :func:`symbolic.model.constraint_names`). The axis is normalised here.
+
+    ``guides``: a retreat from the start and an approach to the goal along straight
+    lines (:class:`symbolic.guides.Guide`, at most one per end; the ``retreat`` and
+    ``approach`` rows of ``g``).
     """
 
     robot: Robot
@@ -370,6 +374,7 @@ class Task:
     link_spacing: float | None = None
     link_spheres: tuple = ()
     upright: tuple | None = None
+    guides: tuple = ()
 
     def __post_init__(self):
         for k in ("start", "goal", "payload_com", "tool_offset"):
@@ -422,6 +427,16 @@ class Task:
             object.__setattr__(self, "clearance", c)
         if self.upright is not None:
             object.__setattr__(self, "upright", _upright(self.upright))
+        from .guides import guide_from
+        guides = tuple(guide_from(g) for g in self.guides)
+        if len({g.end for g in guides}) != len(guides):
+            raise ValueError("task field 'guides': at most one per end (a retreat, an approach)")
+        object.__setattr__(self, "guides", tuple(sorted(guides, key=lambda g: g.end != "start")))
+        knots = self.trajectory.knot_vector()
+        for g in self.guides:
+            if not np.any(np.abs(knots - g.far_end) < 1e-9):
+                raise ValueError(f"task field 'guides': the {g.name}'s window ({g.window:g} of the "
+                                 "duration) must end at a knot of the trajectory")
 
     @property
     def n_tilt(self) -> int:

@@ -8,6 +8,8 @@ from dataclasses import MISSING, fields
 import numpy as np
 
 from symbolic import grasp
+from symbolic.guides import FRAMES, Guide
+from symbolic.guides import to_json as guide_json
 from symbolic.task import UPRIGHT_REFERENCES, Gripper, Task
 
 from ..errors import UserError
@@ -18,7 +20,7 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
     """``(task, raw)`` of the file's ``[task]`` (``top``: the file's table) with the robot,
     trajectory, obstacles, collision points and name read from the rest of the file."""
     t = top.table("task", ("start", "goal", "payload_mass", "payload_com", "payload_in_dynamics",
-                           "tool_offset", "gripper", "upright"), ("start", "goal"))
+                           "tool_offset", "gripper", "upright", "retreat", "approach"), ("start", "goal"))
     n = robot.n_joints  # start and goal: one angle per joint of the robot
     start = t.array("start", (n,))
     goal = t.array("goal", (n,))
@@ -52,12 +54,15 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
     if upright is not None:
         raw["upright"] = dict(zip(("axis", "max_tilt", "relative_to"), upright))
     keys = {k: t.used.get(k, t.sub(k)) for k in raw}
-    keys.update({"collision_points": "collision.points", "upright": ukey})
+    guides, gkeys_ = _read_guides(t, traj)
+    if guides:
+        raw["guides"] = [guide_json(g) for g in guides]
+    keys.update({"collision_points": "collision.points", "upright": ukey, "guides": gkeys_})
     task = _build(Task, t.file, keys, "task", robot=robot, start=start, goal=goal,
                   payload_mass=raw["payload_mass"], payload_com=raw["payload_com"],
                   payload_in_dynamics=raw["payload_in_dynamics"], tool_offset=raw["tool_offset"],
                   gripper=gripper, obstacles=obstacles, trajectory=traj,
-                  collision_points=points, name=name, upright=upright)
+                  collision_points=points, name=name, upright=upright, guides=guides)
     if upright is not None:
         _check_ends_upright(t, task, ukey)
     return task, raw
@@ -79,6 +84,35 @@ def _read_upright(t: _Table):
         raise u.error("max_tilt", f"must be below 180 deg, got {np.degrees(tilt):.6g} deg")
     rel = u.text("relative_to", "vertical", choices=UPRIGHT_REFERENCES)
     return (axis.tolist(), float(tilt), rel), u.used["max_tilt"]
+
+
+GUIDE_KEYS = ("direction", "frame", "distance", "tolerance", "window_spans")
+
+
+def _read_guides(t: _Table, traj) -> tuple[tuple, str]:
+    """The ``[task.retreat]`` and ``[task.approach]`` tables as :class:`symbolic.guides.
+    Guide` s (and the key named by an error of theirs): ``direction`` (3, not all 0),
+    ``frame`` ("base" or "tool"), ``distance`` and ``tolerance`` (m), ``window_spans``
+    (the window: this many knot spans at that end, at least 1, fewer than the spans)."""
+    out, key = [], t.sub("retreat")
+    knots = np.unique(traj.knot_vector())
+    tables = (("start", t.table("retreat", GUIDE_KEYS) if t.has("retreat") else None),
+              ("goal", t.table("approach", GUIDE_KEYS) if t.has("approach") else None))
+    for end, g in tables:
+        if g is None:
+            continue
+        key = g.key
+        direction = g.array("direction", (3,))
+        if not np.linalg.norm(direction) > 1e-12:
+            raise g.error("direction", "must not be 0 (the direction the tool travels)")
+        spans = g.integer("window_spans", 1, ge=1)
+        if spans >= len(knots) - 1:
+            raise g.error("window_spans", f"must be fewer than the trajectory's {len(knots) - 1} knot spans")
+        window = float(knots[spans]) if end == "start" else float(1.0 - knots[-1 - spans])
+        out.append(Guide(end, tuple(direction.tolist()), g.number("distance", gt=0.0),
+                         g.number("tolerance", 1e-3, gt=0.0), g.text("frame", "base", choices=FRAMES),
+                         window))
+    return tuple(out), key
 
 
 def _check_ends_upright(t: _Table, task: Task, key: str) -> None:

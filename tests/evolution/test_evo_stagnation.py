@@ -85,6 +85,21 @@ def _state_like(prev, g, F):
     return st
 
 
+def test_the_rule_never_stops_without_a_feasible_member():
+    """No member feasible (every violation > 0) from generation 1 to 200: the front the
+    rule records is empty every time, and it never stops (before, an empty front counted
+    as a gain of 0 and stopped a hard task's search at min_gen)."""
+    rule = HVStagnation(window=30, tol=0.002, every=10, min_gen=30, samples=2_000, seed=2)
+    F = _sphere(np.random.default_rng(3), 20, 3, 1.0)
+    state = None
+    for g in range(1, 201):
+        state = _state(g, F) if state is None else _state_like(state, g, F)
+        state.cv = np.ones(len(F))
+        assert not rule(state)
+    state.cv = np.zeros(len(F))  # a feasible front appears: the comparisons begin
+    assert not rule(_state_like(state, 210, F))
+
+
 def test_window_must_be_a_multiple_of_every():
     with pytest.raises(ValueError, match="multiple"):
         HVStagnation(window=25, every=10)

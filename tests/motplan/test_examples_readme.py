@@ -146,7 +146,7 @@ def _missing(tables: dict, bullets: dict) -> list:
 # ---------------------------------------------------------------------- tests
 def test_the_code_is_read():
     sc = scenario_tables()
-    assert {"", "robot", "limits", "task", "gripper", "upright", "obstacles", "trajectory", "collision",
+    assert {"", "robot", "limits", "task", "gripper", "upright", "retreat", "approach", "obstacles", "trajectory", "collision",
             "algorithms", "nsga2", "mode", "stop", "refine", "codegen"} == set(sc)
     assert "straight_fraction" in sc["algorithms"][0] and "jerk_max" in sc["limits"][1]
     assert "relative_to" in sc["upright"][0] and "max_tilt" in sc["upright"][1]  # angle key
