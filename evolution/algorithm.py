@@ -79,6 +79,7 @@ class Algorithm:
         Xr = info.xl + rng.random((n_rand, info.n_var)) * (info.xu - info.xl)
         X = np.concatenate([X0, Xr])
         ev = evaluate_batch(info, X)
+        X = ev.X
         idx, rank, crowd = rank_and_crowding(ev.F, ev.cv, N, rng)
         if X.shape[0] == N:  # keep the sampled order when nothing is dropped
             order = np.argsort(idx, kind="stable")
@@ -93,7 +94,7 @@ class Algorithm:
         """Advance ``state`` by one generation (in place) and return it."""
         Xc = self.offspring(state)
         ev = evaluate_batch(state.info, Xc)
-        X = np.concatenate([state.X, Xc])
+        X = np.concatenate([state.X, ev.X])
         F = np.concatenate([state.F, ev.F])
         cv = np.concatenate([state.cv, ev.cv])
         idx, rank, crowd = rank_and_crowding(F, cv, self.pop_size, state.rng)

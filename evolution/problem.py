@@ -116,6 +116,9 @@ class Evaluation:
         Rows whose F or G contained NaN or inf.
     seconds : float
         Wall time spent inside ``problem.evaluate``.
+    X : ndarray, shape (P, n_var)
+        The vectors evaluated: those given, or what the problem's ``repair(X)`` made of
+        them (a problem may offer one; the engine keeps the repaired vectors).
     """
 
     F: np.ndarray
@@ -124,6 +127,7 @@ class Evaluation:
     cv: np.ndarray
     nonfinite: np.ndarray
     seconds: float
+    X: np.ndarray | None = None
 
 
 def evaluate_batch(info: ProblemInfo, X) -> Evaluation:
@@ -146,6 +150,11 @@ def evaluate_batch(info: ProblemInfo, X) -> Evaluation:
     """
     P = X.shape[0]
     X = np.array(X, dtype=float, order="C")  # the problem gets its own copy
+    repair = getattr(info.problem, "repair", None)
+    if repair is not None:  # e.g. a trajectory made to pass its via points exactly
+        X = np.array(repair(X), dtype=float, order="C")
+        if X.shape != (P, info.n_var):
+            raise ValueError(f"repair returned X of shape {X.shape}, expected {(P, info.n_var)}")
     t0 = time.perf_counter()
     out = info.problem.evaluate(X)
     seconds = time.perf_counter() - t0
@@ -169,4 +178,4 @@ def evaluate_batch(info: ProblemInfo, X) -> Evaluation:
         worst = np.where(fin, Fi, -np.inf).max(axis=0)
         worst = np.where(np.isfinite(worst), worst, 0.0)
         Fi = np.where(fin, Fi, worst)
-    return Evaluation(Fi, F, G, cv, bad, seconds)
+    return Evaluation(Fi, F, G, cv, bad, seconds, X)

@@ -71,6 +71,13 @@ def draw_path3d(run) -> Figure:
         seg = np.stack([o, o + e * g.distance]) if g.end == "start" else np.stack([o - e * g.distance, o])
         ax.plot(*seg.T, "--", color="k", lw=2.5, label=f"{g.name}: {g.distance * 100:g} cm along this line")
         pts.append(seg)
+    for v in run.task.vias:  # where the tool passes each via (a configuration's tool point)
+        from symbolic.numeric import point_np
+        P = np.asarray(v.target) if v.kind == "tool" else point_np(run.task.robot, np.asarray(v.target),
+                                                                   run.task.tool_offset)
+        ax.scatter(*P, color="m", s=80, marker="D", depthshade=False,
+                   label=f"via {v.name}{' (at rest)' if v.stop else ''}")
+        pts.append(P[None])
     # equal scaling: a cube around the paths, the arm and the obstacle centres
     # (obstacles larger than that are clipped to it)
     allp = np.concatenate(pts)

@@ -204,10 +204,14 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
             best[c], tbest[c] = (gd.distance - covered[k]) / gd.distance, tf
     n_obs = len(task.obstacles)
     re_min = -best[n_lim:]
+    # the via points' rows: each one's smallest measure over the dense instants (every knot,
+    # where a run's motions pass them, is one), in order, each after the previous one's
+    via_best, via_t = _via_rows(task, ph)
     # the clearance constraints from the dense, zoomed smallest r_e (symbolic.model.clearance_row)
-    best = np.concatenate([best[:n_lim], [clearance_row(max(float(re_min[o]), 0.0), m, task.obstacles[o].scale,
+    best = np.concatenate([best[:n_lim], via_best, [clearance_row(max(float(re_min[o]), 0.0), m, task.obstacles[o].scale,
                                                         math.sqrt) for o, m in task.clear_rows]])
-    tbest = np.concatenate([tbest[:n_lim], [tbest[n_lim + o] for o, _ in task.clear_rows], tbest[n_lim:]])
+    tbest = np.concatenate([tbest[:n_lim], via_t, [tbest[n_lim + o] for o, _ in task.clear_rows],
+                            tbest[n_lim:]])
     w = np.concatenate([_simpson(per_span) * (traj.knots[s + 1] - traj.knots[s])
                         for s in _spans(traj.knots)])
     f_d = objectives_from(task, ph, T, w, re_min)
@@ -243,6 +247,8 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
                           "window_s": _f(T * gd.window), "covered": _f(covered[k]),
                           "max_off_line": _f(ph["guide_rho"][win, k].max()),
                           "worst": _f(best[c]), "time": _f(tbest[c])})
+    via_out = [{"name": v.name, "kind": v.kind, "stop": v.stop, "tolerance": v.tolerance,
+                "time": _f(via_t[j]), "measure": _f(via_best[j] + 1.0)} for j, v in enumerate(task.vias)]
     objs = []
     for k, n in enumerate(OBJECTIVES):
         rel = abs(f_rep[k] - f_d[k]) / max(abs(f_d[k]), 1e-12)
@@ -260,9 +266,32 @@ def check_solution(task: Task, traj: Trajectory, f, g_cert=None, factor: int = 2
             "violations": viol, "max_constraint": _f(best[:n_c].max()), "feasible": not viol,
             "certificate_ok": not unbounded, "unbounded": unbounded,
             "clearance": clear, "collision_free": all(c["min_clearance"] > 0 for c in clear),
-            "tilt": tilt, "guides": guide_out,
+            "tilt": tilt, "guides": guide_out, "vias": via_out,
             "objectives": objs, "objectives_ok": all(o["ok"] for o in objs),
             "manip_min": _f(ph["manip"].min()), "crosscheck": cross}
+
+
+def _via_rows(task, ph) -> tuple[np.ndarray, np.ndarray]:
+    """Per via of ``task`` (:mod:`symbolic.vias`): its smallest measure minus 1 over the
+    samples ``ph`` (the reference's ``q``, ``qd`` and tool point), each via after the
+    previous one's instant, and that instant; the measure from the via's definition
+    (the largest joint error or the tool's distance, over the tolerance; with ``stop``
+    also the largest speed over its limit, over the tolerance)."""
+    vals, times, after = [], [], -1
+    qd_max = np.asarray(task.robot.qd_max, float)
+    for v in task.vias:
+        x = ph["q"] if v.kind == "joint" else ph["tool"]
+        err = np.abs(x - np.asarray(v.target)).max(axis=1) if v.kind == "joint" else \
+            np.linalg.norm(x - np.asarray(v.target), axis=1)
+        m = err / v.tolerance
+        if v.stop:
+            m = np.maximum(m, np.abs(ph["qd"] / qd_max).max(axis=1) / v.tolerance)
+        m[:after + 1] = np.inf
+        k = int(np.argmin(m))
+        vals.append(float(m[k]) - 1.0)
+        times.append(float(ph["t"][k]))
+        after = k
+    return np.array(vals), np.array(times)
 
 
 def _compiled_arrays(samples: dict | None, alg: str, which: str) -> dict | None:
@@ -399,6 +428,10 @@ def format_report(report: dict) -> str:
             L.append("  no constraint violated")
         L.append("  certificate: " + ("every reported bound holds" if s["certificate_ok"] else
                                       "BOUND BELOW THE DENSE VALUE for " + ", ".join(s["unbounded"])))
+        for v in s.get("vias", []):
+            L.append(f"  via {v['name']} ({v['kind']}{', at rest' if v['stop'] else ''}): passed at "
+                     f"t = {v['time']:.4f} s within {v['measure'] * v['tolerance']:.3g} (tolerance "
+                     f"{v['tolerance']:g}){'  MISSED' if v['measure'] > 1.0 + TOL else ''}")
         if s.get("tilt"):
             tl = s["tilt"]
             flag = "  TOO FAR" if tl["max_deg"] > tl["bound_deg"] else ""

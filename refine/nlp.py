@@ -156,7 +156,7 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     sym["t"] = ca.SX.sym("t")
     full = model.physics(**sym)
     keep = ("tau", "load", "manip", "power_sq", "re") + (("tilt_row",) if task.n_tilt else ()) \
-        + (("guide",) if task.guides else ())
+        + (("guide",) if task.guides else ()) + (("tool",) if task.vias else ())
     lean = ca.Function("nlp_point", list(sym.values()), [full[k] for k in keep],
                        list(sym), list(keep), {"cse": True})
 
@@ -167,7 +167,7 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     lim = robot.limits
     band = 1.0 - dyn.fc / lim["tau"]  # the torque's room once Coulomb friction is allowed for
 
-    def point_rows(qd_, qdd_, jerk_, tau, load, n, tilt=None, guide=None):
+    def point_rows(qd_, qdd_, jerk_, tau, load, n, tilt=None, guide=None, via=None):
         """The constraint rows (rows x n) of n points and their bounds (rows,); ``tilt``
         the points' tilt rows (:func:`symbolic.model.tilt_row`, <= 1), ``guide`` their
         guide rows (three per guide, :func:`symbolic.guides.rows`: ``a``, ``b`` and
@@ -191,11 +191,17 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
             for k in range(len(task.guides)):
                 rows.append(ca.vertcat(guide[3 * k, :], guide[3 * k + 1, :], guide[3 * k + 2, :] + 1.0))
                 lo.append(np.full(3, -np.inf)), hi.append(np.ones(3))
+        if via is not None:  # the vias' components, bound at each one's passage node per solve
+            rows.append(via)
+            lo.append(np.full(via.size1(), -np.inf)), hi.append(np.full(via.size1(), np.inf))
         return ca.vertcat(*rows), np.concatenate(lo), np.concatenate(hi)
+
+    def vrows(q_, qd_, tool_):
+        return via_components(task, q_, qd_, tool_) if task.vias else None
 
     n_re = model.n_re
     node_rows, lo, hi = point_rows(qd, qdd, jerk, ph["tau"], ph["load"], P, ph.get("tilt_row"),
-                                   ph.get("guide"))
+                                   ph.get("guide"), vrows(q, qd, ph.get("tool")))
     node_rows = ca.vertcat(node_rows, ph["re"])
     g = [ca.vec(node_rows)]
     lo = np.concatenate([lo, np.ones(n_re)])  # r_e lower bounds replaced per solve
@@ -211,7 +217,7 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     if K:
         phs = mapped(K)(q=sm[0], qd=sm[1], qdd=sm[2], t=ts)
         slot_rows, _, _ = point_rows(sm[1], sm[2], sm[3], phs["tau"], phs["load"], K,
-                                     phs.get("tilt_row"), phs.get("guide"))
+                                     phs.get("tilt_row"), phs.get("guide"), vrows(sm[0], sm[1], phs.get("tool")))
         g.append(ca.vec(ca.vertcat(slot_rows, phs["re"])))
         lbg.append(np.full(R * K, -np.inf)), ubg.append(np.full(R * K, np.inf))
     # the joint motion between the nodes, which costs no physics: |qd|, |qdd|, |jerk| at
@@ -238,7 +244,7 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
     pt = lean(ys[0], ys[1], ys[2], ys[4])
     pt = dict(zip(keep, pt))
     rows_1, _, _ = point_rows(ys[1], ys[2], ys[3], pt["tau"], pt["load"], 1, pt.get("tilt_row"),
-                              pt.get("guide"))
+                              pt.get("guide"), vrows(ys[0], ys[1], pt.get("tool")))
     c_1 = ca.vertcat(pt["power_sq"], ca.sum1(ys[3] ** 2), ca.sum1(ys[2] ** 2), pt["manip"])
     point = ca.Function("nlp_rows", ys, [ca.vertcat(rows_1, pt["re"]), c_1],
                         ["q", "qd", "qdd", "jerk", "t"], ["rows", "c"])
@@ -293,10 +299,72 @@ def guide_mask(task, u: float, at_far_end) -> np.ndarray:
     return np.array(out, bool)
 
 
-def slot_guide_bounds(task, u: float) -> np.ndarray:
-    """The upper bounds of an exchange point's guide rows at normalised time ``u``:
-    ``a``, ``b`` inside a guide's window, never ``c`` (its far end is a node)."""
-    return np.where(guide_mask(task, u, [False] * len(task.guides)), 1.0 - MARGIN, np.inf)
+def via_components(task, q, qd, tool):
+    """The NLP's rows of the via points (:mod:`symbolic.vias`) at points (columns of
+    ``q``, ``qd``, ``tool``): per via ``(q - target) / tol`` (n rows) or ``(tool -
+    target) / tol`` (3), with ``stop`` also ``qd / (qd_max tol)`` (n)."""
+    rows = []
+    qd_max = ca.DM(task.robot.limits["qd"])
+    for v in task.vias:
+        x = q if v.kind == "joint" else tool
+        rows.append((x - ca.repmat(ca.DM(list(v.target)), 1, x.size2())) / v.tolerance)
+        if v.stop:
+            rows.append(qd / ca.repmat(qd_max, 1, qd.size2()) / v.tolerance)
+    return ca.vertcat(*rows)
+
+
+def via_slices(task) -> list:
+    """Within a point's rows, each via's (after the guides'): ``(slice, bound)``, the
+    bound on each component at the via's passage (a tool position's three share its
+    distance: 1 / sqrt(3) each)."""
+    out = []
+    first = 4 * task.robot.n_joints + 2 + task.n_tilt + 3 * len(task.guides)
+    n = task.robot.n_joints
+    for v in task.vias:
+        size = (n if v.kind == "joint" else 3) + (n if v.stop else 0)
+        bound = np.full(size, 1.0 - MARGIN)
+        if v.kind == "tool":
+            bound[:3] /= np.sqrt(3.0)
+        out.append((slice(first, first + size), bound))
+        first += size
+    return out
+
+
+def via_passages(problem, x) -> list:
+    """``(node, rows, bound)`` per via of ``problem.task``: the search-grid node at the
+    interior knot where ``x`` passes it (the smallest measure, in order, each after the
+    previous: :func:`symbolic.vias.repair`'s choice), its rows (:func:`via_slices`) and
+    their bounds."""
+    task = getattr(problem, "task", None)
+    if task is None or not task.vias:
+        return []
+    from symbolic import vias
+    nodes, knots = vias.knot_nodes(problem.model.grid)
+    _, q, qd = vias.knot_motion(problem.param, np.asarray(x, float)[None], knots)
+    out, after = [], -1
+    for v, (rows, bound) in zip(task.vias, via_slices(task)):
+        m = vias.measures(task, v, q[0], qd[0])
+        m[:after + 1] = np.inf
+        k = int(np.argmin(m))
+        out.append((int(nodes[k]), rows, bound))
+        after = k
+    return out
+
+
+def slot_guide_bounds(task, ub, u: float) -> None:
+    """Set, in an exchange point's upper bounds ``ub`` (in place), its guide rows' at
+    normalised time ``u``: ``a``, ``b`` inside a guide's window, never ``c`` (its far end
+    is a node); nothing without a task or guides."""
+    if task is not None and task.guides:
+        ub[guide_slice(task)] = np.where(guide_mask(task, u, [False] * len(task.guides)),
+                                         1.0 - MARGIN, np.inf)
+
+
+def apply_via_bounds(problem, nlp, x, lbg, ubg) -> None:
+    """Bound each via's rows (in place) at the node where ``x`` passes it
+    (:func:`via_passages`)."""
+    for k, rows, b in via_passages(problem, x):
+        lbg[nlp.block(k)][rows], ubg[nlp.block(k)][rows] = -b, b
 
 
 def point_motion(param, n_joints, x, cols):

@@ -26,7 +26,7 @@ import numpy as np
 
 from symbolic.model import MAXIMIZE
 
-from .nlp import build_nlp, guide_slice, parameters, slot_guide_bounds, slot_parameters
+from .nlp import apply_via_bounds, build_nlp, parameters, slot_guide_bounds, slot_parameters
 from .reasons import (ACCEPTED, ACCEPTED_CLEARED, ACCEPTED_MADE_FEASIBLE, ACCEPTED_NOT_WORSE,
                       KEPT_NOT_CERTIFIED, KEPT_NOT_CONVERGED, KEPT_NOT_FINITE, KEPT_WORSE,
                       reason_text)
@@ -295,6 +295,7 @@ class _Exchange:
         re_lb, re_need = _re_lower_bounds(problem, x0, opts.margin)
         for k in range(nlp.n_nodes):
             self.lbg[nlp.block(k)][nlp.re_rows] = re_lb
+        apply_via_bounds(problem, nlp, x0, self.lbg, self.ubg)  # each via where x0 passes it
         # the margin between nodes is checked (and exchanged) only where it applies: an
         # obstacle around the start or goal cannot be left at once (at rest, and a moving one
         # may come closer in the first instants), so its relaxed bound holds at the nodes only
@@ -323,12 +324,10 @@ class _Exchange:
     def add_points(self, new) -> None:
         """Constraint points at the instants ``new``, with a node's bounds."""
         nlp, lbg, ubg = self.nlp, self.lbg, self.ubg
-        task = getattr(self.problem, "task", None)
         for pt in new:
             k = nlp.n_nodes + len(self.points)
             lbg[nlp.block(k)], ubg[nlp.block(k)] = lbg[nlp.block(0)], ubg[nlp.block(0)]
-            if task is not None and task.guides:  # a guide's a, b bind in its window only
-                ubg[nlp.block(k)][guide_slice(task)] = slot_guide_bounds(task, pt[0])
+            slot_guide_bounds(getattr(self.problem, "task", None), ubg[nlp.block(k)], pt[0])
             self.points.append(pt)
 
 

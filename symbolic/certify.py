@@ -320,6 +320,7 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
         r = model.r_re + o * npts + i
         H = _hermite(V[[r], a[k]], V[[r], b[k]], D[[r], a[k]], D[[r], b[k]], h[k])[0]
         re_time[o] = t[a[k]] + SUB[int(np.argmin(H))] * h[k]
+    g, times = _via_rows(problem, x, g, times, viol)
     g, times = _clearance_rows(problem, x, g, times, re_min, re_time, R, t, a, b, viol)
     if re_lower is not None and R.size:
         for row in range(R.shape[0]):
@@ -331,6 +332,29 @@ def certificate(problem, x, re_lower=None, per_constraint: int = 2):
                 points.append((grid.u[a[k]] + s * (grid.u[b[k]] - grid.u[a[k]]),
                                int(grid.span[a[k]])))
     return Certificate(g, times, re_min, re_time, z3, viol, names), points
+
+
+def _via_rows(problem, x, g, times, viol):
+    """``(g, times)`` with the via points' rows appended: each via's smallest measure
+    over the interior knots (:mod:`symbolic.vias`: a passage is at a knot, evaluated
+    exactly there by the numpy kinematics), minus 1, and where."""
+    task = problem.task
+    if not task.vias:
+        return g, times
+    from . import vias
+    knots = np.unique(problem.param.knots)[1:-1]
+    _, q, qd = vias.knot_motion(problem.param, np.asarray(x, float)[None], knots)
+    names = problem.model.constraint_names
+    extra_g, extra_t = [], []
+    for j, via in enumerate(task.vias):
+        m = vias.measures(task, via, q[0], qd[0])
+        k = int(np.argmin(m))
+        v = float(m[k]) - 1.0 + CERT_ALLOWANCE
+        extra_g.append(v)
+        extra_t.append(float(x[0] * knots[k]))
+        if v > 0:
+            viol.append({"name": names[problem.model.n_limit + j], "value": v, "time": extra_t[-1]})
+    return np.concatenate([g, extra_g]), np.concatenate([times, extra_t])
 
 
 def _clearance_rows(problem, x, g, times, re_min, re_time, R, t, a, b, viol):
@@ -347,7 +371,7 @@ def _clearance_rows(problem, x, g, times, re_min, re_time, R, t, a, b, viol):
     npts = len(model.points)
     names = model.constraint_names
     extra_g, extra_t = [], []
-    for c, (o, margin) in enumerate(task.clear_rows, start=model.n_limit):
+    for c, (o, margin) in enumerate(task.clear_rows, start=model.n_limit + len(task.vias)):
         obs, lo = task.obstacles[o], float(re_min[o])
         block = R[o * npts:(o + 1) * npts]
         if obs.kind != "ellipsoid" and block.size:

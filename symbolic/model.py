@@ -45,7 +45,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from . import grasp, guides, obstacles
+from . import grasp, guides, obstacles, vias
 from .dynamics import coulomb_sign, rnea_terms
 from .grid import Grid, lobatto_grid, uniform_grid
 from .kinematics import geometric_jacobian_from_frames, link_frames, manipulability_expr
@@ -58,15 +58,16 @@ MAXIMIZE = (False, False, False, False, False, True)
 QUANTITIES = ("q", "qd", "qdd", "jerk", "tau")
 
 
-def constraint_names(n: int, clear: tuple = (), tilt: bool = False, guides: tuple = ()) -> tuple:
+def constraint_names(n: int, clear: tuple = (), tilt: bool = False, guides: tuple = (),
+                     vias: tuple = ()) -> tuple:
     """The constraint names of an n-joint robot, in the order of ``g``:
     ``q1..qn, qd1..qdn, qdd1.., jerk1.., tau1.., F1, F2`` (5 n + 2), then ``tilt`` if
     the task keeps a flange axis upright (:attr:`symbolic.task.Task.upright`), the
     ``guides``' names (``retreat``, ``approach``: :attr:`symbolic.task.Task.guides`),
-    then ``clear_<name>`` for each obstacle named in ``clear`` whose clearance is a
+    the via points' rows (``via_<name>``, :attr:`symbolic.task.Task.vias`), then ``clear_<name>`` for each obstacle named in ``clear`` whose clearance is a
     constraint (:attr:`symbolic.task.Task.clear_rows`)."""
     return (tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(n)) + ("F1", "F2")
-            + ((TILT,) if tilt else ()) + tuple(guides)
+            + ((TILT,) if tilt else ()) + tuple(guides) + tuple(vias)
             + tuple(f"{CLEAR_PREFIX}{name}" for name in clear))
 
 
@@ -80,7 +81,8 @@ def task_constraint_names(task) -> tuple:
     (:attr:`symbolic.task.Task.clear_rows`)."""
     return constraint_names(task.robot.n_joints,
                             tuple(task.obstacles[o].name for o, _ in task.clear_rows),
-                            task.upright is not None, tuple(g.name for g in task.guides))
+                            task.upright is not None, tuple(g.name for g in task.guides),
+                            tuple(v.row for v in task.vias))
 
 
 def tilt_row(cos_tilt, max_tilt: float):
@@ -180,7 +182,7 @@ class TrajectoryModel:
     @property
     def n_constr(self) -> int:
         """5 n + 2 joint and grasp rows, the tilt row (if any), then the clearance rows."""
-        return self.n_limit + len(self.task.clear_rows)
+        return self.n_limit + len(self.task.vias) + len(self.task.clear_rows)
 
     @property
     def n_limit(self) -> int:
@@ -424,7 +426,7 @@ class TrajectoryModel:
         H = T * ca.DM(grid.du).T / 3.0
         return self.interval.map(len(a))(V[:, a], V[:, b], D[:, a], D[:, b], H)
 
-    def reduce(self, V, D, I, T, grid: Grid):
+    def reduce(self, V, D, I, T, grid: Grid, via_g=None):
         """``(f (6), g (n_constr), re_min (n_obs))`` (MX) from the node rows ``V``, ``D``,
         integrands ``I`` (rows x nodes) and the duration ``T`` over ``grid``.
 
@@ -445,6 +447,8 @@ class TrajectoryModel:
             re_min.append(ca.fmax(ca.mmin(R[o * npts:(o + 1) * npts, :]), 0.0))
             m = ca.fmax(ca.mmin(Rh[o * npts:(o + 1) * npts, :]), 0.0)
             z3 = z3 + ca.if_else(m <= 1.0, 1.0 / ca.fmax(m, obstacles.RE_FLOOR) ** 2, 0.0)
+        if via_g is not None:  # the via points' rows (symbolic.vias), between the guides and clearances
+            g.append(via_g)
         for o, margin in self.task.clear_rows:
             g.append(clearance_row(re_min[o], margin, self.task.obstacles[o].scale))
         g = ca.vertcat(*g)
@@ -476,7 +480,23 @@ class TrajectoryModel:
         x = ca.MX.sym("x", self.param.n_var)
         T, motion, t = self.joint_motion_mx(x, grid)
         V, D, I = self.node.map(grid.n_nodes)(*motion, t)
-        return x, self.reduce(V, D, I, T, grid)
+        via_g = None
+        if self.task.vias:  # each via's smallest measure over the interior knots, minus 1
+            nodes = list(map(int, vias.knot_nodes(grid)[0]))
+            M = self.via_measures.map(len(nodes))(motion[0][:, nodes], motion[1][:, nodes])
+            via_g = ca.vertcat(*[ca.mmin(M[j, :]) - 1.0 for j in range(len(self.task.vias))])
+        return x, self.reduce(V, D, I, T, grid, via_g)
+
+    @cached_property
+    def via_measures(self) -> ca.Function:
+        """``(q, qd) -> m``: each via's measure at one instant (:func:`symbolic.vias.measure`)."""
+        n = self.n_joints
+        q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
+        frames = link_frames(self.task.robot, q)
+        tool = ca.mtimes(frames[-1][:3, :3], ca.DM(self.task.tool_offset)) + frames[-1][:3, 3]
+        lim = self.task.robot.limits["qd"]
+        m = [vias.measure(v, q, qd, tool, lim, ca.norm_2, ca.fmax) for v in self.task.vias]
+        return ca.Function("via_measures", [q, qd], [ca.vertcat(*m)], ["q", "qd"], ["m"])
 
     @cached_property
     def trajectory(self) -> ca.Function:

@@ -50,6 +50,12 @@ class TrajectoryProblem:
         self.n_constr = len(self.constraint_names)
         self.xl, self.xu = self.param.bounds
         self.chunk = int(chunk)
+        # a task with via points: each member made to pass them (symbolic.vias.repair),
+        # which the evolution engine applies before evaluating (evolution.problem)
+        self.repair = None
+        if task.vias:
+            from .vias import repair
+            self.repair = lambda X: repair(task, self.param, X)
         funcs = [self.model.evaluate_chunk(self.chunk), self.model.certify_chunk(self.chunk),
                  self.model.trajectory, self.model.certify, self.model.check_detail,
                  self.model.samples]

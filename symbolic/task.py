@@ -353,7 +353,8 @@ class Task:
 
     ``guides``: a retreat from the start and an approach to the goal along straight
     lines (:class:`symbolic.guides.Guide`, at most one per end; the ``retreat`` and
-    ``approach`` rows of ``g``).
+    ``approach`` rows of ``g``). ``vias``: points passed on the way, in order
+    (:class:`symbolic.vias.Via`; the ``via_<name>`` rows of ``g``).
     """
 
     robot: Robot
@@ -375,6 +376,7 @@ class Task:
     link_spheres: tuple = ()
     upright: tuple | None = None
     guides: tuple = ()
+    vias: tuple = ()
 
     def __post_init__(self):
         for k in ("start", "goal", "payload_com", "tool_offset"):
@@ -432,6 +434,12 @@ class Task:
         if len({g.end for g in guides}) != len(guides):
             raise ValueError("task field 'guides': at most one per end (a retreat, an approach)")
         object.__setattr__(self, "guides", tuple(sorted(guides, key=lambda g: g.end != "start")))
+        from .vias import via_from
+        vias = tuple(via_from(v) for v in self.vias)
+        if len({v.name for v in vias}) != len(vias) or any(
+                v.kind == "joint" and len(v.target) != self.robot.n_joints for v in vias):
+            raise ValueError("task field 'vias': distinct names, a joint via with one angle per joint")
+        object.__setattr__(self, "vias", vias)
         knots = self.trajectory.knot_vector()
         for g in self.guides:
             if not np.any(np.abs(knots - g.far_end) < 1e-9):

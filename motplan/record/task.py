@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from symbolic.guides import to_json as guide_json
+from symbolic.vias import to_json as via_json
 from symbolic.robot import Robot
 from symbolic.task import Gripper, Obstacle, Task, TrajectorySpec
 
@@ -70,6 +71,8 @@ def task_to_json(task: Task, n_samples: bool = True) -> dict:
         out["upright"] = {"axis": list(axis), "max_tilt": tilt, "relative_to": rel}
     if task.guides:  # the approach and retreat (symbolic.guides.Guide's fields)
         out["guides"] = [guide_json(g) for g in task.guides]
+    if task.vias:  # the via points (symbolic.vias.Via's fields)
+        out["vias"] = [via_json(v) for v in task.vias]
     if n_samples:
         out["n_samples"] = int(task.trajectory.n_samples)
     return out
@@ -105,7 +108,8 @@ def task_from_json(d: dict, where: str, payload_in_dynamics: bool = True) -> Tas
                     clearance=d.get("clearance"), tool_radius=float(d.get("tool_radius", 0.0)),
                     link_radius=float(d.get("link_radius", 0.0)), link_spacing=d.get("link_spacing"),
                     link_spheres=tuple(tuple(v) for v in d.get("link_spheres", ())),
-                    upright=_upright(d.get("upright")), guides=tuple(d.get("guides", ())))
+                    upright=_upright(d.get("upright")), guides=tuple(d.get("guides", ())),
+                    vias=tuple(d.get("vias", ())))
     except KeyError as exc:
         raise ValueError(f"{where}: key 'task.{exc.args[0]}': missing") from None
     except (TypeError, ValueError) as exc:

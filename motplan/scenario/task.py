@@ -9,6 +9,8 @@ import numpy as np
 
 from symbolic import grasp
 from symbolic.guides import FRAMES, Guide
+from symbolic.vias import Via
+from symbolic.vias import to_json as via_json
 from symbolic.guides import to_json as guide_json
 from symbolic.task import UPRIGHT_REFERENCES, Gripper, Task
 
@@ -20,7 +22,8 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
     """``(task, raw)`` of the file's ``[task]`` (``top``: the file's table) with the robot,
     trajectory, obstacles, collision points and name read from the rest of the file."""
     t = top.table("task", ("start", "goal", "payload_mass", "payload_com", "payload_in_dynamics",
-                           "tool_offset", "gripper", "upright", "retreat", "approach"), ("start", "goal"))
+                           "tool_offset", "gripper", "upright", "retreat", "approach", "vias"),
+                  ("start", "goal"))
     n = robot.n_joints  # start and goal: one angle per joint of the robot
     start = t.array("start", (n,))
     goal = t.array("goal", (n,))
@@ -54,6 +57,9 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
     if upright is not None:
         raw["upright"] = dict(zip(("axis", "max_tilt", "relative_to"), upright))
     keys = {k: t.used.get(k, t.sub(k)) for k in raw}
+    vias = _read_vias(t, robot)
+    if vias:
+        raw["vias"] = [via_json(v) for v in vias]
     guides, gkeys_ = _read_guides(t, traj)
     if guides:
         raw["guides"] = [guide_json(g) for g in guides]
@@ -62,7 +68,7 @@ def read_task(top: _Table, robot, traj, obstacles, points, name):
                   payload_mass=raw["payload_mass"], payload_com=raw["payload_com"],
                   payload_in_dynamics=raw["payload_in_dynamics"], tool_offset=raw["tool_offset"],
                   gripper=gripper, obstacles=obstacles, trajectory=traj,
-                  collision_points=points, name=name, upright=upright, guides=guides)
+                  collision_points=points, name=name, upright=upright, guides=guides, vias=vias)
     if upright is not None:
         _check_ends_upright(t, task, ukey)
     return task, raw
@@ -84,6 +90,38 @@ def _read_upright(t: _Table):
         raise u.error("max_tilt", f"must be below 180 deg, got {np.degrees(tilt):.6g} deg")
     rel = u.text("relative_to", "vertical", choices=UPRIGHT_REFERENCES)
     return (axis.tolist(), float(tilt), rel), u.used["max_tilt"]
+
+
+VIA_KEYS = ("name", "position", "tolerance", "stop")
+
+
+def _read_vias(t: _Table, robot) -> tuple:
+    """``[[task.vias]]`` as :class:`symbolic.vias.Via` s, in order: ``joints`` (angle, one
+    per joint, within the ranges) or ``position`` (3, m: the tool centre point, base
+    frame), ``tolerance`` (rad or m, default 1e-6), ``stop`` (false), ``name``
+    (default its number)."""
+    items = t.data.get("vias", [])
+    if not isinstance(items, list):
+        raise t.error("vias", "expected an array of tables ([[task.vias]])")
+    out = []
+    for i, d in enumerate(items):
+        v = _Table(d, f"task.vias[{i}]", t.file, VIA_KEYS, ("joints",))
+        if v.has("joints") == ("position" in v.data):
+            raise v.error("position", "give either joints (or joints_deg) or position")
+        if v.has("joints"):
+            q = v.array("joints", (robot.n_joints,))
+            bad = (q < robot.q_lower) | (q > robot.q_upper)
+            if np.any(bad):
+                raise _outside_range(v, "joints", q, robot.q_lower, robot.q_upper, int(np.argmax(bad)))
+            kind, target = "joint", q
+        else:
+            kind, target = "tool", v.array("position", (3,))
+        name = v.text("name", str(i + 1))
+        if any(o.name == name for o in out):
+            raise v.error("name", f'"{name}" names an earlier via too')
+        out.append(Via(name, kind, tuple(target.tolist()), v.number("tolerance", 1e-6, gt=0.0),
+                       v.flag("stop", False)))
+    return tuple(out)
 
 
 GUIDE_KEYS = ("direction", "frame", "distance", "tolerance", "window_spans")

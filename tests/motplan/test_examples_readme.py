@@ -77,8 +77,8 @@ def _module_tables(tree, module) -> dict:
             continue
         if isinstance(node.func, ast.Name) and node.func.id == "_Table":
             key = node.args[1]
-            if isinstance(key, ast.JoinedStr):  # f"obstacles[{i}]"
-                name = key.values[0].value.split("[")[0]
+            if isinstance(key, ast.JoinedStr):  # f"obstacles[{i}]", f"task.vias[{i}]"
+                name = key.values[0].value.split("[")[0].split(".")[-1]
             elif isinstance(key, ast.Constant):
                 name = key.value
             else:  # inside _Table.table itself: the generic call
@@ -146,7 +146,7 @@ def _missing(tables: dict, bullets: dict) -> list:
 # ---------------------------------------------------------------------- tests
 def test_the_code_is_read():
     sc = scenario_tables()
-    assert {"", "robot", "limits", "task", "gripper", "upright", "retreat", "approach", "obstacles", "trajectory", "collision",
+    assert {"", "robot", "limits", "task", "gripper", "upright", "retreat", "approach", "vias", "obstacles", "trajectory", "collision",
             "algorithms", "nsga2", "mode", "stop", "refine", "codegen"} == set(sc)
     assert "straight_fraction" in sc["algorithms"][0] and "jerk_max" in sc["limits"][1]
     assert "relative_to" in sc["upright"][0] and "max_tilt" in sc["upright"][1]  # angle key
