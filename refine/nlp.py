@@ -336,7 +336,7 @@ def via_passages(problem, x) -> list:
     previous: :func:`symbolic.vias.repair`'s choice), its rows (:func:`via_slices`) and
     their bounds."""
     task = getattr(problem, "task", None)
-    if task is None or not task.vias:
+    if not getattr(task, "vias", ()):
         return []
     from symbolic import vias
     nodes, knots = vias.knot_nodes(problem.model.grid)
@@ -355,7 +355,7 @@ def slot_guide_bounds(task, ub, u: float) -> None:
     """Set, in an exchange point's upper bounds ``ub`` (in place), its guide rows' at
     normalised time ``u``: ``a``, ``b`` inside a guide's window, never ``c`` (its far end
     is a node); nothing without a task or guides."""
-    if task is not None and task.guides:
+    if getattr(task, "guides", ()):
         ub[guide_slice(task)] = np.where(guide_mask(task, u, [False] * len(task.guides)),
                                          1.0 - MARGIN, np.inf)
 
