@@ -184,13 +184,13 @@ def build_nlp(task: Task, friction_eps: float = 1e-2, force_eps: float = 1e-3,
         for f_s, lo_shift, hi_shift in _force_rows(grip, load, force_eps):
             rows.append((f_s - c) / h)
             lo.append([-1.0 + lo_shift / h]), hi.append([1.0 - hi_shift / h])
-        if tilt is not None:
+        if tilt is not None:  # at the nodes a little inside the bound: room between them
             rows.append(tilt)
-            lo.append([-np.inf]), hi.append([1.0])
+            lo.append([-np.inf]), hi.append([TILT_NODE])
         if guide is not None:  # a, b, c + 1 of each guide; which points they bind: guide_bounds
             for k in range(len(task.guides)):
                 rows.append(ca.vertcat(guide[3 * k, :], guide[3 * k + 1, :], guide[3 * k + 2, :] + 1.0))
-                lo.append(np.full(3, -np.inf)), hi.append(np.ones(3))
+                lo.append(np.full(3, -np.inf)), hi.append(np.array([GUIDE_NODE ** 2, 1.0, 1.0]))
         if via is not None:  # the vias' components, bound at each one's passage node per solve
             rows.append(via)
             lo.append(np.full(via.size1(), -np.inf)), hi.append(np.full(via.size1(), np.inf))
@@ -276,6 +276,14 @@ def _objective(T, S, s, p):
     return obj, cheb
 
 
+# the guides' distance from their lines (and the tilt's angle) at the NLP's nodes: at
+# most this share of the tolerance (the bound), room for the path between them (a
+# minimum-time refinement of the UR5 pick-and-place example bulged 4.2 % past a 1 mm
+# tolerance between nodes held at 100 %, and its tilt past the bound by 3.4e-4)
+GUIDE_NODE = 0.95
+TILT_NODE = 0.995  # of the tilt row, (1 - cos a) / (1 - cos max): about 0.9975 of the angle
+
+
 def guide_slice(task) -> slice:
     """Within a point's rows (:func:`build_nlp`), the guides' (three each): after qd,
     qdd, jerk, torque (n each), the two fingers' and the tilt row."""
@@ -299,17 +307,22 @@ def guide_mask(task, u: float, at_far_end) -> np.ndarray:
     return np.array(out, bool)
 
 
+VIA_SCALE = 1e-3  # m or rad: the NLP's via rows are errors in this unit
+
+
 def via_components(task, q, qd, tool):
     """The NLP's rows of the via points (:mod:`symbolic.vias`) at points (columns of
-    ``q``, ``qd``, ``tool``): per via ``(q - target) / tol`` (n rows) or ``(tool -
-    target) / tol`` (3), with ``stop`` also ``qd / (qd_max tol)`` (n)."""
+    ``q``, ``qd``, ``tool``): per via ``(q - target) / s`` (n rows) or ``(tool -
+    target) / s`` (3), with ``stop`` also ``qd / (qd_max s)`` (n), ``s`` =
+    :data:`VIA_SCALE` (bounded by ``tol / s``: rows normalised by a 1e-6 tolerance made
+    the second exchange round of a minimum-time refinement stall at its iteration cap)."""
     rows = []
     qd_max = ca.DM(task.robot.limits["qd"])
     for v in task.vias:
         x = q if v.kind == "joint" else tool
-        rows.append((x - ca.repmat(ca.DM(list(v.target)), 1, x.size2())) / v.tolerance)
+        rows.append((x - ca.repmat(ca.DM(list(v.target)), 1, x.size2())) / VIA_SCALE)
         if v.stop:
-            rows.append(qd / ca.repmat(qd_max, 1, qd.size2()) / v.tolerance)
+            rows.append(qd / ca.repmat(qd_max, 1, qd.size2()) / VIA_SCALE)
     return ca.vertcat(*rows)
 
 
@@ -322,7 +335,7 @@ def via_slices(task) -> list:
     n = task.robot.n_joints
     for v in task.vias:
         size = (n if v.kind == "joint" else 3) + (n if v.stop else 0)
-        bound = np.full(size, 1.0 - MARGIN)
+        bound = np.full(size, v.tolerance / VIA_SCALE * (1.0 - MARGIN))
         if v.kind == "tool":
             bound[:3] /= np.sqrt(3.0)
         out.append((slice(first, first + size), bound))
@@ -356,8 +369,9 @@ def slot_guide_bounds(task, ub, u: float) -> None:
     normalised time ``u``: ``a``, ``b`` inside a guide's window, never ``c`` (its far end
     is a node); nothing without a task or guides."""
     if getattr(task, "guides", ()):
-        ub[guide_slice(task)] = np.where(guide_mask(task, u, [False] * len(task.guides)),
-                                         1.0 - MARGIN, np.inf)
+        inside = guide_mask(task, u, [False] * len(task.guides))
+        ub[guide_slice(task)] = np.where(inside, np.tile([GUIDE_NODE ** 2, 1.0, 1.0], len(task.guides))
+                                         - MARGIN, np.inf)
 
 
 def apply_via_bounds(problem, nlp, x, lbg, ubg) -> None:
