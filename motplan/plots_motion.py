@@ -65,9 +65,8 @@ def draw_path3d(run) -> Figure:
                 ax.plot_wireframe(X, Y, Z, **kw)
         ax.text(*obs.center, obs.name, color=col, fontsize=9)
         pts.append(obs.center[None])
-    for g in run.task.guides:  # the approach's and retreat's lines, the distance long
-        from symbolic.numeric import fk_np
-        o, e = g.line(fk_np(run.task.robot, getattr(run.task, g.end)), run.task.tool_offset)
+    from symbolic.guides import lines
+    for g, (o, e) in zip(run.task.guides, lines(run.task)):  # the lines, the distance long
         seg = np.stack([o, o + e * g.distance]) if g.end == "start" else np.stack([o - e * g.distance, o])
         ax.plot(*seg.T, "--", color="k", lw=2.5, label=f"{g.name}: {g.distance * 100:g} cm along this line")
         pts.append(seg)

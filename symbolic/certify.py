@@ -198,11 +198,11 @@ def _dense_guide(problem, x, k: int, counts=(401, 21, 21)) -> float:
     quantity: on a tight tolerance the cubic interpolant's error outgrows the
     certificate's allowance (measured: 2.6e-6 over the hull with 33 check nodes per span
     and 1 mm), so the bound is the larger of the hull's and this dense value."""
-    from .numeric import fk_np, point_np
+    from .numeric import point_np
     from .trajectory import motion_from_record
     task = problem.task
     g = task.guides[k]
-    o, e = g.line(fk_np(task.robot, getattr(task, g.end)), task.tool_offset)
+    o, e = guides.lines(task)[k]
     sign = 1.0 if g.end == "start" else -1.0
     T, rec = float(x[0]), problem.param.to_record(x)
 

@@ -94,6 +94,13 @@ class Guide:
         return R @ np.asarray(tool_offset, float) + p, e / np.linalg.norm(e)
 
 
+def lines(task) -> list:
+    """``(origin, e)`` of each of ``task``'s guides (:meth:`Guide.line`, from the flange
+    pose at its end by :func:`symbolic.numeric.fk_np`)."""
+    from .numeric import fk_np
+    return [g.line(fk_np(task.robot, getattr(task, g.end)), task.tool_offset) for g in task.guides]
+
+
 def guide_from(value) -> Guide:
     """A :class:`Guide` from itself, a dict of its fields, or a tuple of them."""
     if isinstance(value, Guide):
@@ -171,13 +178,12 @@ def window_fit(task, param) -> list:
     from the line of a parabolic bow: on the UR5's 5 cm lift 0.85 mm -> 0.58 mm). Seeds
     and the initial population get them (:func:`apply_window_fit`); the search may then
     move them."""
-    from .numeric import fk_np, point_np
+    from .numeric import point_np
     out = []
     inner = np.unique(param.knots)
     lam = np.linspace(0.0, 1.0, 41)
-    for g in task.guides:
+    for g, (o, e) in zip(task.guides, lines(task)):
         q_end = getattr(task, g.end)
-        o, e = g.line(fk_np(task.robot, q_end), task.tool_offset)
         sign = 1.0 if g.end == "start" else -1.0
         j = int(np.argmin(np.abs(inner - g.far_end)))
         k = j if g.end == "start" else len(inner) - 1 - j  # the window's knot spans

@@ -38,7 +38,6 @@ where a joint reverses, so the torque bound adds it from the joint speed's own b
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -55,50 +54,8 @@ from .trajectory import Parameterisation
 OBJECTIVES = ("z1_time", "z2_energy", "z3_obstacle", "z4_jerk", "z5_accel", "z6_manip")
 OBJECTIVE_UNITS = ("s", "W^2 s", "-", "rad^2/s^5", "rad^2/s^3", "-")
 MAXIMIZE = (False, False, False, False, False, True)
-QUANTITIES = ("q", "qd", "qdd", "jerk", "tau")
-
-
-def constraint_names(n: int, clear: tuple = (), tilt: bool = False, guides: tuple = (),
-                     vias: tuple = ()) -> tuple:
-    """The constraint names of an n-joint robot, in the order of ``g``:
-    ``q1..qn, qd1..qdn, qdd1.., jerk1.., tau1.., F1, F2`` (5 n + 2), then ``tilt`` if
-    the task keeps a flange axis upright (:attr:`symbolic.task.Task.upright`), the
-    ``guides``' names (``retreat``, ``approach``: :attr:`symbolic.task.Task.guides`),
-    the via points' rows (``via_<name>``, :attr:`symbolic.task.Task.vias`), then ``clear_<name>`` for each obstacle named in ``clear`` whose clearance is a
-    constraint (:attr:`symbolic.task.Task.clear_rows`)."""
-    return (tuple(f"{k}{j + 1}" for k in QUANTITIES for j in range(n)) + ("F1", "F2")
-            + ((TILT,) if tilt else ()) + tuple(guides) + tuple(vias)
-            + tuple(f"{CLEAR_PREFIX}{name}" for name in clear))
-
-
-CLEAR_PREFIX = "clear_"
-TILT = "tilt"
-
-
-def task_constraint_names(task) -> tuple:
-    """The constraint names of ``task``: its robot's 5 n + 2, ``tilt`` if it keeps an
-    axis upright, ``retreat``/``approach`` of its guides, then ``clear_<name>`` of each obstacle whose clearance is a constraint
-    (:attr:`symbolic.task.Task.clear_rows`)."""
-    return constraint_names(task.robot.n_joints,
-                            tuple(task.obstacles[o].name for o, _ in task.clear_rows),
-                            task.upright is not None, tuple(g.name for g in task.guides),
-                            tuple(v.row for v in task.vias))
-
-
-def tilt_row(cos_tilt, max_tilt: float):
-    """The normalised upright constraint from the cosine of the axis's angle from +z:
-    ``(1 - cos) / (1 - cos(max_tilt))``, at most 1 exactly when the angle is at most
-    ``max_tilt`` (smooth in the motion, unlike the angle at 0; for small angles about
-    ``(tilt / max_tilt)^2``)."""
-    return (1.0 - cos_tilt) / (1.0 - math.cos(max_tilt))
-
-
-def clearance_row(re_lo, margin: float, scale: float, sqrt=ca.sqrt):
-    """The normalised clearance constraint from an obstacle's smallest ``r_e``
-    (``re_lo``): ``1 - sqrt(r_e) / (1 + margin / scale)``, <= 0 exactly when the
-    clearance (:func:`symbolic.obstacles.clearance`, the signed distance in metres for
-    the solids, the paper's measure for an ellipsoid) is at least ``margin``."""
-    return 1.0 - sqrt(re_lo) / (1.0 + margin / scale)
+from .rows import (CLEAR_PREFIX, QUANTITIES, TILT, _hermite_min, clearance_row,  # noqa: F401
+                   constraint_names, task_constraint_names, tilt_row)
 
 
 # The PUMA 560's (6 joints) names, for code written before any n: a model's own names are
@@ -114,23 +71,6 @@ CERT_ALLOWANCE = 5e-7
 
 def _smooth_abs(eps):
     return lambda v: ca.sqrt(v * v + eps * eps)
-
-
-def _hermite_min(y0, y1, m0, m1):
-    """Minimum over s in [0, 1] of the cubic Hermite ``H`` with ``H(0) = y0``,
-    ``H(1) = y1``, ``H'(0) = m0``, ``H'(1) = m1`` (SX): the smaller end value or the value
-    at a stationary point (roots of ``H'`` by the numerically stable quadratic formula,
-    clipped into [0, 1], so every candidate is a value of ``H`` and the result is never
-    below its minimum)."""
-    a = 2 * y0 + m0 - 2 * y1 + m1
-    b = -3 * y0 - 2 * m0 + 3 * y1 - m1  # H = a s^3 + b s^2 + m0 s + y0
-    disc = ca.fmax(b * b - 3 * a * m0, 0.0)
-    q = -(b + ca.if_else(b >= 0, 1.0, -1.0) * ca.sqrt(disc))  # H' = 3a s^2 + 2b s + m0
-    r1 = ca.if_else(ca.fabs(a) > 1e-300, q / (3 * ca.if_else(a == 0, 1.0, a)), 0.5)
-    r2 = ca.if_else(ca.fabs(q) > 1e-300, m0 / ca.if_else(q == 0, 1.0, q), 0.5)
-    H = lambda s: ((a * s + b) * s + m0) * s + y0  # noqa: E731
-    c1, c2 = ca.fmin(ca.fmax(r1, 0.0), 1.0), ca.fmin(ca.fmax(r2, 0.0), 1.0)
-    return ca.fmin(ca.fmin(y0, y1), ca.fmin(H(c1), H(c2)))
 
 
 def _smooth_manipulability(J):
@@ -244,7 +184,7 @@ class TrajectoryModel:
         if task.guides:  # (a, b, c) of each guide (symbolic.guides) at the tool point
             out["guide"] = ca.vertcat(*[ca.vertcat(*guides.rows(gd, pts[0], ca.DM(o), ca.DM(e), ca.dot,
                                                                 ca.sumsqr))
-                                        for gd, (o, e) in zip(task.guides, self.guide_lines)])
+                                        for gd, (o, e) in zip(task.guides, guides.lines(task))])
         if task.upright is not None:  # the kept axis's angle from +z (or the load), its row
             axis, bound, rel = task.upright
             if rel == "vertical":  # the axis in the base frame against +z
@@ -256,14 +196,6 @@ class TrajectoryModel:
             out["tilt"] = ca.atan2(sin_, cos_)  # accurate near 0, unlike acos
             out["tilt_row"] = tilt_row(cos_, bound)
         return out
-
-    @cached_property
-    def guide_lines(self) -> list:
-        """``(origin, e)`` of each of the task's guides (:meth:`symbolic.guides.Guide.line`,
-        from the flange pose at its end by :func:`symbolic.numeric.fk_np`)."""
-        from .numeric import fk_np
-        return [g.line(fk_np(self.task.robot, getattr(self.task, g.end)), self.task.tool_offset)
-                for g in self.task.guides]
 
     @cached_property
     def physics(self) -> ca.Function:
@@ -304,7 +236,7 @@ class TrajectoryModel:
         quantities (q, qd, qdd, jerk, smooth torque part; n each), the finger rows
         (:attr:`force_rows`, normalised), the tilt row (:func:`tilt_row`, if the task
         keeps an axis upright), then ``r_e`` per obstacle and point."""
-        task, robot, grip = self.task, self.task.robot, self.task.gripper
+        robot, grip = self.task.robot, self.task.gripper
         n = self.n_joints
         q, qd, qdd, jerk, snap = (ca.SX.sym(k, n) for k in ("q", "qd", "qdd", "jerk", "snap"))
         t = ca.SX.sym("t")
@@ -495,7 +427,7 @@ class TrajectoryModel:
         frames = link_frames(self.task.robot, q)
         tool = ca.mtimes(frames[-1][:3, :3], ca.DM(self.task.tool_offset)) + frames[-1][:3, 3]
         lim = self.task.robot.limits["qd"]
-        m = [vias.measure(v, q, qd, tool, lim, ca.norm_2, ca.fmax) for v in self.task.vias]
+        m = [vias.measure(v, q, qd, tool, lim) for v in self.task.vias]
         return ca.Function("via_measures", [q, qd], [ca.vertcat(*m)], ["q", "qd"], ["m"])
 
     @cached_property

@@ -5,12 +5,12 @@ a TOML file into a :class:`Task`, and :func:`paper_task` is the paper's section-
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .robot import Robot, puma560
+from .rows import upright_from
 
 
 _SIZE_COUNT = {"box": 3, "plane": 0, "capsule": 2, "cylinder": 2}  # numbers in Obstacle.size
@@ -428,7 +428,7 @@ class Task:
                                  "or None), one per name")
             object.__setattr__(self, "clearance", c)
         if self.upright is not None:
-            object.__setattr__(self, "upright", _upright(self.upright))
+            object.__setattr__(self, "upright", upright_from(self.upright))
         from .guides import guide_from
         guides = tuple(guide_from(g) for g in self.guides)
         if len({g.end for g in guides}) != len(guides):
@@ -468,29 +468,6 @@ class Task:
         if self.payload_in_dynamics:
             return self.robot.with_payload(self.payload_mass, self.payload_com)
         return self.robot
-
-
-UPRIGHT_REFERENCES = ("vertical", "load")
-
-
-def _upright(value) -> tuple:
-    """``(unit axis (3,) as a tuple, max_tilt, relative_to)`` of :attr:`Task.upright`,
-    checked (``relative_to`` defaults to "vertical")."""
-    try:
-        axis, tilt, *rest = value
-        a = np.asarray(axis, float).reshape(-1)
-        tilt = float(tilt)
-    except (TypeError, ValueError):
-        a, tilt, rest = None, math.nan, []
-    if a is None or a.shape != (3,) or not np.all(np.isfinite(a)) or not np.linalg.norm(a) > 1e-12:
-        raise ValueError("task field 'upright': (axis: 3 finite numbers, not all 0; max_tilt [rad]; "
-                         "relative_to)")
-    if not (0.0 < tilt < math.pi):
-        raise ValueError(f"task field 'upright': max_tilt must be in (0, pi) rad, got {tilt:.6g}")
-    rel = rest[0] if rest else "vertical"
-    if len(rest) > 1 or rel not in UPRIGHT_REFERENCES:
-        raise ValueError(f"task field 'upright': relative_to must be one of {UPRIGHT_REFERENCES}")
-    return tuple(float(v) for v in a / np.linalg.norm(a)), tilt, rel
 
 
 def paper_obstacles(moving_speed: float = 0.05, spin: float = 0.1) -> tuple:

@@ -71,32 +71,16 @@ def to_json(v: Via) -> dict:
             "stop": v.stop}
 
 
-def measure(via: Via, q, qd, tool, qd_max, norm, fmax):
-    """The via's measure (module docstring) at one instant: joint angles ``q`` and speeds
-    ``qd`` (n,), the tool point ``tool`` (3,); ``norm``, ``fmax``: the array library's
-    2-norm and elementwise maximum (a joint error is the largest over the joints)."""
-    if via.kind == "joint":
-        d = q - np.asarray(via.target) if isinstance(q, np.ndarray) else q - _dm(via.target)
-        err = _absmax(d, fmax)
-    else:
-        err = norm(tool - (np.asarray(via.target) if isinstance(tool, np.ndarray) else _dm(via.target)))
+def measure(via: Via, q, qd, tool, qd_max):
+    """The via's measure (module docstring) at one instant, CasADi: joint angles ``q``
+    and speeds ``qd`` (n), the tool point ``tool`` (3) (:func:`measures`: numpy)."""
+    import casadi as ca
+    target = ca.DM(list(via.target))
+    err = ca.mmax(ca.fabs(q - target)) if via.kind == "joint" else ca.norm_2(tool - target)
     m = err / via.tolerance
     if via.stop:
-        s = qd / (np.asarray(qd_max) if isinstance(qd, np.ndarray) else _dm(qd_max))
-        m = fmax(m, _absmax(s, fmax) / via.tolerance)
+        m = ca.fmax(m, ca.mmax(ca.fabs(qd / ca.DM(list(qd_max)))) / via.tolerance)
     return m
-
-
-def _dm(v):
-    import casadi as ca
-    return ca.DM(list(v))
-
-
-def _absmax(v, fmax):
-    if isinstance(v, np.ndarray):
-        return np.max(np.abs(v), axis=-1)
-    import casadi as ca
-    return ca.mmax(ca.fabs(v))
 
 
 def knot_nodes(grid) -> tuple[np.ndarray, np.ndarray]:

@@ -12,7 +12,8 @@ from symbolic.guides import FRAMES, Guide
 from symbolic.vias import Via
 from symbolic.vias import to_json as via_json
 from symbolic.guides import to_json as guide_json
-from symbolic.task import UPRIGHT_REFERENCES, Gripper, Task
+from symbolic.rows import UPRIGHT_REFERENCES
+from symbolic.task import Gripper, Task
 
 from ..errors import UserError
 from .tables import _build, _floats, _Table

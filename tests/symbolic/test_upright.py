@@ -28,7 +28,7 @@ from symbolic import reference as ref
 from symbolic.certify import certificate
 from symbolic.model import TILT, tilt_row
 from symbolic.problem import TrajectoryProblem
-from symbolic.task import TrajectorySpec
+
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 DENSE = 401
