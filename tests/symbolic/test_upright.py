@@ -29,7 +29,6 @@ from symbolic.certify import certificate
 from symbolic.model import TILT, tilt_row
 from symbolic.problem import TrajectoryProblem
 
-
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 DENSE = 401
 DOWN = (0.0, 0.0, -1.0)  # the cup's up direction in tool0's frame (tool0's z points down)
