@@ -67,43 +67,11 @@ BAD_SCENARIOS = {
                            ["trajectory.duration_min", "must be < duration_max"]),
     "unknown-algorithm": ({"algorithms": {"run": ["nsga2", "moda"]}},
                           ["algorithms.run[1]", 'unknown algorithm "moda"', 'did you mean "mode"?']),
-    "upright-zero-axis": ({"task": {"upright": {"axis": [0.0, 0.0, 0.0], "max_tilt_deg": 10.0}}},
-                          ["task.upright.axis", "must not be 0"]),
-    "upright-no-bound": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0]}}},
-                         ["task.upright.max_tilt", "required key is missing", "max_tilt_deg"]),
-    "upright-bound-too-large": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_deg": 180.0}}},
-                                ["task.upright.max_tilt_deg", "must be below 180 deg"]),
-    "upright-unknown-key": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_dg": 5.0}}},
-                            ["task.upright.max_tilt_dg", "unknown key", 'did you mean "max_tilt_deg"?']),
-    "upright-unknown-reference": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_deg": 5.0,
-                                                        "relative_to": "lode"}}},
-                                  ["task.upright.relative_to", 'unknown value "lode"', 'did you mean "load"?']),
-    "retreat-zero-direction": ({"task": {"retreat": {"direction": [0.0, 0.0, 0.0], "distance": 0.05}}},
-                               ["task.retreat.direction", "must not be 0"]),
-    "approach-no-distance": ({"task": {"approach": {"direction": [0.0, 0.0, 1.0]}}},
-                             ["task.approach.distance", "required key is missing"]),
     "approach-unknown-frame": ({"task": {"approach": {"direction": [0.0, 0.0, 1.0], "distance": 0.05,
                                                       "frame": "flange"}}},
                                ["task.approach.frame", 'unknown value "flange"', '"base", "tool"']),
-    "retreat-window-too-long": ({"task": {"retreat": {"direction": [0.0, 0.0, 1.0], "distance": 0.05,
-                                                      "window_spans": 8}}},
-                                ["task.retreat.window_spans", "must be fewer than the trajectory's 8 knot spans"]),
-    "retreat-negative-tolerance": ({"task": {"retreat": {"direction": [0.0, 0.0, 1.0], "distance": 0.05,
-                                                         "tolerance": -0.001}}},
-                                   ["task.retreat.tolerance", "must be > 0"]),
     "via-both-forms": ({"task": {"vias": [{"joints": [0.0] * 6, "position": [0.5, 0.0, 0.5]}]}},
                        ["task.vias[0].position", "give either joints (or joints_deg) or position"]),
-    "via-neither-form": ({"task": {"vias": [{"name": "over"}]}},
-                         ["task.vias[0].position", "give either joints"]),
-    "via-outside-range": ({"task": {"vias": [{"joints_deg": [0, 0, 0, 0, 200, 0]}]}},
-                          ["task.vias[0].joints_deg[4]", "(joint 5) = 200 deg is outside its range"]),
-    "via-duplicate-name": ({"task": {"vias": [{"name": "a", "position": [0.5, 0.0, 0.5]},
-                                              {"name": "a", "position": [0.4, 0.0, 0.5]}]}},
-                           ["task.vias[1].name", '"a" names an earlier via too']),
-    "via-not-a-list": ({"task": {"vias": {"position": [0.5, 0.0, 0.5]}}},
-                       ["task.vias", "expected an array of tables"]),
-    "via-zero-tolerance": ({"task": {"vias": [{"position": [0.5, 0.0, 0.5], "tolerance": 0.0}]}},
-                           ["task.vias[0].tolerance", "must be > 0"]),
     # the small task's start tilts the flange's z axis 114.2 deg from vertical
     # (symbolic.reference.tilt_angle), so a 1 deg bound cannot hold at t = 0
     "upright-start-tilted": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_deg": 1.0}}},
@@ -151,6 +119,56 @@ def test_bad_scenario_is_one_line_exit_2_and_writes_nothing(cli, bad_scenario, t
     assert line.startswith(f"motplan: error: {path}: ")  # the file first
     assert not out.exists()
     assert cli.tree(tmp_path) == before
+
+
+# the task's upright, approach, retreat and via keys, read in-process (the command line's
+# handling of a UserError is the same for every key, tested above with one of each)
+BAD_TASK_KEYS = {
+    "upright-zero-axis": ({"task": {"upright": {"axis": [0.0, 0.0, 0.0], "max_tilt_deg": 10.0}}},
+                          ["task.upright.axis", "must not be 0"]),
+    "upright-no-bound": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0]}}},
+                         ["task.upright.max_tilt", "required key is missing", "max_tilt_deg"]),
+    "upright-bound-too-large": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_deg": 180.0}}},
+                                ["task.upright.max_tilt_deg", "must be below 180 deg"]),
+    "upright-unknown-key": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_dg": 5.0}}},
+                            ["task.upright.max_tilt_dg", "unknown key", 'did you mean "max_tilt_deg"?']),
+    "upright-unknown-reference": ({"task": {"upright": {"axis": [0.0, 0.0, 1.0], "max_tilt_deg": 5.0,
+                                                        "relative_to": "lode"}}},
+                                  ["task.upright.relative_to", 'unknown value "lode"', 'did you mean "load"?']),
+    "retreat-zero-direction": ({"task": {"retreat": {"direction": [0.0, 0.0, 0.0], "distance": 0.05}}},
+                               ["task.retreat.direction", "must not be 0"]),
+    "approach-no-distance": ({"task": {"approach": {"direction": [0.0, 0.0, 1.0]}}},
+                             ["task.approach.distance", "required key is missing"]),
+    "retreat-window-too-long": ({"task": {"retreat": {"direction": [0.0, 0.0, 1.0], "distance": 0.05,
+                                                      "window_spans": 8}}},
+                                ["task.retreat.window_spans", "must be fewer than the trajectory's 8 knot spans"]),
+    "retreat-negative-tolerance": ({"task": {"retreat": {"direction": [0.0, 0.0, 1.0], "distance": 0.05,
+                                                         "tolerance": -0.001}}},
+                                   ["task.retreat.tolerance", "must be > 0"]),
+    "via-neither-form": ({"task": {"vias": [{"name": "over"}]}},
+                         ["task.vias[0].position", "give either joints"]),
+    "via-outside-range": ({"task": {"vias": [{"joints_deg": [0, 0, 0, 0, 200, 0]}]}},
+                          ["task.vias[0].joints_deg[4]", "(joint 5) = 200 deg is outside its range"]),
+    "via-duplicate-name": ({"task": {"vias": [{"name": "a", "position": [0.5, 0.0, 0.5]},
+                                              {"name": "a", "position": [0.4, 0.0, 0.5]}]}},
+                           ["task.vias[1].name", '"a" names an earlier via too']),
+    "via-not-a-list": ({"task": {"vias": {"position": [0.5, 0.0, 0.5]}}},
+                       ["task.vias", "expected an array of tables"]),
+    "via-zero-tolerance": ({"task": {"vias": [{"position": [0.5, 0.0, 0.5], "tolerance": 0.0}]}},
+                           ["task.vias[0].tolerance", "must be > 0"]),
+}
+
+
+@pytest.mark.parametrize("name", list(BAD_TASK_KEYS))
+def test_bad_task_keys_name_the_key_and_reason(cli, name):
+    from motplan.errors import UserError
+    from motplan.scenario import scenario_from_dict
+    spec, fragments = BAD_TASK_KEYS[name]
+    with pytest.raises(UserError) as err:
+        scenario_from_dict(_drop_none(cli.small_dict(**spec)), "bad.toml")
+    assert str(err.value).startswith("bad.toml: ") and "\n" not in str(err.value)
+    for f in fragments:
+        assert f in str(err.value), (f, str(err.value))
 
 
 @pytest.mark.parametrize("bad_scenario", ["malformed-toml", "unknown-key", "start-outside-limits"],

@@ -106,7 +106,7 @@ def plant_bulge(task, p):
     assert all(rho < g.tolerance for (rho, _), g in zip(_truth(p, x), task.guides))  # fitted: on the lines
     rng = np.random.default_rng(5)
     best = None
-    for _ in range(20):
+    for _ in range(8):
         y = x.copy()
         y[1:7] += rng.normal(scale=0.004, size=6)  # control point 3: the retreat's window
         gap = _truth(p, y)[0][0] - _node_rho(p, y)

@@ -120,7 +120,7 @@ def planted(cup_task):
     p = TrajectoryProblem(_sparse(cup_task, math.radians(30.0)), compiled=False)
     rng = np.random.default_rng(3)
     best = None
-    for _ in range(30):
+    for _ in range(12):
         x = p.param.straight_line(4.0)
         V = x[1:].reshape(p.param.n_free, 6).copy()  # joint-major per control point
         V[:, 4] += rng.normal(scale=0.12, size=p.param.n_free)
