@@ -34,7 +34,10 @@ then for the two fingers ``max_t |F_k - Fc| / Fh - 1``, with ``Fc``/``Fh`` the c
 ``[Fg_min, Fg_max]``. The bound is over every instant, not only the nodes: a limit that
 is exceeded between two nodes shows in ``g``. Coulomb friction ``f_c sign(qd)`` jumps
 where a joint reverses, so the torque bound adds it from the joint speed's own bound
-(``max_t f_c sign(qd) = f_c sign(max_t qd)``, as sign is monotone).
+(``max_t f_c sign(qd) = f_c sign(max_t qd)``, as sign is monotone). A task's own rows
+follow the fingers' (:mod:`symbolic.rows` names them): ``tilt`` (a payload kept
+upright), ``retreat`` / ``approach`` (:mod:`symbolic.guides`), ``via_<name>``
+(:mod:`symbolic.vias`: exact at the interior knots), then the clearances.
 """
 from __future__ import annotations
 
@@ -121,7 +124,7 @@ class TrajectoryModel:
 
     @property
     def n_constr(self) -> int:
-        """5 n + 2 joint and grasp rows, the tilt row (if any), then the clearance rows."""
+        """The :attr:`n_limit` rows, one per via point, then the clearance rows."""
         return self.n_limit + len(self.task.vias) + len(self.task.clear_rows)
 
     @property
@@ -235,7 +238,8 @@ class TrajectoryModel:
         derivatives, integrands (module docstring). Rows of ``v``: 5 n normalised joint
         quantities (q, qd, qdd, jerk, smooth torque part; n each), the finger rows
         (:attr:`force_rows`, normalised), the tilt row (:func:`tilt_row`, if the task
-        keeps an axis upright), then ``r_e`` per obstacle and point."""
+        keeps an axis upright), three per approach or retreat (:func:`symbolic.guides.rows`),
+        then ``r_e`` per obstacle and point."""
         robot, grip = self.task.robot, self.task.gripper
         n = self.n_joints
         q, qd, qdd, jerk, snap = (ca.SX.sym(k, n) for k in ("q", "qd", "qdd", "jerk", "snap"))
