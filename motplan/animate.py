@@ -181,6 +181,12 @@ def animate_run(run_dir, solution: str | None = None, out: Path | None = None,
         ax.add_collection3d(wire)
         if _moving(obs):
             moving.append((obs, wire))
+    from symbolic.guides import segments
+    from symbolic.vias import points
+    for _, a, b in segments(task):  # the approach's and retreat's lines, the vias
+        ax.plot(*np.stack([a, b]).T, "--", color="k", lw=2)
+    for _, P in points(task):
+        ax.scatter(*P, color="m", s=50, marker="D", depthshade=False)
     (links,) = ax.plot(*arm[0].T, "-o", color="0.2", lw=5, ms=8, mfc="tab:orange")
     (trace,) = ax.plot(*tool[:1].T, color="tab:blue", lw=2.5)
     fig.suptitle(f"{alg} {which}: the arm along its motion, T = {T:.2f} s", fontsize=FONT + 3,

@@ -65,18 +65,17 @@ def draw_path3d(run) -> Figure:
                 ax.plot_wireframe(X, Y, Z, **kw)
         ax.text(*obs.center, obs.name, color=col, fontsize=9)
         pts.append(obs.center[None])
-    from symbolic.guides import lines
-    for g, (o, e) in zip(run.task.guides, lines(run.task)):  # the lines, the distance long
-        seg = np.stack([o, o + e * g.distance]) if g.end == "start" else np.stack([o - e * g.distance, o])
-        ax.plot(*seg.T, "--", color="k", lw=2.5, label=f"{g.name}: {g.distance * 100:g} cm along this line")
+    from symbolic.guides import segments
+    from symbolic.vias import points
+    for name, a, b in segments(run.task):  # the approach's and retreat's lines
+        seg = np.stack([a, b])
+        ax.plot(*seg.T, "--", color="k", lw=2.5, label=f"{name}: {np.linalg.norm(b - a) * 100:g} cm along this line")
         pts.append(seg)
-    for v in run.task.vias:  # where the tool passes each via (a configuration's tool point)
-        from symbolic.numeric import point_np
-        P = np.asarray(v.target) if v.kind == "tool" else point_np(run.task.robot, np.asarray(v.target),
-                                                                   run.task.tool_offset)
+    stops = {v.name: v.stop for v in run.task.vias}
+    for name, P in points(run.task):  # where the tool passes each via
         ax.scatter(*P, color="m", s=80, marker="D", depthshade=False,
-                   label=f"via {v.name}{' (at rest)' if v.stop else ''}")
-        pts.append(P[None])
+                   label=f"via {name}{' (at rest)' if stops[name] else ''}")
+        pts.append(np.asarray(P)[None])
     # equal scaling: a cube around the paths, the arm and the obstacle centres
     # (obstacles larger than that are clipped to it)
     allp = np.concatenate(pts)

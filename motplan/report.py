@@ -52,6 +52,17 @@ INDEX_FILE = "index.html"
 ALG_NAMES = ALGORITHMS  # key -> display name (evolution.names)
 
 
+def path_marks(task) -> dict:
+    """What the path figure marks besides the obstacles: ``lines``, the approach's and
+    retreat's stretches (``[name, [a, b]]``, :func:`symbolic.guides.segments`), and
+    ``vias``, where the tool passes each via (``[name, p]``, :func:`symbolic.vias.points`)."""
+    from symbolic.guides import segments
+    from symbolic.vias import points
+    r = lambda v: np.round(np.asarray(v, float), 6).tolist()  # noqa: E731
+    return {"lines": [[n, [r(a), r(b)]] for n, a, b in segments(task)],
+            "vias": [[n, r(p)] for n, p in points(task)]}
+
+
 @functools.lru_cache(maxsize=1)
 def plotly_js_packed() -> tuple[str, str]:
     """``(version, base64 of zlib-compressed plotly.min.js)`` from the ``plotly`` package:
@@ -202,6 +213,7 @@ def report_data(run_dir, record: RunRecord | None = None) -> dict:
         "limits": {"q": [robot.q_lower.tolist(), robot.q_upper.tolist()],
                    **{k: lim[k].tolist() for k in ("qd", "qdd", "jerk")}},
         "arm": arm,
+        "marks": path_marks(task),
         "members": {
             "key": [r["key"] for r in rows], "kind": [r["kind"] for r in rows],
             "label": [r["label"] for r in rows], "source": [r["source"] for r in rows],

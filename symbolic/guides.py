@@ -101,6 +101,17 @@ def lines(task) -> list:
     return [g.line(fk_np(task.robot, getattr(task, g.end)), task.tool_offset) for g in task.guides]
 
 
+def segments(task) -> list:
+    """``(name, a, b)`` of each of ``task``'s guides: its line's stretch the distance long
+    (from the start's tool point for a retreat, to the goal's for an approach), for
+    figures."""
+    out = []
+    for g, (o, e) in zip(task.guides, lines(task)):
+        a, b = (o, o + e * g.distance) if g.end == "start" else (o - e * g.distance, o)
+        out.append((g.name, a, b))
+    return out
+
+
 def guide_from(value) -> Guide:
     """A :class:`Guide` from itself, a dict of its fields, or a tuple of them."""
     if isinstance(value, Guide):

@@ -66,6 +66,14 @@ def via_from(value) -> Via:
     return Via(**value) if isinstance(value, dict) else Via(*value)
 
 
+def points(task) -> list:
+    """``(name, p)`` of each of ``task``'s vias: where the tool passes it (a configuration's
+    tool point, :func:`symbolic.numeric.point_np`), for figures."""
+    from .numeric import point_np
+    return [(v.name, np.asarray(v.target) if v.kind == "tool" else
+             point_np(task.robot, np.asarray(v.target), task.tool_offset)) for v in task.vias]
+
+
 def to_json(v: Via) -> dict:
     return {"name": v.name, "kind": v.kind, "target": list(v.target), "tolerance": v.tolerance,
             "stop": v.stop}

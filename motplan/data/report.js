@@ -321,6 +321,14 @@
         z: P.map(function (p) { return p[2]; }), line: { color: "#555", width: 4, dash: w[1] },
         marker: { size: 2, color: "#555" } });
     });
+    D.marks.lines.forEach(function (l) {  // the approach's and retreat's lines
+      traces.push({ type: "scatter3d", mode: "lines", name: l[0] + " line", x: [l[1][0][0], l[1][1][0]],
+        y: [l[1][0][1], l[1][1][1]], z: [l[1][0][2], l[1][1][2]], line: { color: "black", width: 5, dash: "dash" } });
+    });
+    D.marks.vias.forEach(function (v) {
+      traces.push({ type: "scatter3d", mode: "markers", name: "via " + v[0], x: [v[1][0]], y: [v[1][1]],
+        z: [v[1][2]], marker: { color: "magenta", size: 6, symbol: "diamond" } });
+    });
     D.obstacles.forEach(function (o, j) {
       const moving = o.velocity.some(function (v) { return v !== 0; }) || o.spin !== 0;
       const inst = moving ? [[0, 0.45], [T, 0.15]] : [[0, 0.35]];

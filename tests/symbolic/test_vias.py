@@ -109,3 +109,19 @@ def test_refinement_keeps_the_vias(ur5):
 def test_vias_are_in_the_task_record(ur5):
     back = task_from_json(task_to_json(ur5.task), "result.json")
     assert back.vias == ur5.task.vias
+
+
+def test_the_path_figures_mark_the_lines_and_vias():
+    """report.html's path figure data (motplan.report.path_marks) for the pick-and-place
+    example: each line 5 cm long from its end's tool point, the via where it is given."""
+    from motplan.report import path_marks
+    task = load_scenario(EXAMPLES / "ur5_pick_place.toml").task
+    marks = path_marks(task)
+    start_tool = point_np(task.robot, task.start, task.tool_offset)
+    goal_tool = point_np(task.robot, task.goal, task.tool_offset)
+    (n1, (a1, b1)), (n2, (a2, b2)) = marks["lines"]
+    assert (n1, n2) == ("retreat", "approach")
+    assert np.allclose(a1, start_tool, atol=1e-6) and np.allclose(b2, goal_tool, atol=1e-6)
+    assert np.allclose(np.subtract(b1, a1), [0.0, 0.0, 0.05], atol=1e-6)  # straight up
+    assert np.allclose(np.subtract(b2, a2), [0.0, 0.0, -0.05], atol=1e-6)  # down the tool axis
+    assert marks["vias"] == [["conveyor", [0.6, 0.0, 0.4]]]
