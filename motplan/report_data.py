@@ -149,13 +149,10 @@ def member_curves(task, param: Parameterisation, records: list, n_t: int = N_T) 
         pts = [frames[:, i, :3, :3] @ off + frames[:, i, :3, 3] for i, off, _ in spheres]
     tilt = np.zeros((K * n_t, 0))
     if task.upright is not None:  # the kept axis's angle [deg] from vertical or from the load
+        from symbolic.reference import load_tilt, tilt_angle
         axis, _, rel = task.upright
-        if rel == "vertical":
-            up = link_frames_np(task.robot, Q)[:, n, :3, :3] @ np.asarray(axis)
-            tilt = np.degrees(np.arctan2(np.hypot(up[:, 0], up[:, 1]), up[:, 2]))[:, None]
-        else:
-            L = task.payload_mass * spec
-            tilt = np.degrees(np.arctan2(np.linalg.norm(np.cross(L, axis), axis=1), L @ np.asarray(axis)))[:, None]
+        a = tilt_angle(task.robot, Q, axis) if rel == "vertical" else load_tilt(task.payload_mass * spec, axis)
+        tilt = np.degrees(a)[:, None]
     tt = t.reshape(-1)
     cl = [np.min([obstacles.clearance(obs, obstacles.eccentricity(obs, p.T, tt, radius=r))
                   for p, (_, _, r) in zip(pts, spheres)], axis=0) for obs in task.obstacles]

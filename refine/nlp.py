@@ -331,7 +331,7 @@ def via_slices(task) -> list:
     bound on each component at the via's passage (a tool position's three share its
     distance: 1 / sqrt(3) each)."""
     out = []
-    first = 4 * task.robot.n_joints + 2 + task.n_tilt + 3 * len(task.guides)
+    first = guide_slice(task).stop  # after the guides' rows
     n = task.robot.n_joints
     for v in task.vias:
         size = (n if v.kind == "joint" else 3) + (n if v.stop else 0)
